@@ -1,0 +1,59 @@
+cmake_minimum_required(VERSION 3.25)
+project(maglev VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(MAGLEV_BUILD_TESTS "Build the unit tests" ON)
+option(MAGLEV_WERROR "Treat warnings in the project's own code as errors" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(CLI11 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+
+# Determinism (SPEC 5): no fused multiply-add contraction, no fast-math, in every build.
+set(MAGLEV_FP_FLAGS -ffp-contract=off -fno-fast-math)
+# -Wno-restrict: GCC 12 reports false positives inside std::string operator+ (GCC bug 105329).
+set(MAGLEV_WARN_FLAGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Wno-restrict)
+if(MAGLEV_WERROR)
+  list(APPEND MAGLEV_WARN_FLAGS -Werror)
+endif()
+
+file(GLOB_RECURSE MAGLEV_CORE_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_SOURCE_DIR}/src/maglev/*.cc)
+list(FILTER MAGLEV_CORE_SOURCES EXCLUDE REGEX ".*/cli/main\\.cc$")
+
+add_library(maglev_core STATIC ${MAGLEV_CORE_SOURCES})
+target_include_directories(maglev_core PUBLIC ${CMAKE_SOURCE_DIR}/src)
+target_compile_options(maglev_core PRIVATE ${MAGLEV_WARN_FLAGS} PUBLIC ${MAGLEV_FP_FLAGS})
+target_compile_definitions(maglev_core PUBLIC MAGLEV_VERSION="${PROJECT_VERSION}" MAGLEV_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# Third-party headers are SYSTEM so that -Werror applies to our code only.
+target_link_libraries(maglev_core PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus
+  nlohmann_json::nlohmann_json Boost::headers CLI11::CLI11)
+set_target_properties(maglev_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+add_executable(maglev ${CMAKE_SOURCE_DIR}/src/maglev/cli/main.cc)
+target_compile_options(maglev PRIVATE ${MAGLEV_WARN_FLAGS})
+target_link_libraries(maglev PRIVATE maglev_core)
+find_package(Threads REQUIRED)
+target_link_libraries(maglev PRIVATE Threads::Threads)
+
+if(MAGLEV_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  file(GLOB_RECURSE MAGLEV_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*_test.cc)
+  add_executable(maglev_tests ${MAGLEV_TEST_SOURCES})
+  target_compile_options(maglev_tests PRIVATE ${MAGLEV_WARN_FLAGS})
+  target_link_libraries(maglev_tests PRIVATE maglev_core GTest::gtest_main Threads::Threads)
+  target_compile_definitions(maglev_tests PRIVATE MAGLEV_BINARY="$<TARGET_FILE:maglev>")
+  add_dependencies(maglev_tests maglev)
+  gtest_discover_tests(maglev_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endif()

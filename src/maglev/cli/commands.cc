@@ -1,0 +1,167 @@
+#include "maglev/cli/commands.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+
+#include "maglev/control/design.h"
+#include "maglev/io/config.h"
+#include "maglev/io/csv_reader.h"
+#include "maglev/metrics/run_metrics.h"
+#include "maglev/metrics/sperling.h"
+#include "maglev/sim/run.h"
+
+namespace maglev::cli {
+
+namespace {
+
+int statusExit(const sim::RunResult& r) {
+  if (r.status == sim::RunStatus::diverged) return kExitDiverged;
+  if (r.status == sim::RunStatus::interrupted) return kExitInterrupted;
+  if (r.report["metrics"]["contacts"].get<long long>() > 0) return kExitRunFailed;
+  return kExitOk;
+}
+
+std::string fmt(double v, int prec = 3) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", prec, v);
+  return b;
+}
+
+void printSummary(const Scenario& sc, const sim::RunResult& r, const std::string& out) {
+  const auto& m = r.report["metrics"];
+  const double steps = r.report["run"]["steps"].get<double>();
+  std::printf("%s: %s, %s, %.3g s simulated (%.0f steps) in %.3f s wall (%.0fx real time)\n",
+              sc.name.c_str(), sc.sim.plant.c_str(), sc.controller.type.c_str(),
+              r.report["run"]["t_end"].get<double>(), steps, r.wall_time,
+              r.report["run"]["t_end"].get<double>() / std::max(r.wall_time, 1e-9));
+  std::printf("  status %s%s\n", sim::statusName(r.status),
+              r.report["failure"].get<bool>() ? " (FAILED: see events)" : "");
+  std::printf("  window t >= %s s: max|e| front %s mm, rear %s mm; e_RMS front %s mm, rear %s mm\n",
+              fmt(sc.sim.metrics_from, 2).c_str(), fmt(m["max_e_front_mm"].get<double>(), 4).c_str(),
+              fmt(m["max_e_rear_mm"].get<double>(), 4).c_str(),
+              fmt(m["e_rms_front_mm"].get<double>(), 4).c_str(),
+              fmt(m["e_rms_rear_mm"].get<double>(), 4).c_str());
+  std::printf("  a_m,RMS %s m/s^2; W(%s) %s %s\n", fmt(m["a_m_rms"].get<double>(), 4).c_str(),
+              m["W_signal"].get<std::string>().c_str(),
+              m["W"].is_null() ? "n/a" : fmt(m["W"].get<double>(), 3).c_str(),
+              m["W_rating"].is_null() ? "" : ("(" + m["W_rating"].get<std::string>() + ")").c_str());
+  const auto& fu = m["units"][m["front_unit"].get<std::string>()];
+  std::printf("  current (%s): peak %s A, RMS %s A, at a limit %s s; contacts in window %lld (total %lld)\n",
+              m["front_unit"].get<std::string>().c_str(), fmt(fu["peak_current"].get<double>(), 2).c_str(),
+              fmt(fu["rms_current"].get<double>(), 2).c_str(),
+              fmt(fu["time_at_limit"].get<double>(), 4).c_str(), m["contacts"].get<long long>(),
+              m["contacts_total"].get<long long>());
+  std::string ev;
+  for (auto it = r.report["events"]["counts"].begin(); it != r.report["events"]["counts"].end(); ++it)
+    if (it->get<long long>() > 0) ev += " " + it.key() + " " + std::to_string(it->get<long long>());
+  std::printf("  event episodes:%s\n", ev.empty() ? " none" : ev.c_str());
+  if (!out.empty())
+    std::printf("  wrote %s/timeseries.csv (%zu columns), %s/metrics.json\n", out.c_str(),
+                r.columns.size(), out.c_str());
+}
+
+}  // namespace
+
+int cmdRun(const RunArgs& a, const std::atomic<bool>* stop) {
+  Scenario sc;
+  std::string out = a.out;
+  try {
+    sc = loadScenario(a.scenario, a.sets);
+    sim::resolveColumns(sc);
+    if (out.empty()) out = "out/" + std::filesystem::path(a.scenario).stem().string();
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "maglev run: %s\n", e.what());
+    return kExitBadInput;
+  } catch (const sim::ColumnError& e) {
+    std::fprintf(stderr, "maglev run: %s: %s\n", a.scenario.c_str(), e.what());
+    return kExitBadInput;
+  }
+  try {
+    sim::RunOptions opt;
+    opt.out_dir = out;
+    opt.stop = stop;
+    const auto r = sim::runScenario(sc, opt);
+    if (!a.quiet) printSummary(sc, r, out);
+    if (r.status == sim::RunStatus::interrupted)
+      std::fprintf(stderr, "maglev run: interrupted at t = %g s; complete files written up to then\n",
+                   r.report["run"]["t_end"].get<double>());
+    if (r.status == sim::RunStatus::diverged)
+      std::fprintf(stderr, "maglev run: the run diverged at t = %g s (non-finite state); results up to then written\n",
+                   r.report["run"]["t_end"].get<double>());
+    return statusExit(r);
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "maglev run: %s: %s\n", a.scenario.c_str(), e.what());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "maglev run: error: %s\n", e.what());
+    return kExitError;
+  }
+}
+
+int cmdSperling(const SperlingArgs& a) {
+  try {
+    const auto table = io::readCsv(a.file);
+    const auto t = io::column(table, "t");
+    const auto x = io::column(table, a.column);
+    std::size_t i0 = 0, i1 = t.size();
+    while (a.from && i0 < t.size() && t[i0] < *a.from - 1e-12) ++i0;
+    while (a.to && i1 > i0 && t[i1 - 1] > *a.to + 1e-12) --i1;
+    if (i1 - i0 < 4) {
+      std::fprintf(stderr, "maglev sperling: %s: fewer than 4 rows in the chosen window\n", a.file.c_str());
+      return kExitBadInput;
+    }
+    const double fs = io::sampleRateFromTime(t.subspan(i0, i1 - i0));
+    const auto method = a.method == "segmented" ? metrics::SperlingMethod::segmented
+                                                : metrics::SperlingMethod::single_fft;
+    const double w = metrics::sperlingIndex(x.subspan(i0, i1 - i0), fs, method);
+    if (a.json) {
+      std::cout << nlohmann::json{{"file", a.file}, {"column", a.column}, {"W", w},
+                                  {"rating", metrics::sperlingRating(w)}, {"rows", i1 - i0},
+                                  {"sample_rate", fs}, {"method", a.method}}
+                       .dump()
+                << "\n";
+    } else {
+      std::printf("W = %.4f (%s) for column %s of %s: %zu rows at %g Hz, t = %g..%g s, %s\n", w,
+                  metrics::sperlingRating(w), a.column.c_str(), a.file.c_str(), i1 - i0, fs,
+                  t[i0], t[i1 - 1], a.method.c_str());
+    }
+    return kExitOk;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "maglev sperling: %s\n", e.what());
+    return kExitBadInput;
+  }
+}
+
+int cmdKeys(const KeysArgs& a) {
+  if (a.toml) {
+    std::cout << scenarioToToml(Scenario{});
+  } else if (a.markdown) {
+    std::cout << keysMarkdown();
+  } else {
+    for (const auto& k : allKeys()) std::cout << k << "\n";
+  }
+  return kExitOk;
+}
+
+int cmdDesign(const DesignArgs& a) {
+  Scenario sc;
+  try {
+    sc = loadScenario(a.scenario, a.sets);
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "maglev design: %s\n", e.what());
+    return kExitBadInput;
+  }
+  const auto scan = control::scanBeta1(sc, 20.0, 400.0, 39);
+  std::printf("RobustPI design rule for %s (%s, kp = %g, integral_ratio = %g, v = %g m/s)\n",
+              sc.name.c_str(), sc.sim.plant.c_str(), sc.controller.robustpi.kp,
+              sc.controller.robustpi.integral_ratio, sc.track.speed);
+  std::printf("  %8s  %12s  %12s\n", "beta1", "min damping", "max Re(p)");
+  for (const auto& d : scan) std::printf("  %8.1f  %12.4f  %12.3f\n", d.beta1, d.min_damping, d.max_real);
+  std::printf("design rule (argmax of min damping): beta1 = %g 1/s\n", control::designBeta1(sc));
+  return kExitOk;
+}
+
+}  // namespace maglev::cli

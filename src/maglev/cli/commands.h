@@ -1,0 +1,49 @@
+#pragma once
+/// The CLI's commands as functions (main.cc only parses arguments), so tests can call them.
+
+#include <atomic>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace maglev::cli {
+
+/// Exit statuses (docs/cli.md).
+constexpr int kExitOk = 0;
+constexpr int kExitError = 1;          ///< I/O or internal error
+constexpr int kExitBadInput = 2;       ///< bad scenario, key, value, file or argument
+constexpr int kExitDiverged = 3;       ///< the run diverged (non-finite state); results kept
+constexpr int kExitInterrupted = 4;    ///< SIGINT/SIGTERM; complete files up to that time
+constexpr int kExitRunFailed = 5;      ///< completed, but a contact inside the metrics window
+
+struct RunArgs {
+  std::string scenario, out;
+  std::vector<std::string> sets;
+  bool quiet = false;
+};
+struct SperlingArgs {
+  std::string file, column, method = "single_fft";
+  std::optional<double> from, to;
+  bool json = false;
+};
+struct KeysArgs {
+  bool markdown = false, toml = false;
+};
+struct DesignArgs {
+  std::string scenario;
+  std::vector<std::string> sets;
+};
+struct ReproduceArgs {
+  std::string out = "out/reproduce", scenarios;
+  int jobs = 0;
+  std::vector<std::string> sets;
+  bool quiet = false;
+};
+
+int cmdRun(const RunArgs& a, const std::atomic<bool>* stop);
+int cmdSperling(const SperlingArgs& a);
+int cmdKeys(const KeysArgs& a);
+int cmdDesign(const DesignArgs& a);
+int cmdReproduce(const ReproduceArgs& a, const std::atomic<bool>* stop);
+
+}  // namespace maglev::cli

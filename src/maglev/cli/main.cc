@@ -1,0 +1,78 @@
+/// The `maglev` command line: run, sperling, keys, design, reproduce.
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "maglev/cli/commands.h"
+
+namespace {
+std::atomic<bool> g_stop{false};
+extern "C" void onSignal(int) { g_stop.store(true); }
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace maglev::cli;
+  CLI::App app{"maglev: levitation control of EMS maglev vehicles (single point and 23-DOF vehicle)",
+               "maglev"};
+  app.set_version_flag("--version", std::string("maglev ") + MAGLEV_VERSION);
+  app.require_subcommand(1);
+
+  RunArgs run;
+  auto* c_run = app.add_subcommand("run", "Simulate one scenario file: writes DIR/timeseries.csv and DIR/metrics.json");
+  c_run->add_option("scenario", run.scenario, "Scenario file (TOML)")->required();
+  c_run->add_option("--out", run.out, "Output folder (default: out/<scenario name>)");
+  c_run->add_option("--set", run.sets, "Override a key: --set controller.pidsat.kp=4000 (repeatable)")
+      ->take_all();
+  c_run->add_flag("--quiet", run.quiet, "Print nothing but errors");
+
+  SperlingArgs sp;
+  auto* c_sp = app.add_subcommand("sperling", "Sperling ride index W of one column of a CSV file (sample rate from the t column)");
+  c_sp->add_option("file", sp.file, "CSV file with a header row and a t column")->required();
+  c_sp->add_option("--column", sp.column, "Column of acceleration [m/s^2]")->required();
+  c_sp->add_option("--from", sp.from, "Use rows with t >= FROM [s]");
+  c_sp->add_option("--to", sp.to, "Use rows with t <= TO [s]");
+  c_sp->add_option("--method", sp.method, "single_fft (default, as metrics.json) or segmented (GB/T 5599, 5-s Hann windows)")
+      ->check(CLI::IsMember({"single_fft", "segmented"}));
+  c_sp->add_flag("--json", sp.json, "Print a JSON object instead of text");
+
+  KeysArgs keys;
+  auto* c_keys = app.add_subcommand("keys", "List every scenario key with its default, unit and valid range");
+  c_keys->add_flag("--markdown", keys.markdown, "Print the Markdown table used in docs/formats.md");
+  c_keys->add_flag("--toml", keys.toml, "Print a complete scenario file with every default");
+
+  DesignArgs design;
+  auto* c_design = app.add_subcommand("design", "Show RobustPI's beta1 design rule for a scenario (closed-loop damping against beta1)");
+  c_design->add_option("scenario", design.scenario, "Scenario file (TOML)")->required();
+  c_design->add_option("--set", design.sets, "Override a key (repeatable)")->take_all();
+
+  ReproduceArgs rep;
+  auto* c_rep = app.add_subcommand("reproduce", "Run the paper's eight Table 4 cases and compare with the paper");
+  c_rep->add_option("--out", rep.out, "Output folder (default: out/reproduce)");
+  c_rep->add_option("--jobs", rep.jobs, "Parallel runs (default: the machine's cores)")->check(CLI::Range(1, 256));
+  c_rep->add_option("--scenarios", rep.scenarios, "Folder of the eight scenario files (default: scenarios/paper beside the executable's source tree)");
+  c_rep->add_option("--set", rep.sets, "Override a key in every case (repeatable)")->take_all();
+  c_rep->add_flag("--quiet", rep.quiet, "Print nothing but errors");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : kExitBadInput;
+  }
+
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  if (c_run->parsed()) return cmdRun(run, &g_stop);
+  if (c_sp->parsed()) return cmdSperling(sp);
+  if (c_keys->parsed()) return cmdKeys(keys);
+  if (c_design->parsed()) return cmdDesign(design);
+  if (c_rep->parsed()) return cmdReproduce(rep, &g_stop);
+  return kExitBadInput;
+}

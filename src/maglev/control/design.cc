@@ -1,0 +1,144 @@
+#include "maglev/control/design.h"
+
+#include <cmath>
+#include <limits>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <tuple>
+
+#include <Eigen/Dense>
+
+#include "maglev/magnet/force.h"
+#include "maglev/plant/single_point.h"
+#include "maglev/plant/vehicle.h"
+#include "maglev/track/track.h"
+
+namespace maglev::control {
+
+namespace {
+
+/// Linear model x' = A x + B dI, e = Ce x, e' = Cd x about the levitated rest state.
+struct Linearization {
+  Eigen::MatrixXd a, b, ce, cd;
+  Eigen::VectorXd i0;
+  Eigen::VectorXd magnet_weight;  ///< squared scale on the magnets' own coordinates, else 0
+  Eigen::VectorXd plant_weight;   ///< squared scale on every plant coordinate (displacements)
+};
+
+template <class Plant>
+Linearization linearize(const Scenario& flat) {
+  magnet::LevitationForce force(flat.force);
+  track::Track trk(flat.track, -100.0, 100.0);
+  Plant plant(flat, force, trk);
+  constexpr int n = Plant::kStates, nu = Plant::kUnits;
+  typename Plant::State x0{};
+  typename Plant::Currents i0;
+  i0.fill(plant.feedforwardCurrent());
+  const double t = 0.0;
+  Linearization lin;
+  lin.a.resize(n, n), lin.b.resize(n, nu), lin.ce.resize(nu, n), lin.cd.resize(nu, n);
+  lin.i0.resize(nu);
+  for (int u = 0; u < nu; ++u) lin.i0(u) = i0[u];
+  lin.magnet_weight = Eigen::VectorXd::Zero(n + nu);
+  lin.plant_weight = Eigen::VectorXd::Zero(n + nu);
+  for (int i = 0; i < n; ++i) {
+    const double w = plant.coordinateScale(i) * plant.coordinateScale(i);
+    lin.plant_weight(i) = w;
+    lin.magnet_weight(i) = Plant::isMagnetCoordinate(i) ? w : 0.0;
+  }
+  typename Plant::State dp, dm;
+  std::array<Measurement, nu> mp, mm;
+  for (int i = 0; i < n; ++i) {
+    const double h = 1e-7;
+    auto xp = x0, xm = x0;
+    xp[i] += h, xm[i] -= h;
+    plant.derivative(t, xp, i0, dp, nullptr);
+    plant.derivative(t, xm, i0, dm, nullptr);
+    for (int r = 0; r < n; ++r) lin.a(r, i) = (dp[r] - dm[r]) / (2 * h);
+    plant.sense(t, xp, mp);
+    plant.sense(t, xm, mm);
+    for (int u = 0; u < nu; ++u) {
+      lin.ce(u, i) = (mp[u].gap - mm[u].gap) / (2 * h);
+      lin.cd(u, i) = (mp[u].gap_rate - mm[u].gap_rate) / (2 * h);
+    }
+  }
+  for (int u = 0; u < nu; ++u) {
+    const double h = 1e-6 * i0[u];
+    auto ip = i0, im = i0;
+    ip[u] += h, im[u] -= h;
+    plant.derivative(t, x0, ip, dp, nullptr);
+    plant.derivative(t, x0, im, dm, nullptr);
+    for (int r = 0; r < n; ++r) lin.b(r, u) = (dp[r] - dm[r]) / (2 * h);
+  }
+  return lin;
+}
+
+DesignPoint evaluate(const Linearization& lin, const RobustPiParams& p, double beta1) {
+  const int n = static_cast<int>(lin.a.rows()), nu = static_cast<int>(lin.b.cols());
+  // dI = dI/du * du, du = kp (beta1 e + e' + theta xi), xi' = beta1 e + e'.
+  Eigen::MatrixXd k_omega = beta1 * lin.ce + lin.cd;  // omega = k_omega x
+  Eigen::MatrixXd bu = lin.b * (0.5 * lin.i0.cwiseInverse()).asDiagonal();
+  Eigen::MatrixXd m(n + nu, n + nu);
+  m.topLeftCorner(n, n) = lin.a + p.kp * bu * k_omega;
+  m.topRightCorner(n, nu) = p.kp * p.integral_ratio * bu;
+  m.bottomLeftCorner(nu, n) = k_omega;
+  m.bottomRightCorner(nu, nu).setZero();
+  Eigen::EigenSolver<Eigen::MatrixXd> es(m, true);
+  DesignPoint d{beta1, std::numeric_limits<double>::infinity(),
+                -std::numeric_limits<double>::infinity()};
+  const auto& vecs = es.eigenvectors();
+  for (int i = 0; i < es.eigenvalues().size(); ++i) {
+    const auto ev = es.eigenvalues()(i);
+    const double mag = std::abs(ev);
+    d.max_real = std::max(d.max_real, ev.real());
+    if (mag < 1e-9) continue;
+    // Levitation poles only: modes that live mostly in the magnets' own coordinates. The car
+    // body's modes on its air springs keep their passive damping whatever beta1 is.
+    const Eigen::VectorXd e2 = vecs.col(i).cwiseAbs2();
+    const double share = e2.dot(lin.magnet_weight) / std::max(e2.dot(lin.plant_weight), 1e-300);
+    if (share < 0.5) continue;
+    d.min_damping = std::min(d.min_damping, -ev.real() / mag);
+  }
+  if (d.max_real >= 0.0) d.min_damping = std::min(d.min_damping, -1.0);  // unstable: reject
+  return d;
+}
+
+Linearization linearizeScenario(const Scenario& sc) {
+  Scenario flat = sc;
+  flat.track.irregularity.type = "none";
+  flat.track.curve.type = "none";
+  if (sc.sim.plant == "vehicle") return linearize<plant::Vehicle>(flat);
+  return linearize<plant::SinglePoint>(flat);
+}
+
+}  // namespace
+
+std::vector<DesignPoint> scanBeta1(const Scenario& sc, double lo, double hi, int steps) {
+  const Linearization lin = linearizeScenario(sc);
+  std::vector<DesignPoint> out;
+  for (int i = 0; i < steps; ++i) {
+    const double b = lo + (hi - lo) * i / std::max(steps - 1, 1);
+    out.push_back(evaluate(lin, sc.controller.robustpi, b));
+  }
+  return out;
+}
+
+double designBeta1(const Scenario& sc) {
+  const Linearization lin = linearizeScenario(sc);
+  const auto& p = sc.controller.robustpi;
+  double best = 0.0, best_z = -std::numeric_limits<double>::infinity();
+  for (double b = 10.0; b <= 600.0; b += 5.0) {
+    const auto d = evaluate(lin, p, b);
+    if (d.min_damping > best_z) best_z = d.min_damping, best = b;
+  }
+  // Refine to 1 1/s around the coarse optimum.
+  const double c = best;
+  for (double b = std::max(1.0, c - 5.0); b <= c + 5.0; b += 1.0) {
+    const auto d = evaluate(lin, p, b);
+    if (d.min_damping > best_z) best_z = d.min_damping, best = b;
+  }
+  return best;
+}
+
+}  // namespace maglev::control

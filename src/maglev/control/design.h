@@ -1,0 +1,28 @@
+#pragma once
+/// Design rule for RobustPI's filter gain beta1 (SPEC 5 leaves it open; docs/model.md):
+/// linearise the closed loop of the scenario's plant (flat track, target gap, static current)
+/// with the constant-gain part of the law, u = kp (omega + theta int omega), I = sqrt(u), and
+/// pick the beta1 on a grid that maximises the smallest damping ratio of its poles.
+
+#include <vector>
+
+#include "maglev/io/scenario.h"
+
+namespace maglev::control {
+
+/// One point of the design scan.
+struct DesignPoint {
+  double beta1;         ///< [1/s]
+  double min_damping;   ///< smallest -Re(p)/|p| over the closed-loop poles [-]
+  double max_real;      ///< largest Re(p) [1/s] (> 0: unstable)
+};
+
+/// Scans beta1 over [lo, hi] in `steps` points and returns the closed-loop figures.
+std::vector<DesignPoint> scanBeta1(const Scenario& sc, double lo = 10.0, double hi = 600.0,
+                                   int steps = 119);
+
+/// The design rule's beta1 for this scenario: argmax of min_damping over the default scan,
+/// refined to 1 1/s.
+double designBeta1(const Scenario& sc);
+
+}  // namespace maglev::control

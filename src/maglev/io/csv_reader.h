@@ -1,0 +1,53 @@
+#pragma once
+/// Strict reader for the numeric CSV files the simulator writes (time series, one column per
+/// signal), used by `maglev sperling` and the tests.
+///
+/// Format: the first line that is not a comment is the header (comma-separated names, surrounding
+/// spaces trimmed, non-empty, unique); every following line is a row of exactly as many fields,
+/// each a finite decimal number parsed with std::from_chars (spaces around a field allowed, one
+/// leading '+' allowed). Accepted: CRLF line ends, a UTF-8 byte-order mark, lines whose first
+/// non-blank character is '#' (comments, anywhere), and blank lines at the end of the file.
+/// Rejected with a CsvError "FILE:LINE: what": a missing or unreadable file, a file with no
+/// header, a blank line followed by more rows, a wrong field count, an empty, non-numeric,
+/// out-of-range or non-finite field. A header with no rows is a valid, empty table.
+
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace maglev::io {
+
+/// Parse error "FILE:LINE: message" (LINE is 1-based; "FILE: message" when no line applies).
+class CsvError : public std::runtime_error {
+ public:
+  CsvError(const std::string& path, std::size_t line, const std::string& message);
+  const std::string& path() const { return path_; }
+  /// 1-based line of the error, 0 for file-level errors (cannot open).
+  std::size_t line() const { return line_; }
+
+ private:
+  std::string path_;
+  std::size_t line_;
+};
+
+/// A numeric table read from CSV: header names and one column of values per name.
+struct CsvTable {
+  std::vector<std::string> header;            ///< column names, in file order
+  std::vector<std::vector<double>> columns;   ///< columns[j][row], same order as header
+};
+
+/// Read a CSV file strictly (see the file comment); throws CsvError.
+CsvTable readCsv(const std::string& path);
+
+/// The column named `name`; throws std::invalid_argument listing the available columns.
+std::span<const double> column(const CsvTable& table, std::string_view name);
+
+/// Sample rate 1/dt [Hz] of a time column, dt = (t_last - t_0)/(n - 1); throws
+/// std::invalid_argument naming the data row (1-based, first row after the header = 1) where t is
+/// not finite, not strictly increasing, or a step differs from dt by more than 1e-6 dt; also for
+/// fewer than 2 samples.
+double sampleRateFromTime(std::span<const double> t);
+
+}  // namespace maglev::io

@@ -1,0 +1,195 @@
+#pragma once
+/// The parameter registry: every field of Scenario with its dotted key, unit, valid range and doc.
+/// One visitor, shared by the TOML reader, `--set`, the JSON/TOML writers and `maglev keys`.
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <string_view>
+
+#include "maglev/io/scenario.h"
+
+namespace maglev {
+
+/// Calls `v` once per Scenario field (in file order): v.real / v.integer / v.boolean / v.choice /
+/// v.text / v.strings (see io/config.h for the signatures). Units "-" mean dimensionless.
+template <class V>
+void visitScenario(Scenario& s, V& v) {
+  constexpr std::int64_t kInt64Max = std::numeric_limits<std::int64_t>::max();
+
+  v.text("name", s.name, "free-text name of the scenario, copied into the results");
+
+  SimParams& sim = s.sim;
+  v.choice("sim.plant", sim.plant, {"single_point", "vehicle"}, "plant model (SPEC 3, 4)");
+  v.real("sim.duration", sim.duration, "s", 1e-4, 1e5, "simulated time");
+  v.real("sim.dt", sim.dt, "s", 1e-6, 1e-2, "RK4 integration step");
+  v.real("sim.control_period", sim.control_period, "s", 1e-6, 0.1,
+         "controller sample period T_s, an integer multiple of sim.dt");
+  v.real("sim.gravity", sim.gravity, "m/s^2", 0.0, 30.0, "gravitational acceleration g");
+  v.real("sim.initial_gap", sim.initial_gap, "m", 0.001, 0.05, "gap at rest at t = 0");
+  v.real("sim.target_gap", sim.target_gap, "m", 0.001, 0.05, "desired levitation gap delta_d");
+  v.real("sim.metrics_from", sim.metrics_from, "s", 0.0, 1e5,
+         "start of the metrics window (window ends included)");
+  v.real("sim.max_steps", sim.max_steps, "-", 1.0, 1e12,
+         "refuse runs needing more integration steps than this");
+
+  ForceParams& force = s.force;
+  v.choice("force.model", force.model, {"classic", "saturation", "saturation+eddy"},
+           "levitation force model: eq. 2, eq. 5 or eq. 6");
+  v.real("force.turns", force.turns, "-", 1.0, 1e5, "coil turns N");
+  v.real("force.pole_area", force.pole_area, "m^2", 1e-5, 1.0, "effective pole area A");
+  v.real("force.mu0", force.mu0, "H/m", 1e-7, 1e-5, "vacuum permeability mu0");
+  // Table 1: xi = (p1 + p3 d + p5 I + p7 d^2 + p9 I^2 + p11 d I)
+  //             / (1 + p2 d + p4 I + p6 d^2 + p8 I^2 + p10 d I).
+  static constexpr std::array<std::array<std::string_view, 3>, 11> kFitCoefficients = {{
+      {"force.p1", "-", "xi fit (Table 1): numerator constant term"},
+      {"force.p2", "1/m", "xi fit (Table 1): denominator coefficient of d"},
+      {"force.p3", "1/m", "xi fit (Table 1): numerator coefficient of d"},
+      {"force.p4", "1/A", "xi fit (Table 1): denominator coefficient of I"},
+      {"force.p5", "1/A", "xi fit (Table 1): numerator coefficient of I"},
+      {"force.p6", "1/m^2", "xi fit (Table 1): denominator coefficient of d^2"},
+      {"force.p7", "1/m^2", "xi fit (Table 1): numerator coefficient of d^2"},
+      {"force.p8", "1/A^2", "xi fit (Table 1): denominator coefficient of I^2"},
+      {"force.p9", "1/A^2", "xi fit (Table 1): numerator coefficient of I^2"},
+      {"force.p10", "1/(m A)", "xi fit (Table 1): denominator coefficient of d I"},
+      {"force.p11", "1/(m A)", "xi fit (Table 1): numerator coefficient of d I"},
+  }};
+  for (std::size_t i = 0; i < kFitCoefficients.size(); ++i) {
+    const auto& [key, unit, doc] = kFitCoefficients[i];
+    v.real(key, force.p[i], unit, -1e6, 1e6, doc);
+  }
+  v.real("force.fit_gap_min", force.fit_gap_min, "m", 0.001, 0.05,
+         "declared domain of the fit: smallest gap");
+  v.real("force.fit_gap_max", force.fit_gap_max, "m", 0.001, 0.05,
+         "declared domain of the fit: largest gap");
+  v.real("force.fit_current_max", force.fit_current_max, "A", 1.0, 1000.0,
+         "declared domain of the fit: largest current");
+
+  EddyParams& eddy = s.eddy;
+  v.real("eddy.time_constant", eddy.time_constant, "s", 0.0, 1.0,
+         "rail field-diffusion time constant tau_e of phi_lead(v); 0 = no eddy loss");
+  v.real("eddy.coil_length", eddy.coil_length, "m", 0.01, 10.0, "coil length L_c in phi_lead(v)");
+  v.choice("eddy.coils", eddy.coils, {"leading", "all", "none"},
+           "which coils the eddy factor attenuates");
+
+  ContactParams& contact = s.contact;
+  v.real("contact.stiffness", contact.stiffness, "N/m", 1e3, 1e11,
+         "penalty stiffness of skid and rail contacts, per coil");
+  v.real("contact.damping", contact.damping, "N s/m", 0.0, 1e9,
+         "penalty damping of skid and rail contacts, per coil");
+  v.real("contact.skid_gap", contact.skid_gap, "m", 0.001, 0.05,
+         "skids hold the gap at or below this");
+  v.real("contact.rail_gap", contact.rail_gap, "m", 0.0, 0.05,
+         "rail contact when the gap falls under this");
+
+  SinglePointParams& sp = s.single_point;
+  v.real("single_point.mass", sp.mass, "kg", 1.0, 1e6, "mass m of the levitation unit");
+  v.choice("single_point.external_force", sp.external_force, {"none", "step"},
+           "external force F_e(t) on the unit");
+  v.real("single_point.step_time", sp.step_time, "s", 0.0, 1e5, "time of the F_e step");
+  v.real("single_point.step_force", sp.step_force, "N", -1e6, 1e6,
+         "F_e after the step, z down positive");
+
+  VehicleParams& veh = s.vehicle;
+  v.real("vehicle.body_mass", veh.body_mass, "kg", 1.0, 1e6, "car-body mass m_c");
+  v.real("vehicle.body_inertia_roll", veh.body_inertia_roll, "kg m^2", 1.0, 1e8,
+         "car-body roll inertia I_cx");
+  v.real("vehicle.body_inertia_pitch", veh.body_inertia_pitch, "kg m^2", 1.0, 1e9,
+         "car-body pitch inertia I_cy");
+  v.real("vehicle.module_mass", veh.module_mass, "kg", 1.0, 1e5, "levitation-module mass m_m");
+  v.real("vehicle.module_inertia_pitch", veh.module_inertia_pitch, "kg m^2", 1.0, 1e6,
+         "levitation-module pitch inertia I_my");
+  v.real("vehicle.bogie_spacing", veh.bogie_spacing, "m", 0.1, 20.0,
+         "bogie spacing: c_jx = (3 - j) * spacing");
+  v.real("vehicle.spring_offset", veh.spring_offset, "m", 0.0, 10.0,
+         "air-spring offset from the bogie centre: b_ix = +-offset");
+  v.real("vehicle.spring_lateral", veh.spring_lateral, "m", 0.1, 5.0,
+         "lateral air-spring and rail offset b_y");
+  v.real("vehicle.coil_pitch", veh.coil_pitch, "m", 0.05, 5.0,
+         "coil pitch: e_kx = (2.5 - k) * pitch");
+  v.real("vehicle.spring_stiffness", veh.spring_stiffness, "N/m", 1.0, 1e9,
+         "air-spring stiffness k_z");
+  v.real("vehicle.spring_damping", veh.spring_damping, "N s/m", 0.0, 1e7, "air-spring damping c_z");
+  v.choice("vehicle.leveling", veh.leveling, {"ideal", "none"},
+           "air-spring leveling on vertical curves (SPEC 4)");
+
+  ControllerParams& ctl = s.controller;
+  v.choice("controller.type", ctl.type, {"pidsat", "robustpi"}, "levitation controller (SPEC 5)");
+  v.real("controller.current_max", ctl.current_max, "A", 1.0, 1000.0,
+         "amplifier current limit I_max (the lower limit is 0)");
+
+  PidSatParams& pid = ctl.pidsat;
+  v.real("controller.pidsat.kp", pid.kp, "A/m", 0.0, 1e6, "PID proportional gain k_P");
+  v.real("controller.pidsat.ki", pid.ki, "A/(m s)", 0.0, 1e6, "PID integral gain k_I");
+  v.real("controller.pidsat.kd", pid.kd, "A s/m", 0.0, 1e4, "PID derivative gain k_D");
+  v.boolean("controller.pidsat.feedforward", pid.feedforward,
+            "add the static-equilibrium current at the target gap");
+
+  RobustPiParams& rpi = ctl.robustpi;
+  v.real("controller.robustpi.kp", rpi.kp, "A^2 s/m", 0.0, 1e8, "constant gain k_p (eq. 12)");
+  v.real("controller.robustpi.integral_ratio", rpi.integral_ratio, "1/s", 0.0, 1000.0,
+         "the paper's theta: k_i = theta k_p");
+  v.real("controller.robustpi.beta1", rpi.beta1, "1/s", 0.0, 5000.0,
+         "filter gain beta_1 of omega = beta_1 eps_1 + eps_2; 0 = design rule");
+  v.real("controller.robustpi.beta1_damping", rpi.beta1_damping, "-", 0.05, 2.0,
+         "target closed-loop damping of the beta_1 design rule");
+  v.real("controller.robustpi.sigma", rpi.sigma, "-", 0.0, 1e6, "adaptation rate sigma (eq. 13)");
+  v.real("controller.robustpi.gamma", rpi.gamma, "-", 0.0, 1e6, "adaptation leakage gamma");
+  v.real("controller.robustpi.zeta", rpi.zeta, "m/s", 1e-9, 1e3,
+         "small positive constant zeta in dk_p and the adaptation law");
+  v.real("controller.robustpi.varphi", rpi.varphi, "-", 0.0, 1e6,
+         "bound function varphi(x, t), taken constant");
+  v.real("controller.robustpi.b_hat0", rpi.b_hat0, "-", 0.0, 1e9, "initial estimate b_hat(0)");
+
+  TrackParams& track = s.track;
+  v.real("track.speed", track.speed, "m/s", 0.0, 150.0, "vehicle speed v, constant");
+  v.real("track.start_time", track.start_time, "s", 0.0, 1e5,
+         "t_track: track position x(t) = v (t - t_track)");
+
+  IrregularityParams& irr = track.irregularity;
+  v.choice("track.irregularity.type", irr.type, {"none", "sine", "random"},
+           "track irregularity (SPEC 6)");
+  v.real("track.irregularity.amplitude", irr.amplitude, "m", 0.0, 0.05,
+         "sine amplitude, or peak |z_r| the random profile is scaled to");
+  v.real("track.irregularity.wavelength", irr.wavelength, "m", 0.1, 1e4, "sine wavelength lambda");
+  v.choice("track.irregularity.spectrum", irr.spectrum, {"german_low"},
+           "PSD form of the random profile");
+  v.real("track.irregularity.psd_av", irr.psd_av, "m^2 rad/m", 0.0, 1e-3, "PSD roughness A_v");
+  v.real("track.irregularity.psd_omega_c", irr.psd_omega_c, "rad/m", 1e-4, 100.0,
+         "PSD cut-off wavenumber Omega_c");
+  v.real("track.irregularity.psd_omega_r", irr.psd_omega_r, "rad/m", 1e-5, 100.0,
+         "PSD cut-off wavenumber Omega_r");
+  v.real("track.irregularity.wavelength_min", irr.wavelength_min, "m", 0.01, 1e4,
+         "shortest wavelength of the random profile");
+  v.real("track.irregularity.wavelength_max", irr.wavelength_max, "m", 0.01, 1e4,
+         "longest wavelength of the random profile");
+  v.integer("track.irregularity.bands", irr.bands, "-", 1, 100000,
+            "number of harmonics N of the random profile");
+  v.integer("track.irregularity.seed", irr.seed, "-", 0, kInt64Max,
+            "seed of the random phases (same seed, same profile)");
+  v.real("track.irregularity.grid", irr.grid, "m", 1e-4, 1.0,
+         "sampling grid of the random profile");
+  v.choice("track.irregularity.rails", irr.rails, {"same", "independent"},
+           "left and right rails: one profile or independent ones");
+  v.real("track.irregularity.onset_length", irr.onset_length, "m", 0.0, 1000.0,
+         "raised-cosine fade-in length L_on of the irregularity; 0 = off");
+
+  CurveParams& curve = track.curve;
+  v.choice("track.curve.type", curve.type, {"none", "vertical"},
+           "vertical curve: sag, grade, crest (paper 3.2.2)");
+  v.real("track.curve.start", curve.start, "m", 0.0, 1e5, "track position where the sag starts");
+  v.real("track.curve.radius", curve.radius, "m", 10.0, 1e6, "radius R of both transitions");
+  v.real("track.curve.transition_length", curve.transition_length, "m", 1.0, 1e4,
+         "length of each transition; grade = length / radius");
+  v.real("track.curve.grade_length", curve.grade_length, "m", 0.0, 1e5,
+         "length of the constant grade");
+
+  OutputParams& out = s.output;
+  v.real("output.every", out.every, "s", 1e-6, 10.0,
+         "time-series row period, an integer multiple of sim.dt");
+  v.strings("output.columns", out.columns, "time-series column names or groups");
+  v.real("output.max_rows", out.max_rows, "-", 1.0, 1e9,
+         "refuse outputs with more time-series rows than this");
+}
+
+}  // namespace maglev

@@ -1,0 +1,23 @@
+#pragma once
+/// Small text helpers shared by the config reader and the column selection.
+
+#include <algorithm>
+#include <string_view>
+#include <vector>
+
+namespace maglev::io {
+
+/// Levenshtein edit distance between two strings (for "did you mean" suggestions).
+inline std::size_t editDistance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j)
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] != b[j - 1] ? 1 : 0)});
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+}  // namespace maglev::io

@@ -1,0 +1,71 @@
+#pragma once
+/// Levitation force of one electromagnet coil (SPEC 2; paper eqs. 2, 4-6).
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "maglev/io/scenario.h"
+
+namespace maglev::magnet {
+
+/// Which of the paper's three force laws is used.
+enum class ForceModel : std::uint8_t { classic, saturation, saturation_eddy };
+
+/// Parses "classic" | "saturation" | "saturation+eddy".
+ForceModel parseForceModel(const std::string& name);
+
+/// Result flags of one force evaluation (checked at step boundaries as events).
+struct ForceFlags {
+  bool deep_saturation = false;  ///< current past the fit's peak I_peak(delta): envelope used
+  bool out_of_fit = false;       ///< (delta, I) outside the declared domain of the fit
+};
+
+/// Constant, checked-once description of the force law; evaluation is a const function.
+class LevitationForce {
+ public:
+  /// Builds the law from the scenario's force parameters (k = mu0 N^2 A / 4).
+  explicit LevitationForce(const ForceParams& p);
+
+  /// Saturation factor xi(delta, I) of eq. (4) (rational fit, Table 1), not clamped.
+  double xi(double gap, double current) const;
+
+  /// Force [N] of one coil, eq. (6): lambda k I^2 / delta^2 with lambda = xi * phi
+  /// (xi = 1 for `classic`), monotone envelope past the peak of xi I^2, floored at 0.
+  /// `phi` is this coil's eddy factor: the plant passes 1 unless the model has eddy currents.
+  /// `flags` (optional) reports envelope and fit-domain use.
+  double force(double gap, double current, double phi, ForceFlags* flags = nullptr) const;
+
+  /// Current I_peak(delta) [A] maximising xi(delta, I) I^2 (the saturation envelope), or
+  /// +inf for `classic`.
+  double peakCurrent(double gap) const;
+
+  /// Current [A] at which `force(gap, I, phi)` equals `load` [N] (bisection; the envelope
+  /// makes force monotone in I). Throws std::domain_error when the load cannot be carried.
+  double equilibriumCurrent(double gap, double load, double phi = 1.0) const;
+
+  /// k = mu0 N^2 A / 4 [N m^2 / A^2].
+  double k() const { return k_; }
+  ForceModel model() const { return model_; }
+  /// True when eddy attenuation applies (model saturation+eddy).
+  bool usesEddy() const { return model_ == ForceModel::saturation_eddy; }
+
+ private:
+  /// d(xi I^2)/dI divided by I times D^2: its sign tells whether xi I^2 still rises at I.
+  double riseIndicator(double gap, double current) const;
+
+  ForceModel model_;
+  double k_;
+  std::array<double, 11> p_;
+  double gap_min_, gap_max_, current_max_;
+  // I_peak(delta) table on a uniform gap grid (precomputed once), linear interpolation.
+  static constexpr int kPeakTableSize = 2001;
+  double table_gap0_ = 0.0, table_dgap_ = 0.0;
+  std::array<double, kPeakTableSize> peak_table_{};
+};
+
+/// Eddy-current factor of the leading coil, SPEC 2:
+/// phi_lead(v) = 1 - (v tau / L) (1 - exp(-L / (v tau))), phi_lead(0) = 1.
+double eddyFactorLead(double speed, double tau, double coil_length);
+
+}  // namespace maglev::magnet

@@ -1,0 +1,61 @@
+#pragma once
+/// Sperling ride index W of a vertical acceleration record (SPEC 7, GB/T 5599).
+///
+/// Per spectral component: W_i = 3.57 * (A_i^3 / f_i * F(f_i))^(1/10), A_i [m/s^2], f_i [Hz];
+/// over the band f_min <= f_i <= f_max: W = (sum W_i^10)^(1/10), computed as
+/// 3.57 * (sum A_i^3 / f_i * F(f_i))^(1/10) (the same number, without the 10th powers).
+///
+/// Two spectral methods:
+///  - `single_fft` (default, SPEC 7 [choice]): the whole record, mean removed, one FFT,
+///    rectangular window, A_i = 2|X_i|/N. Exact for a sine on a bin; off-bin it reads up to
+///    ~6 % low (half-bin worst case, leakage into the neighbouring bins).
+///  - `segmented` (GB/T 5599 style): segments of L = round(5 s * fs) samples (at least 2), hop
+///    floor(L/2) (50 % overlap), starting at sample 0; segments that would run past the end are
+///    dropped (the trailing < L/2 samples are not used); a record shorter than L is analysed as
+///    one segment of its own length. Each segment: its own mean removed, periodic Hann window
+///    w[n] = (1 - cos(2 pi n / L))/2 (coherent gain exactly 0.5), A_i = 2|X_i|/L / 0.5, W_s from
+///    that segment's spectrum as above; W = (sum_s W_s^10 / S)^(1/10) (the power mean over the
+///    S segments, so a stationary signal gives the same W whatever its length). On-bin a sine
+///    reads ~2 % high (the Hann main lobe puts A/2 in each neighbour: (1 + 2/8)^(1/10) = 1.023).
+///
+/// The Nyquist bin (i = N/2 for even N) uses A = |X|/N, not 2|X|/N (it has no mirror image);
+/// it only matters if f_max >= fs/2.
+
+#include <span>
+#include <vector>
+
+namespace maglev::metrics {
+
+/// GB/T 5599 vertical frequency weighting F(f): 0.325 f^2 on [0.5, 5.9), 400/f^2 on [5.9, 20),
+/// 1 on [20, inf), 0 below 0.5 Hz (SPEC 7).
+double sperlingWeightVertical(double f_hz);
+
+/// One-sided amplitude spectrum: frequency [Hz] and amplitude (units of the signal) per bin.
+struct Spectrum {
+  std::vector<double> freq;       ///< f_i = i fs / N [Hz], i = 1..N/2
+  std::vector<double> amplitude;  ///< A_i = 2|X_i|/N (|X_i|/N at the Nyquist bin)
+};
+
+/// Amplitude spectrum of x sampled at fs [Hz]: mean removed, one FFT over the whole record,
+/// rectangular window, A_i = 2|X_i|/N for bins i = 1..N/2 (SPEC 7). Throws std::invalid_argument
+/// for fs <= 0, fewer than 2 samples or a non-finite sample.
+Spectrum amplitudeSpectrum(std::span<const double> x, double fs);
+
+/// Spectral method of the Sperling index (see the file comment).
+enum class SperlingMethod {
+  single_fft,  ///< one rectangular-window FFT over the whole record (SPEC 7 default)
+  segmented,   ///< 5-s periodic-Hann segments, 50 % overlap, power mean of the segment W's
+};
+
+/// Sperling index W = (sum W_i^10)^(1/10), W_i = 3.57 (A_i^3/f_i F(f_i))^(1/10), over bins with
+/// f_min <= f_i <= f_max, single-FFT method (SPEC 7, GB/T 5599). accel [m/s^2], fs [Hz].
+/// Throws std::invalid_argument for fs <= 0, fewer than 2 samples, a non-finite sample, or a
+/// band that is not 0 <= f_min < f_max.
+double sperlingIndex(std::span<const double> accel, double fs, double f_min = 0.5,
+                     double f_max = 40.0);
+
+/// Sperling index with the chosen spectral method (SPEC 7, GB/T 5599); same checks as above.
+double sperlingIndex(std::span<const double> accel, double fs, SperlingMethod method,
+                     double f_min = 0.5, double f_max = 40.0);
+
+}  // namespace maglev::metrics

@@ -1,0 +1,119 @@
+#pragma once
+/// The 23-DOF vehicle (SPEC 4; paper eqs. 21-27, Tables 2-3): car body bounce z_c, roll
+/// theta_cx, pitch theta_cy; 10 levitation modules (5 bogie positions j x left/right) with bounce
+/// z_m and pitch theta_m; 20 air springs; 40 coils; 20 control units (front = coils 1+2,
+/// rear = coils 3+4 of each module). Full forces with gravity; z down positive; the static load
+/// per coil is (m_c + 10 m_m) g / 40 and holds exactly at rest at the target gap.
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "maglev/control/controller.h"
+#include "maglev/magnet/force.h"
+#include "maglev/plant/common.h"
+#include "maglev/track/track.h"
+
+namespace maglev::plant {
+
+class Vehicle {
+ public:
+  static constexpr int kBogies = 5, kModules = 10, kCoilsPerModule = 4, kSpringsPerModule = 2;
+  static constexpr int kDof = 3 + 2 * kModules;  ///< 23
+  static constexpr int kStates = 2 * kDof;       ///< positions then rates
+  static constexpr int kUnits = 20;
+  static constexpr int kCoils = 40;
+  static constexpr int kCoilsPerUnit = 2;
+  static constexpr int kSprings = 20;
+  // Indices into the position half of the state.
+  static constexpr int kBodyZ = 0, kBodyRoll = 1, kBodyPitch = 2;
+  static constexpr int moduleZ(int m) { return 3 + m; }
+  static constexpr int modulePitch(int m) { return 3 + kModules + m; }
+  /// Module index of bogie j (0..4, front first) and side (0 = left, 1 = right).
+  static constexpr int module(int j, int side) { return 2 * j + side; }
+  static constexpr int unitFirstCoil(int u) { return 2 * u; }
+  /// True for the modules' coordinates and rates (the design rule's levitation modes).
+  static constexpr bool isMagnetCoordinate(int i) { return (i % kDof) >= 3; }
+  /// Length that turns coordinate i into a displacement [m per unit]: the body's roll and
+  /// pitch at the outer springs, the modules' pitch at their end coils.
+  double coordinateScale(int i) const {
+    const int q = i % kDof;
+    if (q == kBodyRoll) return b_y_;
+    if (q == kBodyPitch) return bogie_x_[0] + spring_x_[0];
+    if (q >= 3 + kModules) return coil_x_[0];
+    return 1.0;
+  }
+  /// Metrics units: front and rear unit of the left module of bogie 1.
+  static constexpr int kFrontUnit = 0, kRearUnit = 1;
+  static constexpr const char* kSperlingSignal = "body_accel_center";
+  static constexpr bool kHasBody = true;
+
+  using State = std::array<double, kStates>;
+  using Currents = std::array<double, kUnits>;
+  using Workspace = CoilWorkspace<kCoils>;
+
+  Vehicle(const Scenario& sc, const magnet::LevitationForce& force, const track::Track& trk);
+
+  /// At rest on the skids: body and modules displaced by initial_gap - target_gap, springs at
+  /// their static preload, rates zero.
+  State initialState() const;
+  void derivative(double t, const State& x, const Currents& current, State& dx,
+                  Workspace* ws) const;
+  /// Each unit's sensor: the mean of its two coils' gaps and gap rates.
+  void sense(double t, const State& x, std::array<control::Measurement, kUnits>& m) const;
+
+  /// Static-equilibrium current per coil at the target gap (phi = 1, nominal load) [A].
+  double feedforwardCurrent() const;
+  double staticLoadPerCoil() const;
+  double leadEddyFactor() const { return lead_phi_; }
+  const std::array<double, kCoils>& phi() const { return phi_; }
+
+  /// Air-spring deflections z_cm (eq. 22, levelled as configured) and their rates.
+  void springDeflections(double t, const State& x, std::array<double, kSprings>& defl,
+                         std::array<double, kSprings>& rate) const;
+  /// Levelling correction d_i added to each spring's deflection (0 for leveling = none).
+  void levelingCorrection(double t, std::array<double, kSprings>& d,
+                          std::array<double, kSprings>& rate) const;
+
+  /// Longitudinal offsets from the reference point [m].
+  double bogieX(int j) const { return bogie_x_[j]; }
+  double springX(int i) const { return spring_x_[i]; }
+  double coilX(int k) const { return coil_x_[k]; }
+  double lateral(int side) const { return side == 0 ? b_y_ : -b_y_; }
+
+  std::vector<std::string> unitNames() const;
+  std::vector<std::string> coilNames() const;
+  static std::string moduleName(int m);
+  static std::string unitSuffix(int u);
+  static std::vector<int> defaultControllerUnits() { return {0, 1}; }
+  static double reach(const Scenario& sc);
+  bool hasCurve() const { return track_.curve().enabled(); }
+
+  void metricSignals(double t, const State& x, const State& dx, MetricSignals& ms) const;
+  static std::vector<std::string> signalNames();
+  static std::vector<std::string> defaultColumns();
+  void signals(double t, const State& x, const State& dx, const Currents& current,
+               const Workspace& ws, double* out) const;
+
+  const magnet::LevitationForce& force() const { return force_; }
+  const track::Track& track() const { return track_; }
+
+ private:
+  const magnet::LevitationForce& force_;
+  const track::Track& track_;
+  ContactParams contact_;
+  double g_, gap0_, initial_gap_;
+  double m_c_, i_cx_, i_cy_, m_m_, i_my_, k_z_, c_z_, b_y_;
+  double preload_;
+  bool level_;
+  std::array<double, kBogies> bogie_x_{};
+  std::array<double, kSpringsPerModule> spring_x_{};
+  std::array<double, kCoilsPerModule> coil_x_{};
+  std::array<double, kCoils> phi_{};
+  double lead_phi_ = 1.0;
+  // Least-squares line through the 10 spring positions of a side (levelling).
+  std::array<double, kBogies * kSpringsPerModule> level_x_{};
+  double level_sxx_ = 0.0;
+};
+
+}  // namespace maglev::plant

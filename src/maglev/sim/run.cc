@@ -1,0 +1,302 @@
+#include "maglev/sim/run.h"
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <memory>
+#include <utility>
+
+#include "maglev/control/design.h"
+#include "maglev/control/pidsat.h"
+#include "maglev/control/robust_pi.h"
+#include "maglev/io/config.h"
+#include "maglev/io/csv_writer.h"
+#include "maglev/io/text.h"
+#include "maglev/magnet/force.h"
+#include "maglev/metrics/sperling.h"
+#include "maglev/plant/single_point.h"
+#include "maglev/plant/vehicle.h"
+#include "maglev/track/track.h"
+
+namespace maglev::sim {
+
+const char* statusName(RunStatus s) {
+  switch (s) {
+    case RunStatus::ok: return "ok";
+    case RunStatus::diverged: return "diverged";
+    case RunStatus::interrupted: return "interrupted";
+  }
+  return "unknown";
+}
+
+namespace {
+
+bool isRobust(const Scenario& sc) { return sc.controller.type == "robustpi"; }
+
+/// Force law, track and plant built together (the plant refers to the other two).
+template <class Plant>
+struct Rig {
+  magnet::LevitationForce force;
+  track::Track track;
+  Plant plant;
+  explicit Rig(const Scenario& sc)
+      : force(sc.force),
+        track(sc.track,
+              sc.track.speed * (0.0 - sc.track.start_time) - Plant::reach(sc),
+              sc.track.speed * (sc.sim.duration - sc.track.start_time) + Plant::reach(sc)),
+        plant(sc, force, track) {}
+};
+
+/// Controller columns recorded per unit for RobustPI.
+constexpr const char* kControllerSignals[] = {"b_hat", "adaptive_gain", "adaptive_share"};
+
+template <class Plant>
+std::vector<std::string> allColumnsOf(const Scenario& sc) {
+  std::vector<std::string> cols{"t"};
+  for (auto& n : Plant::signalNames()) cols.push_back(n);
+  if (isRobust(sc)) {
+    for (const char* sig : kControllerSignals)
+      for (int u = 0; u < Plant::kUnits; ++u) cols.push_back(sig + Plant::unitSuffix(u));
+  }
+  return cols;
+}
+
+template <class Plant>
+std::vector<std::string> defaultColumnsOf(const Scenario& sc) {
+  std::vector<std::string> cols{"t"};
+  for (auto& n : Plant::defaultColumns()) cols.push_back(n);
+  if (isRobust(sc)) {
+    for (int u : Plant::defaultControllerUnits()) {
+      cols.push_back("b_hat" + Plant::unitSuffix(u));
+      cols.push_back("adaptive_gain" + Plant::unitSuffix(u));
+    }
+  }
+  return cols;
+}
+
+bool globMatch(std::string_view pat, std::string_view s) {
+  if (pat.empty()) return s.empty();
+  if (pat[0] == '*') {
+    for (std::size_t i = 0; i <= s.size(); ++i)
+      if (globMatch(pat.substr(1), s.substr(i))) return true;
+    return false;
+  }
+  return !s.empty() && (pat[0] == '?' || pat[0] == s[0]) && globMatch(pat.substr(1), s.substr(1));
+}
+
+template <class Plant>
+std::vector<std::string> resolveColumnsOf(const Scenario& sc) {
+  const auto all = allColumnsOf<Plant>(sc);
+  const auto def = defaultColumnsOf<Plant>(sc);
+  std::vector<bool> chosen(all.size(), false);
+  chosen[0] = true;  // t is always recorded
+  for (const auto& req : sc.output.columns) {
+    bool hit = false;
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      const bool m = req == "all" ||
+                     (req == "default" && std::find(def.begin(), def.end(), all[i]) != def.end()) ||
+                     globMatch(req, all[i]);
+      if (m) chosen[i] = true, hit = true;
+    }
+    if (!hit) {
+      std::string best;
+      std::size_t best_d = 1000;
+      for (const auto& a : all) {
+        const std::size_t d = io::editDistance(req, a);
+        if (d < best_d) best_d = d, best = a;
+      }
+      std::string msg = "key 'output.columns': unknown column '" + req + "'";
+      if (best_d <= std::max<std::size_t>(2, req.size() / 3)) msg += "; did you mean '" + best + "'?";
+      msg += " (valid: default, all, a glob such as 'gap_*', or a column listed in docs/formats.md)";
+      throw ColumnError(msg);
+    }
+  }
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < all.size(); ++i)
+    if (chosen[i]) out.push_back(all[i]);
+  return out;
+}
+
+template <class Plant, class Ctrl, std::size_t... I, class Make>
+std::array<Ctrl, Plant::kUnits> makeControllers(std::index_sequence<I...>, Make&& make) {
+  return {(static_cast<void>(I), make(static_cast<int>(I)))...};
+}
+
+double sperlingOrNull(const std::vector<double>& a, double fs, bool& ok) {
+  ok = a.size() >= 4;
+  if (!ok) return 0.0;
+  return metrics::sperlingIndex(a, fs);
+}
+
+template <class Plant, class Ctrl>
+RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Plant::kUnits>& ctrls,
+                  const RunOptions& opt, double beta1) {
+  const auto t0 = std::chrono::steady_clock::now();
+  RunResult res;
+  const auto all = allColumnsOf<Plant>(sc);
+  res.columns = resolveColumnsOf<Plant>(sc);
+  std::vector<int> pick;
+  for (const auto& c : res.columns)
+    pick.push_back(static_cast<int>(std::find(all.begin(), all.end(), c) - all.begin()));
+
+  std::unique_ptr<io::CsvWriter> csv;
+  if (!opt.out_dir.empty()) {
+    std::filesystem::create_directories(opt.out_dir);
+    csv = std::make_unique<io::CsvWriter>(opt.out_dir + "/timeseries.csv", res.columns);
+  }
+  if (opt.keep_series) res.series.assign(res.columns.size(), {});
+
+  const Plant& plant = rig.plant;
+  const int n_plant = static_cast<int>(Plant::signalNames().size());
+  std::vector<double> values(all.size()), row(pick.size());
+  WindowAccumulator<Plant::kUnits> acc;
+  const int places = std::max(Plant::kCoils, Plant::kUnits);
+  EventLog events(places, sc.sim.dt, sc.sim.metrics_from);
+
+  auto on_row = [&](double t, const typename Plant::State& x, const typename Plant::State& dx,
+                    const typename Plant::Currents& cur, const typename Plant::Workspace& ws,
+                    const plant::MetricSignals&) {
+    values[0] = t;
+    plant.signals(t, x, dx, cur, ws, values.data() + 1);
+    if constexpr (std::is_same_v<Ctrl, control::RobustPi>) {
+      int k = 1 + n_plant;
+      for (int u = 0; u < Plant::kUnits; ++u) values[k++] = ctrls[u].telemetry().b_hat;
+      for (int u = 0; u < Plant::kUnits; ++u) values[k++] = ctrls[u].telemetry().adaptive_gain;
+      for (int u = 0; u < Plant::kUnits; ++u) values[k++] = ctrls[u].telemetry().adaptive_share;
+    }
+    for (std::size_t i = 0; i < pick.size(); ++i) row[i] = values[pick[i]];
+    if (csv) csv->row(row.data(), row.size());
+    if (opt.keep_series)
+      for (std::size_t i = 0; i < pick.size(); ++i) res.series[i].push_back(row[i]);
+  };
+
+  const LoopInfo info = simulate(sc, plant, ctrls, acc, events, on_row, opt.stop);
+  res.status = info.status;
+
+  // ---- metrics.json ----
+  using nlohmann::json;
+  const double fs = 1.0 / sc.output.every;
+  const auto units = plant.unitNames();
+  json unit_json = json::object();
+  for (int u = 0; u < Plant::kUnits; ++u) {
+    const auto& us = acc.units[u];
+    const double steps = static_cast<double>(std::max<long long>(acc.steps, 1));
+    unit_json[units[u]] = {{"max_e_mm", us.error.max_abs * 1e3},
+                           {"e_rms_mm", us.error.rms() * 1e3},
+                           {"peak_current", us.current.max_abs},
+                           {"rms_current", us.current.rms()},
+                           {"time_at_limit", static_cast<double>(us.steps_at_limit) * sc.sim.dt},
+                           {"share_at_limit", static_cast<double>(us.steps_at_limit) / steps}};
+  }
+  json m = json::object();
+  m["window"] = {{"from", sc.sim.metrics_from}, {"to", info.t_end}, {"steps", acc.steps},
+                 {"rows", acc.body[0].size()}};
+  const auto& fr = acc.units[Plant::kFrontUnit];
+  const auto& rr = acc.units[Plant::kRearUnit];
+  m["front_unit"] = units[Plant::kFrontUnit];
+  m["rear_unit"] = units[Plant::kRearUnit];
+  m["max_e_front_mm"] = fr.error.max_abs * 1e3;
+  m["max_e_rear_mm"] = rr.error.max_abs * 1e3;
+  m["e_rms_front_mm"] = fr.error.rms() * 1e3;
+  m["e_rms_rear_mm"] = rr.error.rms() * 1e3;
+  m["a_m_rms"] = acc.magnet_accel.rms();
+  m["a_m_rms_raw"] = acc.magnet_accel_raw.rms();
+  m["W_signal"] = Plant::kSperlingSignal;
+  bool ok = false;
+  const double w = sperlingOrNull(acc.body[0], fs, ok);
+  m["W"] = ok ? json(w) : json(nullptr);
+  m["W_rating"] = ok ? json(metrics::sperlingRating(w)) : json(nullptr);
+  if (Plant::kHasBody) {
+    const double wf = sperlingOrNull(acc.body[1], fs, ok);
+    m["W_front_end"] = ok ? json(wf) : json(nullptr);
+    const double wr = sperlingOrNull(acc.body[2], fs, ok);
+    m["W_rear_end"] = ok ? json(wr) : json(nullptr);
+  }
+  if (plant.hasCurve()) {
+    const double wraw = sperlingOrNull(acc.body_raw[0], fs, ok);
+    m["W_raw"] = ok ? json(wraw) : json(nullptr);
+  } else {
+    m["W_raw"] = m["W"];
+  }
+  const std::int64_t contacts_window = events.countInWindow(EventKind::skid_contact) +
+                                       events.countInWindow(EventKind::rail_contact);
+  m["contacts"] = contacts_window;
+  m["contacts_total"] = events.count(EventKind::skid_contact) + events.count(EventKind::rail_contact);
+  m["units"] = unit_json;
+  json ctrl = {{"type", sc.controller.type}};
+  if constexpr (std::is_same_v<Ctrl, control::RobustPi>) {
+    ctrl["beta1"] = beta1;
+    ctrl["b_hat_front_final"] = ctrls[Plant::kFrontUnit].bHat();
+    ctrl["adaptive_share_front_final"] = ctrls[Plant::kFrontUnit].telemetry().adaptive_share;
+  } else {
+    ctrl["feedforward_current"] = plant.feedforwardCurrent();
+  }
+  m["controller"] = ctrl;
+  m["eddy_factor_lead"] = plant.leadEddyFactor();
+
+  const bool failed = info.status != RunStatus::ok || contacts_window > 0;
+  res.report = {{"status", statusName(info.status)},
+                {"failure", failed},
+                {"metrics", m},
+                {"events", events.toJson(plant.coilNames(), units)},
+                {"scenario", scenarioToJson(sc)},
+                {"run", {{"steps", info.steps_done},
+                         {"t_end", info.t_end},
+                         {"version", MAGLEV_VERSION}}}};
+  res.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  res.report["run"]["wall_time_s"] = res.wall_time;
+  if (csv) {
+    csv->commit();
+    io::writeFileAtomic(opt.out_dir + "/metrics.json", res.report.dump(2) + "\n");
+  }
+  return res;
+}
+
+template <class Plant>
+RunResult runPlant(const Scenario& sc, const RunOptions& opt) {
+  resolveColumnsOf<Plant>(sc);  // fail on bad columns before building anything
+  const auto rig = std::make_unique<Rig<Plant>>(sc);
+  const Plant& plant = rig->plant;
+  const double ts = sc.sim.control_period;
+  if (isRobust(sc)) {
+    const double beta1 = sc.controller.robustpi.beta1 > 0.0 ? sc.controller.robustpi.beta1
+                                                          : control::designBeta1(sc);
+    auto ctrls = makeControllers<Plant, control::RobustPi>(
+        std::make_index_sequence<Plant::kUnits>{}, [&](int) {
+          return control::RobustPi(sc.controller.robustpi, beta1, sc.controller.current_max,
+                                   sc.sim.target_gap, ts);
+        });
+    return runWith(sc, *rig, ctrls, opt, beta1);
+  }
+  const double ff = sc.controller.pidsat.feedforward ? plant.feedforwardCurrent() : 0.0;
+  auto ctrls = makeControllers<Plant, control::PidSat>(
+      std::make_index_sequence<Plant::kUnits>{}, [&](int) {
+        return control::PidSat(sc.controller.pidsat, sc.controller.current_max, sc.sim.target_gap,
+                               ff, ts);
+      });
+  return runWith(sc, *rig, ctrls, opt, 0.0);
+}
+
+}  // namespace
+
+RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
+  if (sc.sim.plant == "vehicle") return runPlant<plant::Vehicle>(sc, opt);
+  return runPlant<plant::SinglePoint>(sc, opt);
+}
+
+std::vector<std::string> resolveColumns(const Scenario& sc) {
+  if (sc.sim.plant == "vehicle") return resolveColumnsOf<plant::Vehicle>(sc);
+  return resolveColumnsOf<plant::SinglePoint>(sc);
+}
+
+std::vector<std::string> availableColumns(const Scenario& sc) {
+  if (sc.sim.plant == "vehicle") return allColumnsOf<plant::Vehicle>(sc);
+  return allColumnsOf<plant::SinglePoint>(sc);
+}
+
+double resolvedBeta1(const Scenario& sc) {
+  return sc.controller.robustpi.beta1 > 0.0 ? sc.controller.robustpi.beta1
+                                            : control::designBeta1(sc);
+}
+
+}  // namespace maglev::sim

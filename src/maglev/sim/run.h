@@ -1,0 +1,52 @@
+#pragma once
+/// One scenario run end to end: build the force law, track, plant and controllers from the
+/// scenario, simulate, and produce the time series and the metrics report (metrics.json).
+
+#include <atomic>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "maglev/io/scenario.h"
+#include "maglev/sim/simulation.h"
+
+namespace maglev::sim {
+
+/// A requested output column that does not exist (names the key and suggests a column).
+struct ColumnError : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
+};
+
+struct RunOptions {
+  std::string out_dir;        ///< write timeseries.csv and metrics.json here ("" = no files)
+  bool keep_series = false;   ///< keep the recorded columns in memory (RunResult::series)
+  const std::atomic<bool>* stop = nullptr;  ///< polled: set to interrupt the run
+};
+
+struct RunResult {
+  RunStatus status = RunStatus::ok;
+  nlohmann::json report;              ///< the content of metrics.json
+  std::vector<std::string> columns;   ///< recorded column names (t first)
+  std::vector<std::vector<double>> series;  ///< per column, when keep_series
+  double wall_time = 0.0;             ///< [s]
+};
+
+/// Runs the scenario. Throws ColumnError / std::invalid_argument for bad setups before any
+/// file is created; files are written atomically (temporary name, then rename).
+RunResult runScenario(const Scenario& sc, const RunOptions& opt);
+
+/// The columns a scenario would record (t first), resolved from output.columns.
+std::vector<std::string> resolveColumns(const Scenario& sc);
+
+/// Every column a scenario's plant and controller can record (t first).
+std::vector<std::string> availableColumns(const Scenario& sc);
+
+/// The resolved filter gain beta1 of RobustPI for this scenario (design rule when 0).
+double resolvedBeta1(const Scenario& sc);
+
+/// "ok" | "diverged" | "interrupted".
+const char* statusName(RunStatus s);
+
+}  // namespace maglev::sim

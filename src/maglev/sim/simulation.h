@@ -1,0 +1,152 @@
+#pragma once
+/// The simulation loop (STYLE: sense, control, actuate, integrate, record), generic over the
+/// plant and the controller type. Fixed-step RK4 (boost::numeric::odeint::runge_kutta4 on a
+/// fixed-size std::array state); controllers sampled every control period and held in between
+/// (zero-order hold); events checked at step boundaries; the time of step n is n*dt exactly.
+
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include <boost/numeric/odeint/algebra/array_algebra.hpp>
+#include <boost/numeric/odeint/stepper/runge_kutta4.hpp>
+
+#include "maglev/control/controller.h"
+#include "maglev/io/scenario.h"
+#include "maglev/metrics/run_metrics.h"
+#include "maglev/plant/common.h"
+#include "maglev/sim/events.h"
+
+namespace maglev::sim {
+
+/// How a run ended.
+enum class RunStatus { ok, diverged, interrupted };
+
+/// Everything accumulated over the metrics window.
+template <int NUnits>
+struct WindowAccumulator {
+  std::array<metrics::UnitStats, NUnits> units{};
+  metrics::Stat magnet_accel, magnet_accel_raw;
+  // Row-rate accelerations for the Sperling index (curve-subtracted and raw).
+  std::array<std::vector<double>, 3> body, body_raw;
+  std::vector<double> magnet_rows;
+  double t_first = -1.0, t_last = -1.0;
+  long long steps = 0;
+};
+
+/// Loop counters that the caller reads after the run.
+struct LoopInfo {
+  RunStatus status = RunStatus::ok;
+  std::int64_t steps_done = 0;
+  double t_end = 0.0;
+};
+
+/// Runs `plant` with one controller per unit. `row(t, x, dx, currents, ws)` is called every
+/// output row; `stop` (optional) is polled to interrupt. No heap allocation per step, except
+/// in the event log when an episode is stored.
+template <class Plant, class Ctrl, class RowFn>
+LoopInfo simulate(const Scenario& sc, const Plant& plant, std::array<Ctrl, Plant::kUnits>& ctrls,
+                  WindowAccumulator<Plant::kUnits>& acc, EventLog& events, RowFn&& row,
+                  const std::atomic<bool>* stop = nullptr) {
+  using State = typename Plant::State;
+  using Currents = typename Plant::Currents;
+  namespace odeint = boost::numeric::odeint;
+  odeint::runge_kutta4<State, double, State, double, odeint::array_algebra> stepper;
+
+  const double dt = sc.sim.dt;
+  const std::int64_t n_steps = std::llround(sc.sim.duration / dt);
+  const std::int64_t ctrl_stride = std::max<std::int64_t>(1, std::llround(sc.sim.control_period / dt));
+  const std::int64_t row_stride = std::max<std::int64_t>(1, std::llround(sc.output.every / dt));
+  const double from = sc.sim.metrics_from - 0.5 * dt;
+  const double target = sc.sim.target_gap;
+  const double current_max = sc.controller.current_max;
+  const std::int64_t window_rows = (n_steps - std::llround(sc.sim.metrics_from / dt)) / row_stride + 2;
+  for (auto& v : acc.body) v.reserve(static_cast<std::size_t>(std::max<std::int64_t>(window_rows, 0)));
+  acc.magnet_rows.reserve(static_cast<std::size_t>(std::max<std::int64_t>(window_rows, 0)));
+
+  State x = plant.initialState();
+  State dx{};
+  Currents current{};
+  typename Plant::Workspace ws;
+  std::array<control::Measurement, Plant::kUnits> meas;
+  plant::MetricSignals ms;
+  LoopInfo info;
+
+  // The RK4 stages see the currents held over the step.
+  auto system = [&](const State& xs, State& dxs, double ts) {
+    plant.derivative(ts, xs, current, dxs, nullptr);
+  };
+
+  for (std::int64_t n = 0;; ++n) {
+    const double t = static_cast<double>(n) * dt;
+    info.t_end = t;
+    if (n % ctrl_stride == 0) {
+      plant.sense(t, x, meas);
+      for (int u = 0; u < Plant::kUnits; ++u) current[u] = ctrls[u].update(meas[u]);
+    }
+    plant.derivative(t, x, current, dx, &ws);
+
+    bool finite = true;
+    for (int i = 0; i < Plant::kStates; ++i) finite = finite && std::isfinite(x[i]) && std::isfinite(dx[i]);
+    for (int u = 0; u < Plant::kUnits; ++u) finite = finite && std::isfinite(current[u]);
+    if (!finite) {
+      events.mark(EventKind::non_finite, 0, true, t);
+      info.status = RunStatus::diverged;
+      break;
+    }
+
+    // Events, at step boundaries only.
+    for (int c = 0; c < Plant::kCoils; ++c) {
+      events.mark(EventKind::skid_contact, c, ws.contact[c] == plant::Contact::skid, t);
+      events.mark(EventKind::rail_contact, c, ws.contact[c] == plant::Contact::rail, t);
+      events.mark(EventKind::deep_saturation, c, ws.deep_saturation[c], t);
+      events.mark(EventKind::out_of_fit, c, ws.out_of_fit[c], t);
+    }
+    for (int u = 0; u < Plant::kUnits; ++u) {
+      events.mark(EventKind::current_upper_limit, u, current[u] >= current_max, t);
+      events.mark(EventKind::current_lower_limit, u, current[u] <= 0.0, t);
+    }
+
+    const bool in_window = t >= from;
+    const bool row_due = n % row_stride == 0;
+    if (in_window || row_due) plant.metricSignals(t, x, dx, ms);
+    if (in_window) {
+      if (acc.t_first < 0.0) acc.t_first = t;
+      acc.t_last = t;
+      ++acc.steps;
+      for (int u = 0; u < Plant::kUnits; ++u) {
+        const int c0 = Plant::unitFirstCoil(u);
+        double gap = 0.0;
+        for (int k = 0; k < Plant::kCoilsPerUnit; ++k) gap += ws.gap[c0 + k];
+        gap /= Plant::kCoilsPerUnit;
+        acc.units[u].error.add(gap - target);
+        acc.units[u].current.add(current[u]);
+        if (current[u] >= current_max || current[u] <= 0.0) ++acc.units[u].steps_at_limit;
+      }
+      acc.magnet_accel.add(ms.magnet_accel - ms.magnet_accel_geo);
+      acc.magnet_accel_raw.add(ms.magnet_accel);
+      if (row_due) {
+        for (int i = 0; i < 3; ++i) {
+          acc.body[i].push_back(ms.body_accel[i] - ms.body_accel_geo[i]);
+          if (plant.hasCurve()) acc.body_raw[i].push_back(ms.body_accel[i]);
+        }
+        acc.magnet_rows.push_back(ms.magnet_accel - ms.magnet_accel_geo);
+      }
+    }
+    if (row_due) row(t, x, dx, current, ws, ms);
+    info.steps_done = n;
+    if (n >= n_steps) break;
+    if (stop && (n & 1023) == 0 && stop->load(std::memory_order_relaxed)) {
+      info.status = RunStatus::interrupted;
+      break;
+    }
+    stepper.do_step(system, x, dx, t, dt);
+  }
+  events.finish(info.t_end);
+  return info;
+}
+
+}  // namespace maglev::sim

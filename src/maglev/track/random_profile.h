@@ -1,0 +1,53 @@
+#pragma once
+/// Random vertical track irregularity (SPEC 6): German low-disturbance PSD, a sample by harmonic
+/// superposition, held on a uniform grid with its exact slope and read by cubic Hermite
+/// interpolation.
+
+#include <cstdint>
+#include <vector>
+
+namespace maglev::track {
+
+/// German low-disturbance vertical PSD S(Omega) = A_v Omega_c^2 / ((Omega^2 + Omega_r^2)
+/// (Omega^2 + Omega_c^2)) [m^2/(rad/m)], Omega [rad/m], A_v [m^2 rad/m] (SPEC 6).
+double germanLowPsd(double Omega, double A_v, double Omega_c, double Omega_r);
+
+/// A profile on the uniform grid s_i = s0 + i ds (i = 0..n-1) with its exact slope at the nodes.
+struct SampledProfile {
+  double s0 = 0;              ///< first node [m]
+  double ds = 0.01;           ///< grid spacing [m]
+  std::vector<double> z;      ///< z(s_i) [m]
+  std::vector<double> dz;     ///< dz/ds(s_i) [-]
+  /// Cubic Hermite interpolation of (z, dz) between nodes (C1; position and slope consistent):
+  /// returns z(s) and, if dz_ds is not null, its exact derivative; exact node values at
+  /// s = s0 + i ds; 0 and slope 0 outside [s0, s0 + (n-1) ds] or with fewer than 2 nodes.
+  /// O(1), no allocation.
+  double eval(double s, double* dz_ds) const;
+};
+
+/// Parameters of a random profile; defaults are SPEC 6's.
+struct RandomProfileSpec {
+  double A_v = 4.032e-7;      ///< PSD roughness constant [m^2 rad/m]
+  double Omega_c = 0.8246;    ///< PSD cut-off wavenumber [rad/m]
+  double Omega_r = 0.0206;    ///< PSD low wavenumber [rad/m]
+  double lambda_min = 1.0;    ///< shortest wavelength [m]
+  double lambda_max = 120.0;  ///< longest wavelength [m]
+  int bands = 2000;           ///< number N of equal Omega bands [-]
+  std::uint64_t seed = 1;     ///< std::mt19937_64 seed of the phases [-]
+  double grid = 0.01;         ///< sampling grid ds [m]
+  double peak = 0.003;        ///< scale so max|z| over the samples = peak [m]; <= 0: no scaling
+};
+
+/// Harmonic superposition z(s) = sum_k sqrt(2 S(Omega_k) dOmega) cos(Omega_k s + phi_k) (SPEC 6):
+/// dOmega = (2 pi/lambda_min - 2 pi/lambda_max) / bands, Omega_k = 2 pi/lambda_max + (k + 1/2)
+/// dOmega, phi_k = 2 pi (x_k >> 11) 2^-53 with x_k the k-th output of std::mt19937_64(seed);
+/// z and dz/ds sampled at s_i = s_begin + i grid, i = 0..n-1, n = max(2, ceil((s_end -
+/// s_begin)/grid) + 1) (the last node reaches at least s_end), then both scaled so that
+/// max_i |z_i| = peak (peak <= 0: unscaled). Throws std::invalid_argument for a bad spec/range.
+SampledProfile synthesizeRandomProfile(const RandomProfileSpec& spec, double s_begin,
+                                       double s_end);
+
+/// Unscaled RMS of the superposition, sqrt(sum_k S(Omega_k) dOmega) [m] (SPEC 6).
+double naturalRms(const RandomProfileSpec& spec);
+
+}  // namespace maglev::track

@@ -1,0 +1,123 @@
+#include "maglev/track/track.h"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+namespace maglev::track {
+
+VerticalCurve::VerticalCurve(const CurveParams& p)
+    : enabled_(p.type == "vertical"),
+      s0_(p.start),
+      s1_(p.start + p.transition_length),
+      s2_(p.start + p.transition_length + p.grade_length),
+      s3_(p.start + 2.0 * p.transition_length + p.grade_length),
+      radius_(p.radius),
+      grade_(p.transition_length / p.radius) {
+  const double lt = p.transition_length;
+  h1_ = lt * lt / (2.0 * radius_);
+  h2_ = h1_ + grade_ * p.grade_length;
+  h3_ = h2_ + grade_ * lt - lt * lt / (2.0 * radius_);
+}
+
+void VerticalCurve::eval(double s, double& h, double& dh, double& ddh) const {
+  if (!enabled_ || s < s0_) {
+    h = dh = ddh = 0.0;
+  } else if (s < s1_) {
+    const double u = s - s0_;
+    h = u * u / (2.0 * radius_), dh = u / radius_, ddh = 1.0 / radius_;
+  } else if (s < s2_) {
+    h = h1_ + grade_ * (s - s1_), dh = grade_, ddh = 0.0;
+  } else if (s < s3_) {
+    const double u = s - s2_;
+    h = h2_ + grade_ * u - u * u / (2.0 * radius_), dh = grade_ - u / radius_,
+    ddh = -1.0 / radius_;
+  } else {
+    h = h3_, dh = 0.0, ddh = 0.0;
+  }
+}
+
+void onsetWeight(double s, double length, double& w, double& dw) {
+  if (s < 0.0) {
+    w = dw = 0.0;
+  } else if (length <= 0.0 || s >= length) {
+    w = 1.0, dw = 0.0;
+  } else {
+    const double a = std::numbers::pi * s / length;
+    w = 0.5 * (1.0 - std::cos(a));
+    dw = 0.5 * std::numbers::pi / length * std::sin(a);
+  }
+}
+
+Track::Track(const TrackParams& p, double s_min, double s_max)
+    : speed_(p.speed),
+      start_time_(p.start_time),
+      amplitude_(p.irregularity.amplitude),
+      wavenumber_(2.0 * std::numbers::pi / p.irregularity.wavelength),
+      onset_(p.irregularity.onset_length),
+      independent_(p.irregularity.rails == "independent"),
+      curve_(p.curve) {
+  const auto& ir = p.irregularity;
+  if (ir.type == "none") {
+    kind_ = Kind::none;
+  } else if (ir.type == "sine") {
+    kind_ = Kind::sine;
+  } else if (ir.type == "random") {
+    kind_ = Kind::random;
+    RandomProfileSpec spec{ir.psd_av, ir.psd_omega_c, ir.psd_omega_r, ir.wavelength_min,
+                           ir.wavelength_max, static_cast<int>(ir.bands),
+                           static_cast<std::uint64_t>(ir.seed), ir.grid, ir.amplitude};
+    // Irregularity is zero at s < 0; sample what the coils traverse (one grid cell of margin).
+    const double lo = std::max(0.0, s_min - ir.grid);
+    const double hi = std::max(lo + 2.0 * ir.grid, s_max + ir.grid);
+    profile_[0] = synthesizeRandomProfile(spec, lo, hi);
+    if (independent_) {
+      // The right rail's phases come from a derived seed (documented in docs/model.md).
+      spec.seed = static_cast<std::uint64_t>(ir.seed) ^ 0x9E3779B97F4A7C15ULL;
+      profile_[1] = synthesizeRandomProfile(spec, lo, hi);
+    }
+  } else {
+    throw std::invalid_argument("unknown irregularity type '" + ir.type + "'");
+  }
+}
+
+void Track::irregularity(int side, double s, double& z, double& dz_ds) const {
+  if (s < 0.0 || kind_ == Kind::none) {
+    z = dz_ds = 0.0;
+    return;
+  }
+  double r = 0.0, dr = 0.0;
+  if (kind_ == Kind::sine) {
+    // The same sine under both rails (a sine has no independent realisation).
+    const double a = wavenumber_ * s;
+    r = amplitude_ * std::sin(a);
+    dr = amplitude_ * wavenumber_ * std::cos(a);
+  } else {
+    r = profile_[independent_ ? side : 0].eval(s, &dr);
+  }
+  double w, dw;
+  onsetWeight(s, onset_, w, dw);
+  z = w * r;
+  dz_ds = dw * r + w * dr;
+}
+
+void Track::geometry(double s, double& z, double& dz_ds, double& d2z_ds2) const {
+  double h, dh, ddh;
+  curve_.eval(s, h, dh, ddh);
+  z = -h, dz_ds = -dh, d2z_ds2 = -ddh;
+}
+
+void Track::rail(int side, double s, double& z, double& dz_ds) const {
+  double zi, dzi;
+  irregularity(side, s, zi, dzi);
+  if (!curve_.enabled()) {
+    z = zi, dz_ds = dzi;
+    return;
+  }
+  double zg, dzg, d2;
+  geometry(s, zg, dzg, d2);
+  z = zg + zi;
+  dz_ds = dzg + dzi;
+}
+
+}  // namespace maglev::track

@@ -1,0 +1,59 @@
+#pragma once
+/// Track input (SPEC 6): vertical-curve elevation plus irregularity (none, sine, random),
+/// evaluated at any longitudinal track position s, per rail side.
+
+#include <memory>
+
+#include "maglev/io/scenario.h"
+#include "maglev/track/random_profile.h"
+
+namespace maglev::track {
+
+/// Railway parabolic vertical curve: level, sag (h'' = +1/R), grade, crest (h'' = -1/R), level.
+class VerticalCurve {
+ public:
+  explicit VerticalCurve(const CurveParams& p);
+  /// Elevation h [m] (up positive), grade h' [-] and curvature h'' [1/m] at track position s.
+  void eval(double s, double& h, double& dh, double& ddh) const;
+  bool enabled() const { return enabled_; }
+  /// Constant grade of the middle section, L_t / R [-].
+  double grade() const { return grade_; }
+
+ private:
+  bool enabled_;
+  double s0_, s1_, s2_, s3_, radius_, grade_, h1_, h2_, h3_;
+};
+
+/// Raised-cosine onset w(s) = (1 - cos(pi s / L))/2 on [0, L), 1 after, 0 before (SPEC 6).
+void onsetWeight(double s, double length, double& w, double& dw);
+
+/// The rail under a coil, in the z-down frame: z_r(s) = -h(s) + w(s) * irregularity(s).
+class Track {
+ public:
+  /// `s_min`, `s_max`: the track positions the run's coils traverse (for the random profile).
+  Track(const TrackParams& p, double s_min, double s_max);
+
+  /// Rail position z_r [m] (z down) and slope dz_r/ds at track position s on `side`
+  /// (0 = left, 1 = right).
+  void rail(int side, double s, double& z, double& dz_ds) const;
+  /// Irregularity only (no elevation), with its slope.
+  void irregularity(int side, double s, double& z, double& dz_ds) const;
+  /// Geometry only: z_geo = -h(s), its slope and its curvature -h''(s).
+  void geometry(double s, double& z, double& dz_ds, double& d2z_ds2) const;
+
+  /// Track position of the reference point at time t: x(t) = v (t - t_track).
+  double position(double t) const { return speed_ * (t - start_time_); }
+  double speed() const { return speed_; }
+  const VerticalCurve& curve() const { return curve_; }
+
+ private:
+  enum class Kind { none, sine, random };
+  Kind kind_;
+  double speed_, start_time_;
+  double amplitude_, wavenumber_, onset_;
+  bool independent_;
+  VerticalCurve curve_;
+  SampledProfile profile_[2];
+};
+
+}  // namespace maglev::track

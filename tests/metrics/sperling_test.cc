@@ -1,0 +1,181 @@
+#include "maglev/metrics/sperling.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+#include <vector>
+
+namespace maglev::metrics {
+namespace {
+
+constexpr double kFs = 1000.0;  // [Hz]
+
+/// A sine of amplitude a [m/s^2] at f [Hz], `seconds` long at kFs, plus an offset.
+std::vector<double> sine(double a, double f, double seconds, double offset = 0.0,
+                         double phase = 0.3) {
+  const auto n = static_cast<std::size_t>(std::llround(seconds * kFs));
+  std::vector<double> x(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    x[i] = offset + a * std::sin(2.0 * std::numbers::pi * f * static_cast<double>(i) / kFs + phase);
+  }
+  return x;
+}
+
+/// SPEC 7 check value: a pure sine of amplitude a at f has W = 3.57 (a^3/f F(f))^(1/10).
+double expectedW(double a, double f) {
+  return 3.57 * std::pow(a * a * a / f * sperlingWeightVertical(f), 0.1);
+}
+
+TEST(SperlingWeight, Bands) {
+  EXPECT_EQ(sperlingWeightVertical(0.0), 0.0);
+  EXPECT_EQ(sperlingWeightVertical(0.49), 0.0);
+  EXPECT_EQ(sperlingWeightVertical(-3.0), 0.0);
+  EXPECT_DOUBLE_EQ(sperlingWeightVertical(0.5), 0.325 * 0.25);
+  EXPECT_DOUBLE_EQ(sperlingWeightVertical(2.0), 0.325 * 4.0);
+  EXPECT_DOUBLE_EQ(sperlingWeightVertical(5.9), 400.0 / (5.9 * 5.9));
+  EXPECT_DOUBLE_EQ(sperlingWeightVertical(10.0), 4.0);
+  EXPECT_DOUBLE_EQ(sperlingWeightVertical(20.0), 1.0);
+  EXPECT_DOUBLE_EQ(sperlingWeightVertical(300.0), 1.0);
+  EXPECT_EQ(sperlingWeightVertical(std::numeric_limits<double>::quiet_NaN()), 0.0);
+}
+
+TEST(AmplitudeSpectrum, OnBinSineAndLayout) {
+  const auto x = sine(0.7, 12.0, 10.0, 3.0);  // N = 10000, df = 0.1 Hz, bin 120
+  const Spectrum sp = amplitudeSpectrum(x, kFs);
+  ASSERT_EQ(sp.freq.size(), 5000u);
+  ASSERT_EQ(sp.amplitude.size(), 5000u);
+  EXPECT_DOUBLE_EQ(sp.freq[0], 0.1);
+  EXPECT_DOUBLE_EQ(sp.freq.back(), 500.0);
+  EXPECT_NEAR(sp.amplitude[119], 0.7, 1e-9);
+  EXPECT_NEAR(sp.freq[119], 12.0, 1e-12);
+  for (std::size_t i = 0; i < sp.amplitude.size(); ++i) {
+    if (i != 119) {
+      EXPECT_LT(sp.amplitude[i], 1e-9) << "bin " << i + 1;
+    }
+  }
+}
+
+TEST(AmplitudeSpectrum, OddLengthAndNyquist) {
+  // Odd N: bins 1..(N-1)/2, no Nyquist bin.
+  std::vector<double> odd(999);
+  for (std::size_t i = 0; i < odd.size(); ++i) {
+    odd[i] = 0.2 * std::cos(2.0 * std::numbers::pi * 37.0 * static_cast<double>(i) / 999.0);
+  }
+  const Spectrum so = amplitudeSpectrum(odd, 999.0);
+  ASSERT_EQ(so.amplitude.size(), 499u);
+  EXPECT_NEAR(so.amplitude[36], 0.2, 1e-12);
+  // Even N, a cosine at Nyquist (+a, -a, ...) reads a, not 2a.
+  std::vector<double> nyq(64);
+  for (std::size_t i = 0; i < nyq.size(); ++i) nyq[i] = (i % 2 == 0) ? 0.5 : -0.5;
+  const Spectrum sn = amplitudeSpectrum(nyq, 64.0);
+  ASSERT_EQ(sn.amplitude.size(), 32u);
+  EXPECT_NEAR(sn.amplitude.back(), 0.5, 1e-12);
+}
+
+TEST(Sperling, OnBinSineInEachBand) {
+  // 10 s at 1 kHz: df = 0.1 Hz; 2, 10 and 30 Hz lie on bins, one in each weighting band.
+  for (double f : {2.0, 10.0, 30.0}) {
+    for (double a : {0.05, 0.3}) {
+      const double w = sperlingIndex(sine(a, f, 10.0), kFs);
+      EXPECT_NEAR(w, expectedW(a, f), 0.01 * expectedW(a, f)) << "f=" << f << " a=" << a;
+      EXPECT_NEAR(w, expectedW(a, f), 1e-9) << "on-bin is exact; f=" << f;
+    }
+  }
+}
+
+TEST(Sperling, TwoSinesCombineAsTenthPowerSum) {
+  const auto x1 = sine(0.2, 1.5, 10.0);
+  const auto x2 = sine(0.1, 8.0, 10.0, 0.0, 1.1);
+  std::vector<double> x(x1.size());
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = x1[i] + x2[i];
+  const double w1 = expectedW(0.2, 1.5), w2 = expectedW(0.1, 8.0);
+  const double expected = std::pow(std::pow(w1, 10.0) + std::pow(w2, 10.0), 0.1);
+  EXPECT_NEAR(sperlingIndex(x, kFs), expected, 1e-3 * expected);
+}
+
+TEST(Sperling, DcOffsetDoesNotChangeW) {
+  const double w0 = sperlingIndex(sine(0.2, 4.0, 10.0), kFs);
+  const double w1 = sperlingIndex(sine(0.2, 4.0, 10.0, 9.81), kFs);
+  EXPECT_NEAR(w1, w0, 1e-9 * w0);
+  const double s0 = sperlingIndex(sine(0.2, 4.0, 20.0), kFs, SperlingMethod::segmented);
+  const double s1 = sperlingIndex(sine(0.2, 4.0, 20.0, 9.81), kFs, SperlingMethod::segmented);
+  EXPECT_NEAR(s1, s0, 1e-9 * s0);
+}
+
+TEST(Sperling, OffBinReadsAtMostSixPercentLow) {
+  // Frequencies from on-bin to half-bin (df = 0.1 Hz): the read is never high and at most ~6 % low.
+  double worst = 1.0;
+  for (double f : {3.0, 3.01, 3.025, 3.04, 3.05, 12.05, 25.05}) {
+    const double ratio = sperlingIndex(sine(0.2, f, 10.0), kFs) / expectedW(0.2, f);
+    EXPECT_LE(ratio, 1.0 + 1e-6) << "f=" << f;
+    EXPECT_GE(ratio, 0.935) << "f=" << f;  // half-bin: 0.9407
+    worst = std::min(worst, ratio);
+  }
+  EXPECT_LT(worst, 0.97);  // the half-bin case really is low (the check above is not vacuous)
+}
+
+TEST(Sperling, SegmentedOnLongOnBinSine) {
+  // 60 s; 5-s segments give df = 0.2 Hz, so 2, 8 and 24 Hz are on bins of every segment.
+  for (double f : {2.0, 8.0, 24.0}) {
+    const double w = sperlingIndex(sine(0.15, f, 60.0), kFs, SperlingMethod::segmented);
+    EXPECT_NEAR(w, expectedW(0.15, f), 0.03 * expectedW(0.15, f)) << "f=" << f;
+    EXPECT_GE(w, expectedW(0.15, f)) << "Hann on-bin reads high; f=" << f;
+  }
+  // The power mean over segments does not depend on the record length for a stationary signal.
+  const double w20 = sperlingIndex(sine(0.15, 2.0, 20.0), kFs, SperlingMethod::segmented);
+  const double w60 = sperlingIndex(sine(0.15, 2.0, 60.0), kFs, SperlingMethod::segmented);
+  EXPECT_NEAR(w20, w60, 1e-6 * w60);
+  // A record shorter than 5 s is one segment of its own length (here 4 s, df = 0.25 Hz).
+  const double w4 = sperlingIndex(sine(0.15, 2.0, 4.0), kFs, SperlingMethod::segmented);
+  EXPECT_NEAR(w4, expectedW(0.15, 2.0), 0.03 * expectedW(0.15, 2.0));
+}
+
+TEST(Sperling, BandLimitsAreApplied) {
+  const auto x = sine(0.2, 45.0, 10.0);
+  // Outside 0.5-40 Hz: only FFT round-off (~1e-16) is left, and W = 3.57 (.)^(1/10) of it.
+  EXPECT_LT(sperlingIndex(x, kFs), 1e-3);
+  EXPECT_NEAR(sperlingIndex(x, kFs, 0.5, 50.0), expectedW(0.2, 45.0), 1e-9);
+  EXPECT_NEAR(sperlingIndex(x, kFs, SperlingMethod::single_fft, 0.5, 50.0),
+              expectedW(0.2, 45.0), 1e-9);
+}
+
+TEST(Sperling, BadInputsThrow) {
+  const auto x = sine(0.2, 2.0, 1.0);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(sperlingIndex(x, 0.0), std::invalid_argument);
+  EXPECT_THROW(sperlingIndex(x, -1000.0), std::invalid_argument);
+  EXPECT_THROW(sperlingIndex(x, nan), std::invalid_argument);
+  EXPECT_NO_THROW(sperlingIndex(x, kFs, SperlingMethod::segmented));  // 1 s: one segment
+  const std::vector<double> one{1.0}, none;
+  EXPECT_THROW(sperlingIndex(one, kFs), std::invalid_argument);
+  EXPECT_THROW(sperlingIndex(none, kFs), std::invalid_argument);
+  EXPECT_THROW(amplitudeSpectrum(one, kFs), std::invalid_argument);
+  auto bad = x;
+  bad[17] = nan;
+  EXPECT_THROW(sperlingIndex(bad, kFs), std::invalid_argument);
+  bad[17] = inf;
+  EXPECT_THROW(sperlingIndex(bad, kFs, SperlingMethod::segmented), std::invalid_argument);
+  EXPECT_THROW(amplitudeSpectrum(bad, kFs), std::invalid_argument);
+  EXPECT_THROW(sperlingIndex(x, kFs, 40.0, 0.5), std::invalid_argument);
+  EXPECT_THROW(sperlingIndex(x, kFs, -1.0, 40.0), std::invalid_argument);
+  // The message names what is wrong.
+  try {
+    sperlingIndex(bad, kFs);
+    FAIL() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("sample 17"), std::string::npos) << e.what();
+  }
+  try {
+    sperlingIndex(x, 0.0);
+    FAIL() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("fs"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace maglev::metrics

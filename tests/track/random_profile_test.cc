@@ -1,0 +1,282 @@
+#include "maglev/track/random_profile.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <numbers>
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wconversion"
+#pragma GCC diagnostic ignored "-Wshadow"
+#pragma GCC diagnostic ignored "-Wsign-conversion"
+#include <unsupported/Eigen/FFT>
+#pragma GCC diagnostic pop
+
+namespace maglev::track {
+namespace {
+
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+
+double maxAbs(const std::vector<double>& v) {
+  double m = 0.0;
+  for (double x : v) m = std::max(m, std::abs(x));
+  return m;
+}
+
+double rms(const std::vector<double>& v) {
+  double s = 0.0;
+  for (double x : v) s += x * x;
+  return std::sqrt(s / static_cast<double>(v.size()));
+}
+
+TEST(GermanLowPsd, Formula) {
+  const double Av = 4.032e-7, Wc = 0.8246, Wr = 0.0206;
+  EXPECT_DOUBLE_EQ(germanLowPsd(0.0, Av, Wc, Wr), Av / (Wr * Wr));
+  const double w = 1.3;
+  EXPECT_DOUBLE_EQ(germanLowPsd(w, Av, Wc, Wr),
+                   Av * Wc * Wc / ((w * w + Wr * Wr) * (w * w + Wc * Wc)));
+  // Falls as Omega^-4 far above Omega_c.
+  EXPECT_NEAR(germanLowPsd(100.0, Av, Wc, Wr) / germanLowPsd(200.0, Av, Wc, Wr), 16.0, 0.01);
+}
+
+TEST(NaturalRms, MatchesSpecFigures) {
+  // SPEC 6: ~2.6 mm over 1-120 m, ~0.8 mm over 1-20 m.
+  RandomProfileSpec p;
+  EXPECT_NEAR(naturalRms(p), 2.6e-3, 0.1e-3);
+  p.lambda_max = 20.0;
+  EXPECT_NEAR(naturalRms(p), 0.8e-3, 0.1e-3);
+}
+
+TEST(RandomProfile, SameSeedSameProfileBitForBit) {
+  RandomProfileSpec p;
+  p.seed = 42;
+  const SampledProfile a = synthesizeRandomProfile(p, 3.0, 60.0);
+  const SampledProfile b = synthesizeRandomProfile(p, 3.0, 60.0);
+  EXPECT_EQ(a.z, b.z);
+  EXPECT_EQ(a.dz, b.dz);
+  EXPECT_EQ(a.s0, 3.0);
+  EXPECT_EQ(a.ds, p.grid);
+  p.seed = 43;
+  const SampledProfile c = synthesizeRandomProfile(p, 3.0, 60.0);
+  ASSERT_EQ(c.z.size(), a.z.size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < a.z.size(); ++i) differ += (a.z[i] != c.z[i]);
+  EXPECT_GT(differ, a.z.size() * 9 / 10);
+}
+
+TEST(RandomProfile, GridCoversTheRange) {
+  RandomProfileSpec p;
+  p.bands = 10;
+  const SampledProfile a = synthesizeRandomProfile(p, 0.0, 1.0);  // exactly 100 cells
+  EXPECT_EQ(a.z.size(), 101u);
+  const SampledProfile b = synthesizeRandomProfile(p, 0.0, 1.005);  // rounded up
+  EXPECT_EQ(b.z.size(), 102u);
+  EXPECT_GE(b.s0 + static_cast<double>(b.z.size() - 1) * b.ds, 1.005);
+  const SampledProfile c = synthesizeRandomProfile(p, 5.0, 5.0);  // degenerate: 2 nodes
+  EXPECT_EQ(c.z.size(), 2u);
+}
+
+TEST(RandomProfile, PeakEqualsRequestedAmplitude) {
+  for (std::uint64_t seed : {1u, 2u, 7u}) {
+    RandomProfileSpec p;
+    p.seed = seed;
+    p.peak = 0.003;
+    const SampledProfile a = synthesizeRandomProfile(p, 0.0, 250.0);
+    EXPECT_NEAR(maxAbs(a.z), 0.003, 1e-12) << "seed " << seed;
+  }
+  // peak <= 0: unscaled, the sample's natural size.
+  RandomProfileSpec p;
+  p.peak = 0.0;
+  const SampledProfile u = synthesizeRandomProfile(p, 0.0, 250.0);
+  p.peak = 0.003;
+  const SampledProfile s = synthesizeRandomProfile(p, 0.0, 250.0);
+  const double k = 0.003 / maxAbs(u.z);
+  for (std::size_t i = 0; i < u.z.size(); i += 97) {
+    EXPECT_NEAR(s.z[i], k * u.z[i], 1e-15);
+    EXPECT_NEAR(s.dz[i], k * u.dz[i], 1e-14);
+  }
+}
+
+TEST(RandomProfile, RecurrenceAgreesWithDirectSummation) {
+  RandomProfileSpec p;
+  p.seed = 9;
+  p.peak = 0.0;
+  const double s_begin = 1234.5, s_end = 1264.5;  // 3001 samples: three re-anchor periods
+  const SampledProfile a = synthesizeRandomProfile(p, s_begin, s_end);
+  ASSERT_EQ(a.z.size(), 3001u);
+  // The documented construction, evaluated with cos/sin for every band and sample.
+  const double lo = kTwoPi / p.lambda_max, hi = kTwoPi / p.lambda_min;
+  const double dW = (hi - lo) / p.bands;
+  std::vector<double> w(p.bands), amp(p.bands), phi(p.bands);
+  std::mt19937_64 gen(p.seed);
+  for (int k = 0; k < p.bands; ++k) {
+    w[k] = lo + (k + 0.5) * dW;
+    amp[k] = std::sqrt(2.0 * germanLowPsd(w[k], p.A_v, p.Omega_c, p.Omega_r) * dW);
+    phi[k] = kTwoPi * (static_cast<double>(gen() >> 11) * 0x1.0p-53);
+  }
+  double worst_z = 0.0, worst_dz = 0.0;
+  for (std::size_t j = 0; j < a.z.size(); j += 7) {
+    const double s = s_begin + static_cast<double>(j) * p.grid;
+    double z = 0.0, dz = 0.0;
+    for (int k = 0; k < p.bands; ++k) {
+      z += amp[k] * std::cos(w[k] * s + phi[k]);
+      dz -= amp[k] * w[k] * std::sin(w[k] * s + phi[k]);
+    }
+    worst_z = std::max(worst_z, std::abs(z - a.z[j]));
+    worst_dz = std::max(worst_dz, std::abs(dz - a.dz[j]));
+  }
+  EXPECT_LT(worst_z, 1e-9);
+  EXPECT_LT(worst_dz, 1e-9);
+  EXPECT_GT(maxAbs(a.z), 1e-4);  // not trivially small
+}
+
+TEST(RandomProfile, UnscaledRmsIsCloseToNaturalRms) {
+  // 4 km on a 0.1 m grid (waves down to 1 m are still resolved), several seeds.
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    RandomProfileSpec p;
+    p.seed = seed;
+    p.peak = 0.0;
+    p.grid = 0.1;
+    const SampledProfile a = synthesizeRandomProfile(p, 0.0, 4000.0);
+    EXPECT_NEAR(rms(a.z), naturalRms(p), 0.1 * naturalRms(p)) << "seed " << seed;
+  }
+}
+
+TEST(RandomProfile, DerivativeMatchesFiniteDifference) {
+  RandomProfileSpec p;
+  p.seed = 5;
+  const SampledProfile a = synthesizeRandomProfile(p, 10.0, 70.0);
+  const double h = a.ds, dmax = maxAbs(a.dz);
+  double worst = 0.0;
+  for (std::size_t j = 2; j + 2 < a.z.size(); ++j) {
+    // Fourth-order central difference: error ~ (Omega h)^4 / 30 <= 5e-5 at the 1 m waves.
+    const double fd = (-a.z[j + 2] + 8.0 * a.z[j + 1] - 8.0 * a.z[j - 1] + a.z[j - 2]) / (12.0 * h);
+    worst = std::max(worst, std::abs(fd - a.dz[j]));
+  }
+  EXPECT_LT(worst, 1e-3 * dmax);
+}
+
+TEST(SampledProfile, HermiteNodesExactAndC1) {
+  RandomProfileSpec p;
+  p.seed = 11;
+  const SampledProfile a = synthesizeRandomProfile(p, 2.5, 42.5);
+  const std::size_t n = a.z.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    double d = -1.0;
+    const double s = a.s0 + static_cast<double>(i) * a.ds;
+    ASSERT_EQ(a.eval(s, &d), a.z[i]) << "node " << i;
+    ASSERT_EQ(d, a.dz[i]) << "node " << i;
+  }
+  // Continuous in value and slope across nodes; the slope is the derivative of the value.
+  const double zmax = maxAbs(a.z), dmax = maxAbs(a.dz);
+  for (std::size_t i = 1; i + 1 < n; i += 13) {
+    const double s = a.s0 + static_cast<double>(i) * a.ds;
+    const double e = 1e-7 * a.ds;
+    double dl = 0.0, dr = 0.0;
+    const double zl = a.eval(s - e, &dl), zr = a.eval(s + e, &dr);
+    EXPECT_NEAR(zl, a.z[i], 1e-6 * zmax);
+    EXPECT_NEAR(zr, a.z[i], 1e-6 * zmax);
+    EXPECT_NEAR(dl, a.dz[i], 1e-5 * dmax);
+    EXPECT_NEAR(dr, a.dz[i], 1e-5 * dmax);
+    const double sm = s + 0.37 * a.ds, hh = 1e-5 * a.ds;
+    double dm = 0.0;
+    a.eval(sm, &dm);
+    const double fd = (a.eval(sm + hh, nullptr) - a.eval(sm - hh, nullptr)) / (2.0 * hh);
+    EXPECT_NEAR(dm, fd, 1e-6 * dmax);
+  }
+  // Outside the sampled range: zero, slope zero.
+  double d = 1.0;
+  EXPECT_EQ(a.eval(a.s0 - 1e-9, &d), 0.0);
+  EXPECT_EQ(d, 0.0);
+  d = 1.0;
+  EXPECT_EQ(a.eval(a.s0 + static_cast<double>(n - 1) * a.ds + 1e-9, &d), 0.0);
+  EXPECT_EQ(d, 0.0);
+  EXPECT_EQ(a.eval(std::nan(""), nullptr), 0.0);
+  EXPECT_EQ(SampledProfile{}.eval(0.0, &d), 0.0);
+}
+
+TEST(SampledProfile, HermiteInterpolatesASmoothFunctionToFourthOrder) {
+  // z = sin(k s) with exact slopes: Hermite error <= h^4 max|z''''| / 384.
+  SampledProfile p;
+  p.s0 = -1.0;
+  p.ds = 0.05;
+  const double k = 3.0;
+  for (int i = 0; i <= 200; ++i) {
+    const double s = p.s0 + i * p.ds;
+    p.z.push_back(std::sin(k * s));
+    p.dz.push_back(k * std::cos(k * s));
+  }
+  const double bound = std::pow(p.ds, 4) * std::pow(k, 4) / 384.0;
+  for (double s = -1.0; s <= 8.9; s += 0.0123) {
+    double d = 0.0;
+    EXPECT_NEAR(p.eval(s, &d), std::sin(k * s), 1.01 * bound) << s;
+    EXPECT_NEAR(d, k * std::cos(k * s), 10.0 * bound / p.ds) << s;
+  }
+}
+
+TEST(RandomProfile, SpectrumFollowsPsdInMidBand) {
+  // Welch periodogram (Hann, 50 % overlap) of a long unscaled sample vs S(Omega) at 0.5-3 rad/m.
+  RandomProfileSpec p;
+  p.seed = 3;
+  p.peak = 0.0;
+  p.grid = 0.1;
+  const SampledProfile a = synthesizeRandomProfile(p, 0.0, 8000.0);
+  const std::size_t L = 1024, hop = L / 2;
+  std::vector<double> win(L);
+  double w2 = 0.0;
+  for (std::size_t i = 0; i < L; ++i) {
+    win[i] = 0.5 * (1.0 - std::cos(kTwoPi * static_cast<double>(i) / static_cast<double>(L)));
+    w2 += win[i] * win[i];
+  }
+  std::vector<double> psd(L / 2 + 1, 0.0);
+  std::size_t segments = 0;
+  Eigen::FFT<double> fft;
+  std::vector<double> buf(L);
+  std::vector<std::complex<double>> X;
+  for (std::size_t start = 0; start + L <= a.z.size(); start += hop) {
+    for (std::size_t i = 0; i < L; ++i) buf[i] = a.z[start + i] * win[i];
+    fft.fwd(X, buf);
+    for (std::size_t i = 0; i < psd.size(); ++i) psd[i] += std::norm(X[i]);
+    ++segments;
+  }
+  ASSERT_GT(segments, 100u);
+  const double dOmega_bin = kTwoPi / (static_cast<double>(L) * p.grid);
+  int checked = 0;
+  for (std::size_t i = 1; i < psd.size(); ++i) {
+    const double Omega = static_cast<double>(i) * dOmega_bin;
+    if (Omega < 0.5 || Omega > 3.0) continue;
+    // One-sided PSD per (rad/m): 2 |X|^2 ds / sum(w^2) / (2 pi).
+    const double est = 2.0 * psd[i] / static_cast<double>(segments) * p.grid / w2 / kTwoPi;
+    const double ratio = est / germanLowPsd(Omega, p.A_v, p.Omega_c, p.Omega_r);
+    EXPECT_GT(ratio, 0.5) << "Omega " << Omega;
+    EXPECT_LT(ratio, 2.0) << "Omega " << Omega;
+    ++checked;
+  }
+  EXPECT_GT(checked, 30);
+}
+
+TEST(RandomProfile, BadSpecThrows) {
+  auto bad = [](auto mutate) {
+    RandomProfileSpec p;
+    mutate(p);
+    return p;
+  };
+  EXPECT_THROW(synthesizeRandomProfile(bad([](auto& p) { p.A_v = 0.0; }), 0, 1),
+               std::invalid_argument);
+  EXPECT_THROW(synthesizeRandomProfile(bad([](auto& p) { p.lambda_min = 200.0; }), 0, 1),
+               std::invalid_argument);
+  EXPECT_THROW(synthesizeRandomProfile(bad([](auto& p) { p.bands = 0; }), 0, 1),
+               std::invalid_argument);
+  EXPECT_THROW(synthesizeRandomProfile(bad([](auto& p) { p.grid = 0.0; }), 0, 1),
+               std::invalid_argument);
+  EXPECT_THROW(synthesizeRandomProfile(RandomProfileSpec{}, 2.0, 1.0), std::invalid_argument);
+  EXPECT_THROW(naturalRms(bad([](auto& p) { p.Omega_c = -1.0; })), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace maglev::track
