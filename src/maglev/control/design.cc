@@ -3,12 +3,12 @@
 #include <cmath>
 #include <limits>
 #include <map>
-#include <memory>
 #include <mutex>
-#include <tuple>
+#include <string>
 
 #include <Eigen/Dense>
 
+#include "maglev/io/config.h"
 #include "maglev/magnet/force.h"
 #include "maglev/plant/single_point.h"
 #include "maglev/plant/vehicle.h"
@@ -125,6 +125,29 @@ std::vector<DesignPoint> scanBeta1(const Scenario& sc, double lo, double hi, int
 }
 
 double designBeta1(const Scenario& sc) {
+  // The rule depends on the plant, force law, speed and gains, not on the track input or the
+  // run's length: remember results per process (reproduce and sweeps ask many times).
+  Scenario key_sc = sc;
+  key_sc.track.irregularity = IrregularityParams{};
+  key_sc.track.curve = CurveParams{};
+  key_sc.sim.duration = 0.0;
+  key_sc.sim.metrics_from = 0.0;
+  key_sc.output = OutputParams{};
+  key_sc.name.clear();
+  const std::string key = scenarioToJson(key_sc).dump();
+  static std::mutex mu;
+  static std::map<std::string, double> cache;
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    if (auto it = cache.find(key); it != cache.end()) return it->second;
+  }
+  const double beta1 = designBeta1Uncached(sc);
+  std::lock_guard<std::mutex> lock(mu);
+  cache.emplace(key, beta1);
+  return beta1;
+}
+
+double designBeta1Uncached(const Scenario& sc) {
   const Linearization lin = linearizeScenario(sc);
   const auto& p = sc.controller.robustpi;
   double best = 0.0, best_z = -std::numeric_limits<double>::infinity();

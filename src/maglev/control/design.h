@@ -24,5 +24,7 @@ std::vector<DesignPoint> scanBeta1(const Scenario& sc, double lo = 10.0, double 
 /// The design rule's beta1 for this scenario: argmax of min_damping over the default scan,
 /// refined to 1 1/s.
 double designBeta1(const Scenario& sc);
+/// The same without the per-process cache.
+double designBeta1Uncached(const Scenario& sc);
 
 }  // namespace maglev::control

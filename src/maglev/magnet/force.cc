@@ -16,7 +16,6 @@ ForceModel parseForceModel(const std::string& name) {
 }
 
 namespace {
-constexpr double kMinGap = 1.0e-4;           // guard against division by zero [m]
 constexpr double kTableGapMin = 0.5e-3;      // I_peak table range [m]
 constexpr double kTableGapMax = 50.5e-3;
 constexpr double kPeakSearchMax = 2000.0;    // [A]; beyond this the peak is "none"
@@ -57,13 +56,6 @@ LevitationForce::LevitationForce(const ForceParams& p)
   }
 }
 
-double LevitationForce::xi(double gap, double current) const {
-  const double d = gap, c = current;
-  const double num = p_[0] + p_[2] * d + p_[4] * c + p_[6] * d * d + p_[8] * c * c + p_[10] * d * c;
-  const double den = 1.0 + p_[1] * d + p_[3] * c + p_[5] * d * d + p_[7] * c * c + p_[9] * d * c;
-  return num / den;
-}
-
 double LevitationForce::riseIndicator(double gap, double current) const {
   // xi = N/D with N = a0 + a1 I + a2 I^2, D = b0 + b1 I + b2 I^2 (both in I at fixed gap).
   const double d = gap, c = current;
@@ -73,35 +65,6 @@ double LevitationForce::riseIndicator(double gap, double current) const {
   const double den = b0 + b1 * c + b2 * c * c, dden = b1 + 2.0 * b2 * c;
   // d(N/D I^2)/dI * D^2 / I = (N' I + 2 N) D - N I D'
   return (dn * c + 2.0 * n) * den - n * c * dden;
-}
-
-double LevitationForce::peakCurrent(double gap) const {
-  if (model_ == ForceModel::classic) return std::numeric_limits<double>::infinity();
-  double x = (gap - table_gap0_) / table_dgap_;
-  x = std::clamp(x, 0.0, static_cast<double>(kPeakTableSize - 1));
-  const int i = std::min(static_cast<int>(x), kPeakTableSize - 2);
-  const double f = x - i;
-  const double a = peak_table_[i], b = peak_table_[i + 1];
-  if (std::isinf(a) || std::isinf(b)) return std::numeric_limits<double>::infinity();
-  return a + f * (b - a);
-}
-
-double LevitationForce::force(double gap, double current, double phi, ForceFlags* flags) const {
-  const double d = std::max(gap, kMinGap);
-  double cur = current;
-  if (model_ == ForceModel::classic) {
-    if (flags) flags->out_of_fit = false, flags->deep_saturation = false;
-    return k_ * cur * cur / (d * d);
-  }
-  const double peak = peakCurrent(d);
-  const bool deep = cur > peak;
-  if (deep) cur = peak;
-  if (flags) {
-    flags->deep_saturation = deep;
-    flags->out_of_fit = gap < gap_min_ || gap > gap_max_ || current < 0.0 || current > current_max_;
-  }
-  const double f = xi(d, cur) * phi * k_ * cur * cur / (d * d);
-  return f > 0.0 ? f : 0.0;
 }
 
 double LevitationForce::equilibriumCurrent(double gap, double load, double phi) const {

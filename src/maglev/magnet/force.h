@@ -1,8 +1,11 @@
 #pragma once
 /// Levitation force of one electromagnet coil (SPEC 2; paper eqs. 2, 4-6).
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <string>
 
 #include "maglev/io/scenario.h"
@@ -28,17 +31,47 @@ class LevitationForce {
   explicit LevitationForce(const ForceParams& p);
 
   /// Saturation factor xi(delta, I) of eq. (4) (rational fit, Table 1), not clamped.
-  double xi(double gap, double current) const;
+  double xi(double gap, double current) const {
+    const double d = gap, c = current;
+    const double num = p_[0] + p_[2] * d + p_[4] * c + p_[6] * d * d + p_[8] * c * c + p_[10] * d * c;
+    const double den = 1.0 + p_[1] * d + p_[3] * c + p_[5] * d * d + p_[7] * c * c + p_[9] * d * c;
+    return num / den;
+  }
 
   /// Force [N] of one coil, eq. (6): lambda k I^2 / delta^2 with lambda = xi * phi
   /// (xi = 1 for `classic`), monotone envelope past the peak of xi I^2, floored at 0.
   /// `phi` is this coil's eddy factor: the plant passes 1 unless the model has eddy currents.
   /// `flags` (optional) reports envelope and fit-domain use.
-  double force(double gap, double current, double phi, ForceFlags* flags = nullptr) const;
+  double force(double gap, double current, double phi, ForceFlags* flags = nullptr) const {
+    const double d = std::max(gap, kMinGap);
+    double cur = current;
+    if (model_ == ForceModel::classic) {
+      if (flags) flags->out_of_fit = false, flags->deep_saturation = false;
+      return k_ * cur * cur / (d * d);
+    }
+    const double peak = peakCurrent(d);
+    const bool deep = cur > peak;
+    if (deep) cur = peak;
+    if (flags) {
+      flags->deep_saturation = deep;
+      flags->out_of_fit = gap < gap_min_ || gap > gap_max_ || current < 0.0 || current > current_max_;
+    }
+    const double f = xi(d, cur) * phi * k_ * cur * cur / (d * d);
+    return f > 0.0 ? f : 0.0;
+  }
 
   /// Current I_peak(delta) [A] maximising xi(delta, I) I^2 (the saturation envelope), or
   /// +inf for `classic`.
-  double peakCurrent(double gap) const;
+  double peakCurrent(double gap) const {
+    if (model_ == ForceModel::classic) return std::numeric_limits<double>::infinity();
+    double x = (gap - table_gap0_) / table_dgap_;
+    x = std::clamp(x, 0.0, static_cast<double>(kPeakTableSize - 1));
+    const int i = std::min(static_cast<int>(x), kPeakTableSize - 2);
+    const double f = x - i;
+    const double a = peak_table_[i], b = peak_table_[i + 1];
+    if (std::isinf(a) || std::isinf(b)) return std::numeric_limits<double>::infinity();
+    return a + f * (b - a);
+  }
 
   /// Current [A] at which `force(gap, I, phi)` equals `load` [N] (bisection; the envelope
   /// makes force monotone in I). Throws std::domain_error when the load cannot be carried.
@@ -54,6 +87,7 @@ class LevitationForce {
   /// d(xi I^2)/dI divided by I times D^2: its sign tells whether xi I^2 still rises at I.
   double riseIndicator(double gap, double current) const;
 
+  static constexpr double kMinGap = 1.0e-4;  // guard against division by zero [m]
   ForceModel model_;
   double k_;
   std::array<double, 11> p_;

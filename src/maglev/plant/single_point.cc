@@ -39,36 +39,50 @@ void SinglePoint::railAt(double t, double& z, double& rate) const {
   rate = dz * track_.speed();
 }
 
-void SinglePoint::derivative(double t, const State& x, const Currents& current, State& dx,
-                             Workspace* ws) const {
+void SinglePoint::kinematics(double t, const State& x, Workspace& ws) const {
   double zr, zr_rate;
   railAt(t, zr, zr_rate);
   const double gap = gap0_ + x[0] - zr;
   const double gap_rate = x[1] - zr_rate;
+  for (int c = 0; c < kCoils; ++c) ws.gap[c] = gap, ws.gap_rate[c] = gap_rate, ws.rail[c] = zr;
+}
+
+void SinglePoint::dynamics(double t, const State& x, const Currents& current, Workspace& ws,
+                           State& dx, bool flags) const {
   double total = mass_ * g_ + externalForce(t);
   for (int c = 0; c < kCoils; ++c) {
-    magnet::ForceFlags flags;
+    magnet::ForceFlags ff;
     Contact which;
-    const double f = force_.force(gap, current[0], phi_[c], ws ? &flags : nullptr);
-    const double fc = contactForce(contact_, gap, gap_rate, &which);
+    const double f = force_.force(ws.gap[c], current[0], phi_[c], flags ? &ff : nullptr);
+    const double fc = contactForce(contact_, ws.gap[c], ws.gap_rate[c], &which);
     total += fc - f;
-    if (ws) {
-      ws->gap[c] = gap, ws->gap_rate[c] = gap_rate, ws->rail[c] = zr, ws->force[c] = f, ws->contact_force[c] = fc;
-      ws->contact[c] = which;
-      ws->deep_saturation[c] = flags.deep_saturation, ws->out_of_fit[c] = flags.out_of_fit;
-    }
+    ws.force[c] = f, ws.contact_force[c] = fc, ws.contact[c] = which;
+    if (flags) ws.deep_saturation[c] = ff.deep_saturation, ws.out_of_fit[c] = ff.out_of_fit;
   }
   dx[0] = x[1];
   dx[1] = total / mass_;
 }
 
+void SinglePoint::derivative(double t, const State& x, const Currents& current, State& dx,
+                             Workspace* ws) const {
+  Workspace local;
+  Workspace& w = ws ? *ws : local;
+  kinematics(t, x, w);
+  dynamics(t, x, current, w, dx, ws != nullptr);
+}
+
+void SinglePoint::senseFrom(double t, const Workspace& ws,
+                            std::array<control::Measurement, kUnits>& m) const {
+  m[0].t = t;
+  m[0].gap = ws.gap[0];
+  m[0].gap_rate = ws.gap_rate[0];
+}
+
 void SinglePoint::sense(double t, const State& x,
                         std::array<control::Measurement, kUnits>& m) const {
-  double zr, zr_rate;
-  railAt(t, zr, zr_rate);
-  m[0].t = t;
-  m[0].gap = gap0_ + x[0] - zr;
-  m[0].gap_rate = x[1] - zr_rate;
+  Workspace ws;
+  kinematics(t, x, ws);
+  senseFrom(t, ws, m);
 }
 
 }  // namespace maglev::plant

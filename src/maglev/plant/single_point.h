@@ -30,8 +30,15 @@ class SinglePoint {
   /// dx/dt at time t with the held unit currents; fills `ws` when given (step boundaries).
   void derivative(double t, const State& x, const Currents& current, State& dx,
                   Workspace* ws) const;
+  /// Coil gaps, rates and the rail at time t (independent of the current).
+  void kinematics(double t, const State& x, Workspace& ws) const;
+  /// dx/dt from the kinematics in `ws`; fills forces, contacts and (when `flags`) event flags.
+  void dynamics(double t, const State& x, const Currents& current, Workspace& ws, State& dx,
+                bool flags) const;
   /// The gap sensor: true gap and gap rate at time t.
   void sense(double t, const State& x, std::array<control::Measurement, kUnits>& m) const;
+  /// The gap sensor from precomputed kinematics.
+  void senseFrom(double t, const Workspace& ws, std::array<control::Measurement, kUnits>& m) const;
 
   /// Static-equilibrium current at the target gap, xi included, phi = 1, nominal load [A].
   double feedforwardCurrent() const;

@@ -20,7 +20,8 @@ Vehicle::Vehicle(const Scenario& sc, const magnet::LevitationForce& force, const
       c_z_(sc.vehicle.spring_damping),
       b_y_(sc.vehicle.spring_lateral),
       preload_(sc.vehicle.body_mass * sc.sim.gravity / kSprings),
-      level_(sc.vehicle.leveling == "ideal") {
+      level_(sc.vehicle.leveling == "ideal"),
+      independent_rails_(sc.track.irregularity.rails == "independent") {
   for (int j = 0; j < kBogies; ++j) bogie_x_[j] = (2 - j) * sc.vehicle.bogie_spacing;
   spring_x_ = {sc.vehicle.spring_offset, -sc.vehicle.spring_offset};
   for (int k = 0; k < kCoilsPerModule; ++k) coil_x_[k] = (1.5 - k) * sc.vehicle.coil_pitch;
@@ -119,9 +120,33 @@ void Vehicle::springDeflections(double t, const State& x, std::array<double, kSp
   }
 }
 
-void Vehicle::derivative(double t, const State& x, const Currents& current, State& dx,
-                         Workspace* ws) const {
+void Vehicle::kinematics(double t, const State& x, Workspace& ws) const {
   const double* q = x.data();
+  const double* qd = x.data() + kDof;
+  const double pos = track_.position(t), v = track_.speed();
+  for (int j = 0; j < kBogies; ++j)
+    for (int k = 0; k < kCoilsPerModule; ++k) {
+      const double ex = coil_x_[k];
+      const double s = pos + bogie_x_[j] + ex;
+      double zr[2], dzr[2];
+      track_.rail(0, s, zr[0], dzr[0]);
+      if (independent_rails_) {
+        track_.rail(1, s, zr[1], dzr[1]);
+      } else {
+        zr[1] = zr[0], dzr[1] = dzr[0];  // the same rail under both sides
+      }
+      for (int side = 0; side < 2; ++side) {
+        const int m = module(j, side);
+        const int c = kCoilsPerModule * m + k;
+        ws.gap[c] = gap0_ + q[moduleZ(m)] - ex * q[modulePitch(m)] - zr[side];
+        ws.gap_rate[c] = qd[moduleZ(m)] - ex * qd[modulePitch(m)] - dzr[side] * v;
+        ws.rail[c] = zr[side];
+      }
+    }
+}
+
+void Vehicle::dynamics(double t, const State& x, const Currents& current, Workspace& ws, State& dx,
+                       bool flags) const {
   const double* qd = x.data() + kDof;
   double* acc = dx.data() + kDof;
   for (int i = 0; i < kDof; ++i) dx[i] = qd[i];
@@ -140,37 +165,25 @@ void Vehicle::derivative(double t, const State& x, const Currents& current, Stat
       const int s = kSpringsPerModule * m + i;
       const double f = preload_ + k_z_ * defl[s] + c_z_ * rate[s];  // compression positive
       const double xb = bogie_x_[j] + spring_x_[i];
-      body_f -= f;                  // eq. (21)
-      body_roll -= y * f;           // eq. (24)
-      body_pitch += xb * f;         // eq. (25)
-      mod_f[m] += f;                // eq. (26)
+      body_f -= f;                   // eq. (21)
+      body_roll -= y * f;            // eq. (24)
+      body_pitch += xb * f;          // eq. (25)
+      mod_f[m] += f;                 // eq. (26)
       mod_m[m] -= spring_x_[i] * f;  // eq. (27)
     }
   }
-
-  const double pos = track_.position(t), v = track_.speed();
-  for (int m = 0; m < kModules; ++m) {
-    const int j = m / 2, side = m % 2;
-    for (int k = 0; k < kCoilsPerModule; ++k) {
-      const int c = kCoilsPerModule * m + k;
-      const double ex = coil_x_[k];
-      double zr, dzr;
-      track_.rail(side, pos + bogie_x_[j] + ex, zr, dzr);
-      const double gap = gap0_ + q[moduleZ(m)] - ex * q[modulePitch(m)] - zr;
-      const double gap_rate = qd[moduleZ(m)] - ex * qd[modulePitch(m)] - dzr * v;
-      const double cur = current[c / kCoilsPerUnit];
-      magnet::ForceFlags flags;
-      Contact which;
-      const double f = force_.force(gap, cur, phi_[c], ws ? &flags : nullptr);
-      const double fc = contactForce(contact_, gap, gap_rate, &which);
-      mod_f[m] += fc - f;
-      mod_m[m] += ex * (f - fc);
-      if (ws) {
-        ws->gap[c] = gap, ws->gap_rate[c] = gap_rate, ws->rail[c] = zr;
-        ws->force[c] = f, ws->contact_force[c] = fc, ws->contact[c] = which;
-        ws->deep_saturation[c] = flags.deep_saturation, ws->out_of_fit[c] = flags.out_of_fit;
-      }
-    }
+  for (int c = 0; c < kCoils; ++c) {
+    const int m = c / kCoilsPerModule;
+    const double ex = coil_x_[c % kCoilsPerModule];
+    const double cur = current[c / kCoilsPerUnit];
+    magnet::ForceFlags ff;
+    Contact which;
+    const double f = force_.force(ws.gap[c], cur, phi_[c], flags ? &ff : nullptr);
+    const double fc = contactForce(contact_, ws.gap[c], ws.gap_rate[c], &which);
+    mod_f[m] += fc - f;
+    mod_m[m] += ex * (f - fc);
+    ws.force[c] = f, ws.contact_force[c] = fc, ws.contact[c] = which;
+    if (flags) ws.deep_saturation[c] = ff.deep_saturation, ws.out_of_fit[c] = ff.out_of_fit;
   }
   acc[kBodyZ] = body_f / m_c_;
   acc[kBodyRoll] = body_roll / i_cx_;
@@ -181,25 +194,28 @@ void Vehicle::derivative(double t, const State& x, const Currents& current, Stat
   }
 }
 
-void Vehicle::sense(double t, const State& x, std::array<control::Measurement, kUnits>& meas) const {
-  const double* q = x.data();
-  const double* qd = x.data() + kDof;
-  const double pos = track_.position(t), v = track_.speed();
+void Vehicle::derivative(double t, const State& x, const Currents& current, State& dx,
+                         Workspace* ws) const {
+  Workspace local;
+  Workspace& w = ws ? *ws : local;
+  kinematics(t, x, w);
+  dynamics(t, x, current, w, dx, ws != nullptr);
+}
+
+void Vehicle::senseFrom(double t, const Workspace& ws,
+                        std::array<control::Measurement, kUnits>& meas) const {
   for (int u = 0; u < kUnits; ++u) {
-    const int m = u / 2, j = m / 2, side = m % 2;
-    double gap = 0.0, gap_rate = 0.0;
-    for (int kk = 0; kk < kCoilsPerUnit; ++kk) {
-      const int k = 2 * (u % 2) + kk;
-      const double ex = coil_x_[k];
-      double zr, dzr;
-      track_.rail(side, pos + bogie_x_[j] + ex, zr, dzr);
-      gap += gap0_ + q[moduleZ(m)] - ex * q[modulePitch(m)] - zr;
-      gap_rate += qd[moduleZ(m)] - ex * qd[modulePitch(m)] - dzr * v;
-    }
+    const int c0 = unitFirstCoil(u);
     meas[u].t = t;
-    meas[u].gap = gap / kCoilsPerUnit;
-    meas[u].gap_rate = gap_rate / kCoilsPerUnit;
+    meas[u].gap = (ws.gap[c0] + ws.gap[c0 + 1]) / kCoilsPerUnit;
+    meas[u].gap_rate = (ws.gap_rate[c0] + ws.gap_rate[c0 + 1]) / kCoilsPerUnit;
   }
+}
+
+void Vehicle::sense(double t, const State& x, std::array<control::Measurement, kUnits>& meas) const {
+  Workspace ws;
+  kinematics(t, x, ws);
+  senseFrom(t, ws, meas);
 }
 
 std::string Vehicle::moduleName(int m) {

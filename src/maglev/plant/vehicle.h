@@ -59,8 +59,17 @@ class Vehicle {
   State initialState() const;
   void derivative(double t, const State& x, const Currents& current, State& dx,
                   Workspace* ws) const;
+  /// Coil gaps, gap rates and rail positions at time t (the part of the derivative that does not
+  /// depend on the currents).
+  void kinematics(double t, const State& x, Workspace& ws) const;
+  /// The state derivative from the kinematics in `ws`; fills forces, contacts and (when
+  /// `flags`) the event flags of `ws`.
+  void dynamics(double t, const State& x, const Currents& current, Workspace& ws, State& dx,
+                bool flags) const;
   /// Each unit's sensor: the mean of its two coils' gaps and gap rates.
   void sense(double t, const State& x, std::array<control::Measurement, kUnits>& m) const;
+  /// The sensors from precomputed kinematics.
+  void senseFrom(double t, const Workspace& ws, std::array<control::Measurement, kUnits>& m) const;
 
   /// Static-equilibrium current per coil at the target gap (phi = 1, nominal load) [A].
   double feedforwardCurrent() const;
@@ -110,6 +119,7 @@ class Vehicle {
   std::array<double, kSpringsPerModule> spring_x_{};
   std::array<double, kCoilsPerModule> coil_x_{};
   std::array<double, kCoils> phi_{};
+  bool independent_rails_ = false;
   double lead_phi_ = 1.0;
   // Least-squares line through the 10 spring positions of a side (levelling).
   std::array<double, kBogies * kSpringsPerModule> level_x_{};

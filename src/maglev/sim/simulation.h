@@ -75,19 +75,22 @@ LoopInfo simulate(const Scenario& sc, const Plant& plant, std::array<Ctrl, Plant
   plant::MetricSignals ms;
   LoopInfo info;
 
-  // The RK4 stages see the currents held over the step.
+  // The RK4 stages see the currents held over the step (scratch workspace allocated once).
+  typename Plant::Workspace stage_ws;
   auto system = [&](const State& xs, State& dxs, double ts) {
-    plant.derivative(ts, xs, current, dxs, nullptr);
+    plant.kinematics(ts, xs, stage_ws);
+    plant.dynamics(ts, xs, current, stage_ws, dxs, false);
   };
 
   for (std::int64_t n = 0;; ++n) {
     const double t = static_cast<double>(n) * dt;
     info.t_end = t;
+    plant.kinematics(t, x, ws);
     if (n % ctrl_stride == 0) {
-      plant.sense(t, x, meas);
+      plant.senseFrom(t, ws, meas);
       for (int u = 0; u < Plant::kUnits; ++u) current[u] = ctrls[u].update(meas[u]);
     }
-    plant.derivative(t, x, current, dx, &ws);
+    plant.dynamics(t, x, current, ws, dx, true);
 
     bool finite = true;
     for (int i = 0; i < Plant::kStates; ++i) finite = finite && std::isfinite(x[i]) && std::isfinite(dx[i]);

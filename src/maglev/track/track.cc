@@ -1,8 +1,12 @@
 #include "maglev/track/track.h"
 
 #include <cmath>
+#include <deque>
+#include <mutex>
 #include <numbers>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 namespace maglev::track {
 
@@ -49,6 +53,33 @@ void onsetWeight(double s, double length, double& w, double& dw) {
   }
 }
 
+namespace {
+
+/// Synthesised profiles are remembered per process (the last few), because reproduce and sweeps
+/// build the same profile for several runs; the result is identical either way.
+std::shared_ptr<const SampledProfile> cachedProfile(const RandomProfileSpec& spec, double lo,
+                                                    double hi) {
+  using Key = std::vector<double>;
+  const Key key{spec.A_v,  spec.Omega_c, spec.Omega_r, spec.lambda_min,
+                spec.lambda_max, static_cast<double>(spec.bands),
+                static_cast<double>(spec.seed >> 32), static_cast<double>(spec.seed & 0xffffffffu),
+                spec.grid, spec.peak, lo, hi};
+  static std::mutex mu;
+  static std::deque<std::pair<Key, std::shared_ptr<const SampledProfile>>> cache;
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    for (const auto& e : cache)
+      if (e.first == key) return e.second;
+  }
+  auto prof = std::make_shared<const SampledProfile>(synthesizeRandomProfile(spec, lo, hi));
+  std::lock_guard<std::mutex> lock(mu);
+  cache.emplace_back(key, prof);
+  if (cache.size() > 8) cache.pop_front();
+  return prof;
+}
+
+}  // namespace
+
 Track::Track(const TrackParams& p, double s_min, double s_max)
     : speed_(p.speed),
       start_time_(p.start_time),
@@ -70,11 +101,11 @@ Track::Track(const TrackParams& p, double s_min, double s_max)
     // Irregularity is zero at s < 0; sample what the coils traverse (one grid cell of margin).
     const double lo = std::max(0.0, s_min - ir.grid);
     const double hi = std::max(lo + 2.0 * ir.grid, s_max + ir.grid);
-    profile_[0] = synthesizeRandomProfile(spec, lo, hi);
+    profile_[0] = cachedProfile(spec, lo, hi);
     if (independent_) {
       // The right rail's phases come from a derived seed (documented in docs/model.md).
       spec.seed = static_cast<std::uint64_t>(ir.seed) ^ 0x9E3779B97F4A7C15ULL;
-      profile_[1] = synthesizeRandomProfile(spec, lo, hi);
+      profile_[1] = cachedProfile(spec, lo, hi);
     }
   } else {
     throw std::invalid_argument("unknown irregularity type '" + ir.type + "'");
@@ -93,7 +124,7 @@ void Track::irregularity(int side, double s, double& z, double& dz_ds) const {
     r = amplitude_ * std::sin(a);
     dr = amplitude_ * wavenumber_ * std::cos(a);
   } else {
-    r = profile_[independent_ ? side : 0].eval(s, &dr);
+    r = profile_[independent_ ? side : 0]->eval(s, &dr);
   }
   double w, dw;
   onsetWeight(s, onset_, w, dw);

@@ -53,7 +53,7 @@ class Track {
   double amplitude_, wavenumber_, onset_;
   bool independent_;
   VerticalCurve curve_;
-  SampledProfile profile_[2];
+  std::shared_ptr<const SampledProfile> profile_[2];
 };
 
 }  // namespace maglev::track
