@@ -57,3 +57,11 @@ if(MAGLEV_BUILD_TESTS)
   add_dependencies(maglev_tests maglev)
   gtest_discover_tests(maglev_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endif()
+
+# Benchmarks (Google Benchmark): `make bench`.
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(maglev_bench ${CMAKE_SOURCE_DIR}/bench/maglev_bench.cc)
+  target_compile_options(maglev_bench PRIVATE ${MAGLEV_WARN_FLAGS})
+  target_link_libraries(maglev_bench PRIVATE maglev_core benchmark::benchmark)
+endif()

@@ -24,5 +24,11 @@ test: build
 reproduce: build
 	$(BUILD)/bin/maglev reproduce --out out/reproduce
 
+# Benchmarks on one core, five repetitions, medians (docs/performance.md).
+bench: build
+	taskset -c 0 $(BUILD)/bin/maglev_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true \
+	  --benchmark_out=$(BUILD)/bench.json --benchmark_out_format=json
+	@echo "JSON: $(BUILD)/bench.json"
+
 clean:
 	rm -rf $(BUILD)

@@ -2,9 +2,15 @@
 /// The CLI's commands as functions (main.cc only parses arguments), so tests can call them.
 
 #include <atomic>
+#include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
+
+namespace CLI {
+class App;
+}
 
 namespace maglev::cli {
 
@@ -38,6 +44,16 @@ struct ReproduceArgs {
   int jobs = 0;
   std::vector<std::string> sets;
   bool quiet = false;
+};
+
+/// Subcommands and what to run when one is parsed. A command defined in its own file provides
+/// `void addXxxCommand(CLI::App& app, CommandRegistry& reg)`, called from main.cc.
+struct CommandRegistry {
+  std::vector<std::pair<CLI::App*, std::function<int()>>> commands;
+  const std::atomic<bool>* stop = nullptr;  ///< set on SIGINT/SIGTERM
+  void add(CLI::App* cmd, std::function<int()> action) {
+    commands.emplace_back(cmd, std::move(action));
+  }
 };
 
 int cmdRun(const RunArgs& a, const std::atomic<bool>* stop);

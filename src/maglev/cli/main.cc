@@ -60,6 +60,15 @@ int main(int argc, char** argv) {
   c_rep->add_option("--set", rep.sets, "Override a key in every case (repeatable)")->take_all();
   c_rep->add_flag("--quiet", rep.quiet, "Print nothing but errors");
 
+  // Commands that live in their own files register themselves here (commands.h).
+  CommandRegistry reg;
+  reg.stop = &g_stop;
+  reg.add(c_run, [&] { return cmdRun(run, &g_stop); });
+  reg.add(c_sp, [&] { return cmdSperling(sp); });
+  reg.add(c_keys, [&] { return cmdKeys(keys); });
+  reg.add(c_design, [&] { return cmdDesign(design); });
+  reg.add(c_rep, [&] { return cmdReproduce(rep, &g_stop); });
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -69,10 +78,7 @@ int main(int argc, char** argv) {
 
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
-  if (c_run->parsed()) return cmdRun(run, &g_stop);
-  if (c_sp->parsed()) return cmdSperling(sp);
-  if (c_keys->parsed()) return cmdKeys(keys);
-  if (c_design->parsed()) return cmdDesign(design);
-  if (c_rep->parsed()) return cmdReproduce(rep, &g_stop);
+  for (auto& [cmd, action] : reg.commands)
+    if (cmd->parsed()) return action();
   return kExitBadInput;
 }

@@ -1,0 +1,119 @@
+// Google Benchmark suite (issue 4): force law, right-hand sides, one RK4 step with the
+// controllers, whole 10-s runs. `make bench` runs it; real-time factors are reported as the
+// counter `rt_factor` (simulated seconds per wall second).
+#include <benchmark/benchmark.h>
+
+#include <boost/numeric/odeint/algebra/array_algebra.hpp>
+#include <boost/numeric/odeint/stepper/runge_kutta4.hpp>
+
+#include "maglev/control/pidsat.h"
+#include "maglev/control/robust_pi.h"
+#include "maglev/io/config.h"
+#include "maglev/magnet/force.h"
+#include "maglev/plant/single_point.h"
+#include "maglev/plant/vehicle.h"
+#include "maglev/sim/run.h"
+#include "maglev/track/track.h"
+
+namespace {
+
+using namespace maglev;
+
+std::string paper(const std::string& name) {
+  return std::string(MAGLEV_SOURCE_DIR) + "/scenarios/paper/" + name + ".toml";
+}
+
+void BM_ForceOneCoil(benchmark::State& st) {
+  magnet::LevitationForce f(ForceParams{});
+  double gap = 0.0095, cur = 43.0, acc = 0.0;
+  for (auto _ : st) {
+    acc += f.force(gap, cur, 0.8);
+    gap += 1e-9;
+    benchmark::DoNotOptimize(acc);
+  }
+}
+BENCHMARK(BM_ForceOneCoil);
+
+template <class Plant>
+void rhs(benchmark::State& st, const std::string& file) {
+  const Scenario sc = loadScenario(file);
+  magnet::LevitationForce force(sc.force);
+  track::Track trk(sc.track, -50.0, 500.0);
+  Plant plant(sc, force, trk);
+  auto x = plant.initialState();
+  typename Plant::State dx;
+  typename Plant::Currents cur;
+  cur.fill(plant.feedforwardCurrent());
+  typename Plant::Workspace ws;
+  double t = 2.0;
+  for (auto _ : st) {
+    plant.kinematics(t, x, ws);
+    plant.dynamics(t, x, cur, ws, dx, false);
+    t += 1e-4;
+    benchmark::DoNotOptimize(dx);
+  }
+}
+void BM_RhsSinglePoint(benchmark::State& st) {
+  rhs<plant::SinglePoint>(st, std::string(MAGLEV_SOURCE_DIR) + "/scenarios/single_point_pid_sine.toml");
+}
+void BM_RhsVehicle(benchmark::State& st) { rhs<plant::Vehicle>(st, paper("straight_random_pidsat")); }
+BENCHMARK(BM_RhsSinglePoint);
+BENCHMARK(BM_RhsVehicle);
+
+void BM_Rk4StepVehicleWithControllers(benchmark::State& st) {
+  const Scenario sc = loadScenario(paper("straight_random_pidsat"));
+  magnet::LevitationForce force(sc.force);
+  track::Track trk(sc.track, -50.0, 500.0);
+  plant::Vehicle plant(sc, force, trk);
+  std::vector<control::PidSat> ctrls;
+  for (int u = 0; u < plant::Vehicle::kUnits; ++u)
+    ctrls.emplace_back(sc.controller.pidsat, 100.0, 0.01, plant.feedforwardCurrent(), 1e-4);
+  namespace odeint = boost::numeric::odeint;
+  odeint::runge_kutta4<plant::Vehicle::State, double, plant::Vehicle::State, double,
+                       odeint::array_algebra>
+      stepper;
+  auto x = plant.initialState();
+  plant::Vehicle::State dx;
+  plant::Vehicle::Currents cur{};
+  plant::Vehicle::Workspace ws, stage;
+  std::array<control::Measurement, plant::Vehicle::kUnits> meas;
+  auto sys = [&](const plant::Vehicle::State& xs, plant::Vehicle::State& d, double ts) {
+    plant.kinematics(ts, xs, stage);
+    plant.dynamics(ts, xs, cur, stage, d, false);
+  };
+  long n = 0;
+  for (auto _ : st) {
+    const double t = static_cast<double>(n++) * 1e-4;
+    plant.kinematics(t, x, ws);
+    plant.senseFrom(t, ws, meas);
+    for (int u = 0; u < plant::Vehicle::kUnits; ++u) cur[u] = ctrls[u].update(meas[u]);
+    plant.dynamics(t, x, cur, ws, dx, true);
+    stepper.do_step(sys, x, dx, t, 1e-4);
+    benchmark::DoNotOptimize(x);
+  }
+}
+BENCHMARK(BM_Rk4StepVehicleWithControllers);
+
+void runCase(benchmark::State& st, const std::string& file) {
+  const Scenario sc = loadScenario(file);
+  sim::RunOptions opt;  // no files: the simulation, metrics and events only
+  double simulated = 0.0;
+  for (auto _ : st) {
+    const auto r = sim::runScenario(sc, opt);
+    simulated += sc.sim.duration;
+    benchmark::DoNotOptimize(r.report);
+  }
+  st.counters["rt_factor"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
+}
+void BM_Run10sStraightRandomPidsat(benchmark::State& st) { runCase(st, paper("straight_random_pidsat")); }
+void BM_Run10sStraightRandomRobustPi(benchmark::State& st) { runCase(st, paper("straight_random_robustpi")); }
+void BM_Run5sSinglePointPidsat(benchmark::State& st) {
+  runCase(st, std::string(MAGLEV_SOURCE_DIR) + "/scenarios/single_point_pid_sine.toml");
+}
+BENCHMARK(BM_Run10sStraightRandomPidsat)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Run10sStraightRandomRobustPi)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Run5sSinglePointPidsat)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
