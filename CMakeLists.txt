@@ -65,3 +65,9 @@ if(benchmark_FOUND)
   target_compile_options(maglev_bench PRIVATE ${MAGLEV_WARN_FLAGS})
   target_link_libraries(maglev_bench PRIVATE maglev_core benchmark::benchmark)
 endif()
+
+if(MAGLEV_BUILD_TESTS)
+  # docs/formats.md's key table is generated from `maglev keys --markdown` and must be current.
+  add_test(NAME docs.keys_table_current
+           COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/gen_keys_doc.sh --check $<TARGET_FILE:maglev>)
+endif()

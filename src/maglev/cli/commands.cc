@@ -146,6 +146,8 @@ int cmdKeys(const KeysArgs& a) {
   return kExitOk;
 }
 
+int printDesign(const Scenario& sc);
+
 int cmdDesign(const DesignArgs& a) {
   Scenario sc;
   try {
@@ -154,6 +156,15 @@ int cmdDesign(const DesignArgs& a) {
     std::fprintf(stderr, "maglev design: %s\n", e.what());
     return kExitBadInput;
   }
+  try {
+    return printDesign(sc);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "maglev design: %s: %s\n", a.scenario.c_str(), e.what());
+    return kExitBadInput;
+  }
+}
+
+int printDesign(const Scenario& sc) {
   const auto scan = control::scanBeta1(sc, 20.0, 400.0, 39);
   std::printf("RobustPI design rule for %s (%s, kp = %g, integral_ratio = %g, v = %g m/s)\n",
               sc.name.c_str(), sc.sim.plant.c_str(), sc.controller.robustpi.kp,

@@ -27,9 +27,9 @@ int main(int argc, char** argv) {
   RunArgs run;
   auto* c_run = app.add_subcommand("run", "Simulate one scenario file: writes DIR/timeseries.csv and DIR/metrics.json");
   c_run->add_option("scenario", run.scenario, "Scenario file (TOML)")->required();
-  c_run->add_option("--out", run.out, "Output folder (default: out/<scenario name>)");
+  c_run->add_option("--out", run.out, "Output folder (default: out/<scenario file stem>)");
   c_run->add_option("--set", run.sets, "Override a key: --set controller.pidsat.kp=4000 (repeatable)")
-      ->take_all();
+      ->allow_extra_args(false)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   c_run->add_flag("--quiet", run.quiet, "Print nothing but errors");
 
   SperlingArgs sp;
@@ -50,14 +50,14 @@ int main(int argc, char** argv) {
   DesignArgs design;
   auto* c_design = app.add_subcommand("design", "Show RobustPI's beta1 design rule for a scenario (closed-loop damping against beta1)");
   c_design->add_option("scenario", design.scenario, "Scenario file (TOML)")->required();
-  c_design->add_option("--set", design.sets, "Override a key (repeatable)")->take_all();
+  c_design->add_option("--set", design.sets, "Override a key (repeatable)")->allow_extra_args(false)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
 
   ReproduceArgs rep;
   auto* c_rep = app.add_subcommand("reproduce", "Run the paper's eight Table 4 cases and compare with the paper");
   c_rep->add_option("--out", rep.out, "Output folder (default: out/reproduce)");
   c_rep->add_option("--jobs", rep.jobs, "Parallel runs (default: the machine's cores)")->check(CLI::Range(1, 256));
   c_rep->add_option("--scenarios", rep.scenarios, "Folder of the eight scenario files (default: scenarios/paper beside the executable's source tree)");
-  c_rep->add_option("--set", rep.sets, "Override a key in every case (repeatable)")->take_all();
+  c_rep->add_option("--set", rep.sets, "Override a key in every case (repeatable)")->allow_extra_args(false)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   c_rep->add_flag("--quiet", rep.quiet, "Print nothing but errors");
 
   // Commands that live in their own files register themselves here (commands.h).

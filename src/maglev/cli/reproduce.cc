@@ -34,7 +34,18 @@ std::string findPaperScenarios(const std::string& given) {
   return "scenarios/paper";
 }
 
+int reproduceChecked(const ReproduceArgs& a, const std::atomic<bool>* stop);
+
 int cmdReproduce(const ReproduceArgs& a, const std::atomic<bool>* stop) {
+  try {
+    return reproduceChecked(a, stop);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "maglev reproduce: error: %s\n", e.what());
+    return kExitError;
+  }
+}
+
+int reproduceChecked(const ReproduceArgs& a, const std::atomic<bool>* stop) {
   const std::string dir = findPaperScenarios(a.scenarios);
   const auto& cases = paperCases();
   std::vector<Scenario> scs(cases.size());

@@ -130,9 +130,7 @@ void visitScenario(Scenario& s, V& v) {
   v.real("controller.robustpi.integral_ratio", rpi.integral_ratio, "1/s", 0.0, 1000.0,
          "the paper's theta: k_i = theta k_p");
   v.real("controller.robustpi.beta1", rpi.beta1, "1/s", 0.0, 5000.0,
-         "filter gain beta_1 of omega = beta_1 eps_1 + eps_2; 0 = design rule");
-  v.real("controller.robustpi.beta1_damping", rpi.beta1_damping, "-", 0.05, 2.0,
-         "target closed-loop damping of the beta_1 design rule");
+         "filter gain beta_1 of omega = beta_1 eps_1 + eps_2; 0 = the design rule (docs/model.md)");
   v.real("controller.robustpi.sigma", rpi.sigma, "-", 0.0, 1e6, "adaptation rate sigma (eq. 13)");
   v.real("controller.robustpi.gamma", rpi.gamma, "-", 0.0, 1e6, "adaptation leakage gamma");
   v.real("controller.robustpi.zeta", rpi.zeta, "m/s", 1e-9, 1e3,

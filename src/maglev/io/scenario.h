@@ -66,7 +66,6 @@ struct RobustPiParams {
   double kp = 5000.0;           ///< constant gain k_p [A^2 s/m]
   double integral_ratio = 3.0;  ///< theta: k_i = theta k_p [1/s]
   double beta1 = 0.0;           ///< filter gain beta_1 [1/s]; 0 = design rule (docs/model.md)
-  double beta1_damping = 0.5;   ///< target damping of the design rule [-]
   double sigma = 0.1;           ///< adaptation rate sigma [-]
   double gamma = 1.0;           ///< leakage gamma [-]
   double zeta = 0.01;           ///< small constant zeta [m/s]

@@ -26,7 +26,7 @@ Vehicle::Vehicle(const Scenario& sc, const magnet::LevitationForce& force, const
   spring_x_ = {sc.vehicle.spring_offset, -sc.vehicle.spring_offset};
   for (int k = 0; k < kCoilsPerModule; ++k) coil_x_[k] = (1.5 - k) * sc.vehicle.coil_pitch;
 
-  lead_phi_ = force.usesEddy() ? magnet::eddyFactorLead(sc.track.speed, sc.eddy.time_constant,
+  lead_phi_ = force.usesEddy() && sc.eddy.coils != "none" ? magnet::eddyFactorLead(sc.track.speed, sc.eddy.time_constant,
                                                         sc.eddy.coil_length)
                                : 1.0;
   // Only coil 1 of the two front modules meets unmagnetised rail (SPEC 2), unless configured.

@@ -229,7 +229,7 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
     ctrl["b_hat_front_final"] = ctrls[Plant::kFrontUnit].bHat();
     ctrl["adaptive_share_front_final"] = ctrls[Plant::kFrontUnit].telemetry().adaptive_share;
   } else {
-    ctrl["feedforward_current"] = plant.feedforwardCurrent();
+    ctrl["feedforward_current"] = sc.controller.pidsat.feedforward ? plant.feedforwardCurrent() : 0.0;
   }
   m["controller"] = ctrl;
   m["eddy_factor_lead"] = plant.leadEddyFactor();
@@ -257,6 +257,12 @@ RunResult runPlant(const Scenario& sc, const RunOptions& opt) {
   resolveColumnsOf<Plant>(sc);  // fail on bad columns before building anything
   const auto rig = std::make_unique<Rig<Plant>>(sc);
   const Plant& plant = rig->plant;
+  try {
+    (void)plant.feedforwardCurrent();  // the static load must be carriable at the target gap
+  } catch (const std::domain_error& e) {
+    throw std::invalid_argument(std::string("the static load cannot be levitated at sim.target_gap: ") +
+                                e.what());
+  }
   const double ts = sc.sim.control_period;
   if (isRobust(sc)) {
     const double beta1 = sc.controller.robustpi.beta1 > 0.0 ? sc.controller.robustpi.beta1

@@ -96,6 +96,7 @@ LoopInfo simulate(const Scenario& sc, const Plant& plant, std::array<Ctrl, Plant
     for (int i = 0; i < Plant::kStates; ++i) finite = finite && std::isfinite(x[i]) && std::isfinite(dx[i]);
     for (int u = 0; u < Plant::kUnits; ++u) finite = finite && std::isfinite(current[u]);
     if (!finite) {
+      info.steps_done = n;
       events.mark(EventKind::non_finite, 0, true, t);
       info.status = RunStatus::diverged;
       break;
