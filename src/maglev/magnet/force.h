@@ -60,6 +60,25 @@ class LevitationForce {
     return f > 0.0 ? f : 0.0;
   }
 
+  /// Forces [N] of `n` coils at once (no flags): out[i] = force(gap[i], current[i], phi[i]),
+  /// the same values bit for bit, written as one branch-free loop the compiler can vectorise.
+  void forces(const double* gap, const double* current, const double* phi, double* out,
+              int n) const {
+    if (model_ == ForceModel::classic) {
+      for (int i = 0; i < n; ++i) {
+        const double d = std::max(gap[i], kMinGap);
+        out[i] = k_ * current[i] * current[i] / (d * d);
+      }
+      return;
+    }
+    for (int i = 0; i < n; ++i) {
+      const double d = std::max(gap[i], kMinGap);
+      const double cur = std::min(current[i], peakCurrent(d));
+      const double f = xi(d, cur) * phi[i] * k_ * cur * cur / (d * d);
+      out[i] = f > 0.0 ? f : 0.0;
+    }
+  }
+
   /// Current I_peak(delta) [A] maximising xi(delta, I) I^2 (the saturation envelope), or
   /// +inf for `classic`.
   double peakCurrent(double gap) const {

@@ -172,18 +172,27 @@ void Vehicle::dynamics(double t, const State& x, const Currents& current, Worksp
       mod_m[m] -= spring_x_[i] * f;  // eq. (27)
     }
   }
+  if (flags) {
+    // Step boundary: coil by coil, with the event flags.
+    for (int c = 0; c < kCoils; ++c) {
+      magnet::ForceFlags ff;
+      ws.force[c] = force_.force(ws.gap[c], current[c / kCoilsPerUnit], phi_[c], &ff);
+      ws.deep_saturation[c] = ff.deep_saturation, ws.out_of_fit[c] = ff.out_of_fit;
+    }
+  } else {
+    std::array<double, kCoils> coil_current;
+    for (int c = 0; c < kCoils; ++c) coil_current[c] = current[c / kCoilsPerUnit];
+    force_.forces(ws.gap.data(), coil_current.data(), phi_.data(), ws.force.data(), kCoils);
+  }
   for (int c = 0; c < kCoils; ++c) {
     const int m = c / kCoilsPerModule;
     const double ex = coil_x_[c % kCoilsPerModule];
-    const double cur = current[c / kCoilsPerUnit];
-    magnet::ForceFlags ff;
     Contact which;
-    const double f = force_.force(ws.gap[c], cur, phi_[c], flags ? &ff : nullptr);
+    const double f = ws.force[c];
     const double fc = contactForce(contact_, ws.gap[c], ws.gap_rate[c], &which);
     mod_f[m] += fc - f;
     mod_m[m] += ex * (f - fc);
-    ws.force[c] = f, ws.contact_force[c] = fc, ws.contact[c] = which;
-    if (flags) ws.deep_saturation[c] = ff.deep_saturation, ws.out_of_fit[c] = ff.out_of_fit;
+    ws.contact_force[c] = fc, ws.contact[c] = which;
   }
   acc[kBodyZ] = body_f / m_c_;
   acc[kBodyRoll] = body_roll / i_cx_;

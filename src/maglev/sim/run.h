@@ -3,12 +3,14 @@
 /// scenario, simulate, and produce the time series and the metrics report (metrics.json).
 
 #include <atomic>
+#include <functional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "maglev/control/custom.h"
 #include "maglev/io/scenario.h"
 #include "maglev/sim/simulation.h"
 
@@ -23,6 +25,10 @@ struct RunOptions {
   std::string out_dir;        ///< write timeseries.csv and metrics.json here ("" = no files)
   bool keep_series = false;   ///< keep the recorded columns in memory (RunResult::series)
   const std::atomic<bool>* stop = nullptr;  ///< polled: set to interrupt the run
+  /// Optional user controllers (control/custom.h): called once per unit u (0-based, the plant's
+  /// unit order) before the run; a non-empty law replaces the scenario's controller on that unit,
+  /// and metrics.controller.custom_units lists those units. Unset or all empty: built-in only.
+  std::function<control::ControlLaw(int unit)> custom_controller;
 };
 
 struct RunResult {
