@@ -177,7 +177,7 @@ TEST(VehicleStatic, ClosedLoopPidSatSettlesAtTargetGapAndFeedforward) {
       ++gaps;
     } else if (name.rfind("current_", 0) == 0) {
       EXPECT_NEAR(last, ff, 0.05) << name;
-      EXPECT_NEAR(last, 43.0, 0.1) << name;
+      EXPECT_NEAR(last, 43.0, 0.05) << name;
       ++currents;
     }
   }
@@ -200,7 +200,7 @@ TEST(VehicleSymmetry, SameRailsGiveNoRollAndIdenticalSides) {
   sc.sim.duration = 2.0;
   sc.sim.metrics_from = 1.5;
   sc.output.every = 1e-3;
-  sc.output.columns = {"body_roll", "module_z_*", "module_pitch_*", "gap_*", "current_*"};
+  sc.output.columns = {"body_roll", "module_z_*", "module_pitch_*", "gap_*", "current_*", "z_r_*"};
   validateScenario(sc, "test");
   sim::RunOptions opt;
   opt.keep_series = true;
@@ -227,13 +227,54 @@ TEST(VehicleSymmetry, SameRailsGiveNoRollAndIdenticalSides) {
       const double d = std::abs(r.series[i][n] - r.series[k][n]);
       worst = std::max(worst, is_current ? d * 1e-3 : d);  // currents: 1e-9 A allowed
     }
-    if (name.rfind("gap_1L_c1", 0) == 0)
-      for (double g : r.series[i]) input = std::max(input, std::abs(g - 0.010));
+    if (name == "z_r_1L_front")
+      for (double z : r.series[i]) input = std::max(input, std::abs(z));
     ++pairs;
   }
-  EXPECT_EQ(pairs, 10 + 2 * 20 / 2 + 40 / 2 + 20 / 2);  // module z,pitch; gaps,rates; coils; currents
+  // module z and pitch; unit gaps and rates; coil gaps; currents; rails.
+  EXPECT_EQ(pairs, 10 + 2 * 20 / 2 + 40 / 2 + 20 / 2 + 20 / 2);
   EXPECT_LT(worst, 1e-12);
-  EXPECT_GT(input, 1e-4);  // the track input is really there
+  EXPECT_GT(input, 1e-4);  // the track input is really there (faded in from t = 0.8 s)
+}
+
+TEST(VehicleSymmetry, IndependentRailsDifferAndSensorsAverageTheirCoils) {
+  Scenario sc = quietScenario();
+  sc.track.speed = 40.0;
+  sc.track.irregularity.type = "random";
+  sc.track.irregularity.rails = "independent";
+  const Rig rig(sc);
+  const Vehicle& v = rig.vehicle;
+  State x{};
+  x[Vehicle::moduleZ(0)] = 1e-4;
+  x[Vehicle::modulePitch(0)] = 2e-4;
+  x[Vehicle::kDof + Vehicle::moduleZ(0)] = 0.01;
+  const double t = 1.7;  // reference point at s = 28 m, past the onset
+  State dx{};
+  Vehicle::Workspace ws;
+  v.derivative(t, x, uniformCurrents(v.feedforwardCurrent()), dx, &ws);
+  double diff = 0.0;
+  for (int j = 0; j < 5; ++j)
+    for (int k = 0; k < 4; ++k) {
+      const int cl = 4 * Vehicle::module(j, 0) + k, cr = 4 * Vehicle::module(j, 1) + k;
+      double zl, dl, zr, dr;
+      const double s = rig.track.position(t) + kBogieX[j] + kCoilX[k];
+      rig.track.rail(0, s, zl, dl);
+      rig.track.rail(1, s, zr, dr);
+      EXPECT_EQ(ws.rail[cl], zl);
+      EXPECT_EQ(ws.rail[cr], zr);
+      diff = std::max(diff, std::abs(zl - zr));
+    }
+  EXPECT_GT(diff, 1e-4);
+  // Each unit's sensor is the mean of its two coils' gaps and rates.
+  std::array<control::Measurement, Vehicle::kUnits> meas;
+  v.sense(t, x, meas);
+  for (int u = 0; u < Vehicle::kUnits; ++u) {
+    EXPECT_EQ(meas[u].t, t);
+    EXPECT_NEAR(meas[u].gap, 0.5 * (ws.gap[2 * u] + ws.gap[2 * u + 1]), 1e-16) << u;
+    EXPECT_NEAR(meas[u].gap_rate, 0.5 * (ws.gap_rate[2 * u] + ws.gap_rate[2 * u + 1]), 1e-16) << u;
+  }
+  // Unit 0 (coils 1+2 of module 1L at e = 1.05, 0.35 m): gap = 10 mm + z_m - 0.7 theta - rail.
+  EXPECT_NEAR(meas[0].gap, 0.010 + 1e-4 - 0.7 * 2e-4 - 0.5 * (ws.rail[0] + ws.rail[1]), 1e-15);
 }
 
 TEST(VehicleSymmetry, UniformInputWithoutEddyGivesNoPitch) {
@@ -331,8 +372,8 @@ TEST(VehicleSprings, DeflectionsFollowEquation22) {
   EXPECT_NEAR(d[1], zc - 4.5 * tcy + 0.93 * tcx, 1e-15);
   EXPECT_NEAR(d[2], zc - 7.1 * tcy - 0.93 * tcx, 1e-15);
   EXPECT_NEAR(d[3], zc - 4.5 * tcy - 0.93 * tcx, 1e-15);
-  // Signs: a body pitched nose-up (tcy < 0 here means nose down: front points move down)
-  // compresses the front springs more than the rear ones.
+  // Signs: tcy < 0 is nose down (a point at +x moves by -x tcy > 0, i.e. down), so the
+  // front springs are compressed more than the rear ones.
   EXPECT_GT(d[0], d[2 * 9 + 1]);
 }
 

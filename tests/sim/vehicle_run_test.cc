@@ -73,8 +73,11 @@ INSTANTIATE_TEST_SUITE_P(Vehicle, VehicleRunPaper, ::testing::ValuesIn(kPaperSce
                          [](const ::testing::TestParamInfo<std::string>& p) { return p.param; });
 
 TEST(VehicleRun, RandomCasesAreDeterministic) {
-  for (const std::string stem : {"straight_random_robustpi", "vcurve_random_pidsat"}) {
-    const Scenario sc = shortScenario(stem);
+  for (const std::string stem : {"straight_random_pidsat", "straight_random_robustpi",
+                                 "vcurve_random_pidsat", "vcurve_random_robustpi"}) {
+    // Shorter still (1.5 s): the random input reaches the coils from t = 1 s.
+    const Scenario sc = loadScenario(scenarioPath(stem), {"sim.duration=1.5",
+                                                          "sim.metrics_from=1.3"});
     RunOptions opt;
     opt.keep_series = true;
     const RunResult a = runScenario(sc, opt);
@@ -94,6 +97,36 @@ TEST(VehicleRun, ASeedChangesTheRandomCase) {
       runScenario(shortScenario("straight_random_pidsat", {"track.irregularity.seed=2"}), RunOptions{});
   EXPECT_NE(a.report["metrics"]["max_e_front_mm"].get<double>(),
             b.report["metrics"]["max_e_front_mm"].get<double>());
+}
+
+TEST(VehicleRun, SagWithoutLevelingOverloadsTheEndUnits) {
+  // The sag moved to s = 10 m so that the short run is inside it over the whole window
+  // (2..4 s: the body centre at 25..75 m of the 10..80 m sag). SPEC 4: with exact rigid
+  // geometry ('none') about 10 kN moves onto each end unit; the ideal leveling removes it.
+  auto run = [](const std::string& leveling) {
+    return runScenario(loadScenario(scenarioPath("vcurve_sine_pidsat"),
+                                    {"sim.duration=4.0", "sim.metrics_from=2.0",
+                                     "track.curve.start=10", "vehicle.leveling=" + leveling}),
+                       RunOptions{});
+  };
+  const RunResult ideal = run("ideal"), none = run("none");
+  ASSERT_EQ(ideal.status, RunStatus::ok);
+  ASSERT_EQ(none.status, RunStatus::ok);
+  const auto& mi = ideal.report["metrics"];
+  const auto& mn = none.report["metrics"];
+  EXPECT_EQ(mi["contacts"].get<long long>(), 0);
+  EXPECT_FALSE(ideal.report["failure"].get<bool>());
+  // The curve's own acceleration is subtracted from a_m,RMS (SPEC 7).
+  EXPECT_LT(mi["a_m_rms"].get<double>(), mi["a_m_rms_raw"].get<double>());
+  // The end units (front of bogie 1, rear of bogie 5) need ~20 A more without leveling, and
+  // the run touches down inside the window.
+  for (const char* u : {"1L_front", "1R_front", "5L_rear", "5R_rear"}) {
+    const double pi = mi["units"][u]["peak_current"].get<double>();
+    const double pn = mn["units"][u]["peak_current"].get<double>();
+    EXPECT_GT(pn, pi + 15.0) << u;
+  }
+  EXPECT_GT(mn["contacts"].get<long long>(), 0);
+  EXPECT_TRUE(none.report["failure"].get<bool>());
 }
 
 TEST(VehicleRun, ColumnGlobSelectsTheModulesGaps) {
