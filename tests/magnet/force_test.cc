@@ -136,9 +136,16 @@ TEST(ForceLawEnvelope, PeakCurrentMaximisesXiI2) {
   const LevitationForce f(paramsFor("saturation"));
   EXPECT_NEAR(f.peakCurrent(0.010), 126.0, 1.0);
   EXPECT_NEAR(f.peakCurrent(0.005), 68.0, 1.0);
-  // The peak enters the 0-100 A range below ~7.9 mm.
-  EXPECT_LT(f.peakCurrent(0.0078), 100.0);
-  EXPECT_GT(f.peakCurrent(0.0080), 100.0);
+  // The peak enters the 0-100 A range below a gap the SPEC gives as "~7.9 mm"; the fit puts it
+  // at 7.74 mm (I_peak is nearly linear in the gap, 67.8 A at 5 mm and 126.5 A at 10 mm).
+  EXPECT_LT(f.peakCurrent(0.0077), 100.0);
+  EXPECT_GT(f.peakCurrent(0.0078), 100.0);
+  EXPECT_GT(f.peakCurrent(0.0079), 100.0);
+  double lo = 0.005, hi = 0.010;  // bisection for I_peak = 100 A (I_peak rises with the gap)
+  for (int it = 0; it < 60; ++it) (f.peakCurrent(0.5 * (lo + hi)) < 100.0 ? lo : hi) = 0.5 * (lo + hi);
+  EXPECT_NEAR(0.5 * (lo + hi), 7.74e-3, 0.05e-3);
+  for (double gap_mm = 1.0; gap_mm < 40.0; gap_mm += 0.5)
+    EXPECT_LT(f.peakCurrent(gap_mm * 1e-3), f.peakCurrent((gap_mm + 0.5) * 1e-3)) << gap_mm;
   for (double gap_mm : {2.0, 5.0, 7.9, 10.0, 12.5, 20.0}) {
     const double gap = gap_mm * 1e-3;
     const double ip = f.peakCurrent(gap);

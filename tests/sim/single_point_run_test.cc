@@ -85,8 +85,8 @@ std::array<double, 2> smoothCaseState(double dt) {
   std::snprintf(buf, sizeof buf, "sim.dt=%.17g", dt);
   const auto sc = load("single_point_pid_sine.toml",
                        {"track.irregularity.type=none", "force.model=saturation",
-                        "sim.initial_gap=0.0105", "sim.control_period=0.001", buf,
-                        "sim.duration=0.5", "sim.metrics_from=0.25", "output.every=0.001",
+                        "sim.initial_gap=0.012", "sim.control_period=0.002", buf,
+                        "sim.duration=0.5", "sim.metrics_from=0.25", "output.every=0.002",
                         "output.columns=z,velocity,gap"});
   const auto r = runKeep(sc);
   EXPECT_EQ(r.status, RunStatus::ok);
@@ -98,23 +98,25 @@ std::array<double, 2> smoothCaseState(double dt) {
 }
 
 TEST(SinglePointRun, Rk4ConvergesWithOrderFour) {
-  // Fixed control period 1 ms (zero-order hold), so every dt = 1 ms / 2^k samples the controller
-  // at the same instants and the right-hand side is smooth within each step.
-  const auto ref = smoothCaseState(1e-3 / 256.0);
+  // Start 2 mm below the target (no contact, no clamp, below the force peak). Fixed control
+  // period 2 ms (zero-order hold), so every dt = 2 ms / 2^k samples the controller at the same
+  // instants and the right-hand side is smooth within each step.
+  const auto ref = smoothCaseState(2e-3 / 256.0);
   std::vector<double> err;
   for (int k = 0; k < 4; ++k) {
-    const auto s = smoothCaseState(1e-3 / std::ldexp(1.0, k));
+    const auto s = smoothCaseState(2e-3 / std::ldexp(1.0, k));
     // Position error plus velocity error scaled by the loop's time scale (~ 20 ms).
     err.push_back(std::hypot(s[0] - ref[0], 0.02 * (s[1] - ref[1])));
   }
   for (std::size_t k = 0; k + 1 < err.size(); ++k) {
     ASSERT_GT(err[k + 1], 0.0);
     const double ratio = err[k] / err[k + 1];
-    EXPECT_GT(ratio, 12.0) << "dt = 1e-3/2^" << k << ": errors " << err[k] << ", " << err[k + 1];
-    EXPECT_LT(ratio, 20.0) << "dt = 1e-3/2^" << k << ": errors " << err[k] << ", " << err[k + 1];
+    EXPECT_GT(ratio, 12.0) << "dt = 2e-3/2^" << k << ": errors " << err[k] << ", " << err[k + 1];
+    EXPECT_LT(ratio, 20.0) << "dt = 2e-3/2^" << k << ": errors " << err[k] << ", " << err[k + 1];
   }
-  // The finest error is far above round-off, so the ratios measure truncation.
-  EXPECT_GT(err.back(), 1e-15);
+  // The finest error is far above round-off (eps * 2 mm ~ 4e-19 m), so the ratios measure
+  // truncation.
+  EXPECT_GT(err.back(), 1e-15) << err[0] << " " << err[1] << " " << err[2] << " " << err[3];
 }
 
 TEST(SinglePointRun, PidSatLiftsOffAndHoldsTheTargetGap) {

@@ -106,7 +106,9 @@ TEST(TrackOnset, RaisedCosineIsSmooth) {
     onsetWeight(s - 1e-6, len, w1, d1);
     onsetWeight(s + 1e-6, len, w2, d2);
     onsetWeight(s, len, w, dw);
-    if (s > 1e-6 && s < len - 1e-6) EXPECT_NEAR(dw, (w2 - w1) / 2e-6, 1e-7) << s;
+    if (s > 1e-6 && s < len - 1e-6) {
+      EXPECT_NEAR(dw, (w2 - w1) / 2e-6, 1e-7) << s;
+    }
     EXPECT_GE(w, prev) << s;
     prev = w;
   }

@@ -56,6 +56,9 @@ struct CommandRegistry {
   }
 };
 
+/// sweep, merge, summarize (cmd_sweep.cc).
+void addSweepCommands(CLI::App& app, CommandRegistry& reg);
+
 int cmdRun(const RunArgs& a, const std::atomic<bool>* stop);
 int cmdSperling(const SperlingArgs& a);
 int cmdKeys(const KeysArgs& a);

@@ -68,6 +68,7 @@ int main(int argc, char** argv) {
   reg.add(c_keys, [&] { return cmdKeys(keys); });
   reg.add(c_design, [&] { return cmdDesign(design); });
   reg.add(c_rep, [&] { return cmdReproduce(rep, &g_stop); });
+  addSweepCommands(app, reg);
 
   try {
     app.parse(argc, argv);
