@@ -11,6 +11,9 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(MAGLEV_BUILD_TESTS "Build the unit tests" ON)
 option(MAGLEV_WERROR "Treat warnings in the project's own code as errors" ON)
+# MAGLEV_SANITIZE (sanitizers on the project's code and tests) and MAGLEV_FUZZ (fuzz/): before
+# the packages and targets, which they affect (docs/reliability.md).
+include(${CMAKE_SOURCE_DIR}/cmake/MaglevHardening.cmake)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CLI11 REQUIRED)
@@ -21,7 +24,10 @@ find_package(Boost 1.74 REQUIRED)
 # Determinism (SPEC 5): no fused multiply-add contraction, no fast-math, in every build.
 set(MAGLEV_FP_FLAGS -ffp-contract=off -fno-fast-math)
 # -Wno-restrict: GCC 12 reports false positives inside std::string operator+ (GCC bug 105329).
-set(MAGLEV_WARN_FLAGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Wno-restrict)
+set(MAGLEV_WARN_FLAGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  list(APPEND MAGLEV_WARN_FLAGS -Wno-restrict)
+endif()
 if(MAGLEV_WERROR)
   list(APPEND MAGLEV_WARN_FLAGS -Werror)
 endif()
@@ -71,3 +77,16 @@ if(MAGLEV_BUILD_TESTS)
   add_test(NAME docs.keys_table_current
            COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/gen_keys_doc.sh --check $<TARGET_FILE:maglev>)
 endif()
+
+# Python package `maglev` (python/, docs/python.md): built when pybind11 and the Python headers
+# are found (Debian's /usr/bin/python3 by default), skipped with a message otherwise.
+add_subdirectory(python)
+if(MAGLEV_BUILD_TESTS AND MAGLEV_PYTHON_MODULE)
+  add_test(NAME python.pytest
+           COMMAND ${MAGLEV_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_SOURCE_DIR}/tests/python)
+  set_tests_properties(python.pytest PROPERTIES TIMEOUT 900
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MAGLEV_BINARY=$<TARGET_FILE:maglev>")
+endif()
+
+# Sanitized runs (ctest environment) and the fuzz targets: cmake/MaglevHardening.cmake.
+maglev_hardening_finalize()

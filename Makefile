@@ -5,9 +5,10 @@ CMAKE_FLAGS ?=
 
 # Debian packages the build, the tests and the figures need (docs/dependencies.md).
 DEB_PACKAGES := cmake g++ make pkg-config libeigen3-dev libcli11-dev libtomlplusplus-dev \
-  nlohmann-json3-dev libboost-dev libgtest-dev libbenchmark-dev python3-numpy python3-matplotlib
+  nlohmann-json3-dev libboost-dev libgtest-dev libbenchmark-dev python3-numpy python3-matplotlib \
+  clang libclang-rt-14-dev pybind11-dev python3-dev python3-pytest
 
-.PHONY: all deps build test reproduce bench clean
+.PHONY: all deps build test reproduce bench clean sanitize fuzz
 
 all: build
 
@@ -20,6 +21,28 @@ build: deps
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+# AddressSanitizer + UndefinedBehaviorSanitizer build of everything, and the whole test suite on it
+# (docs/reliability.md). Any finding stops the test that hit it with a report. -O1 -g1: the
+# sanitizers' usual level, with line tables for the reports, and a build that fits CI's time.
+SANITIZE_BUILD ?= build-asan
+SANITIZE_ENV := ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1 \
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+sanitize: deps
+	cmake -S . -B $(SANITIZE_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
+	  -DMAGLEV_SANITIZE=address,undefined $(CMAKE_FLAGS)
+	cmake --build $(SANITIZE_BUILD) -j $(JOBS)
+	cd $(SANITIZE_BUILD) && $(SANITIZE_ENV) ctest --output-on-failure -j $(JOBS)
+
+# libFuzzer targets (fuzz/) built with Debian's clang, ASan + UBSan, each run FUZZ_SECONDS on the
+# seed corpora in fuzz/corpus/ (new inputs go to $(FUZZ_BUILD)/fuzz-work, not into the repo).
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 20
+fuzz: deps
+	cmake -S . -B $(FUZZ_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
+	  -DMAGLEV_FUZZ=ON -DMAGLEV_SANITIZE=address,undefined -DMAGLEV_BUILD_TESTS=OFF $(CMAKE_FLAGS)
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target maglev_fuzz_scenario maglev_fuzz_csv
+	bash fuzz/run.sh $(FUZZ_BUILD) $(FUZZ_SECONDS)
 
 reproduce: build
 	$(BUILD)/bin/maglev reproduce --out out/reproduce

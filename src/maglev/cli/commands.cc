@@ -30,6 +30,12 @@ std::string fmt(double v, int prec = 3) {
   return b;
 }
 
+/// A metric of the report: "n/a" when it is null (metrics.json writes no NaN or Inf, see
+/// metrics.not_finite), instead of an exception that would turn a finished run into status 1.
+std::string fmt(const nlohmann::json& v, int prec) {
+  return v.is_number() ? fmt(v.get<double>(), prec) : std::string("n/a");
+}
+
 void printSummary(const Scenario& sc, const sim::RunResult& r, const std::string& out) {
   const auto& m = r.report["metrics"];
   const double steps = r.report["run"]["steps"].get<double>();
@@ -40,19 +46,19 @@ void printSummary(const Scenario& sc, const sim::RunResult& r, const std::string
   std::printf("  status %s%s\n", sim::statusName(r.status),
               r.report["failure"].get<bool>() ? " (FAILED: see events)" : "");
   std::printf("  window t >= %s s: max|e| front %s mm, rear %s mm; e_RMS front %s mm, rear %s mm\n",
-              fmt(sc.sim.metrics_from, 2).c_str(), fmt(m["max_e_front_mm"].get<double>(), 4).c_str(),
-              fmt(m["max_e_rear_mm"].get<double>(), 4).c_str(),
-              fmt(m["e_rms_front_mm"].get<double>(), 4).c_str(),
-              fmt(m["e_rms_rear_mm"].get<double>(), 4).c_str());
-  std::printf("  a_m,RMS %s m/s^2; W(%s) %s %s\n", fmt(m["a_m_rms"].get<double>(), 4).c_str(),
+              fmt(sc.sim.metrics_from, 2).c_str(), fmt(m["max_e_front_mm"], 4).c_str(),
+              fmt(m["max_e_rear_mm"], 4).c_str(),
+              fmt(m["e_rms_front_mm"], 4).c_str(),
+              fmt(m["e_rms_rear_mm"], 4).c_str());
+  std::printf("  a_m,RMS %s m/s^2; W(%s) %s %s\n", fmt(m["a_m_rms"], 4).c_str(),
               m["W_signal"].get<std::string>().c_str(),
-              m["W"].is_null() ? "n/a" : fmt(m["W"].get<double>(), 3).c_str(),
+              m["W"].is_null() ? "n/a" : fmt(m["W"], 3).c_str(),
               m["W_rating"].is_null() ? "" : ("(" + m["W_rating"].get<std::string>() + ")").c_str());
   const auto& fu = m["units"][m["front_unit"].get<std::string>()];
   std::printf("  current (%s): peak %s A, RMS %s A, at a limit %s s; contacts in window %lld (total %lld)\n",
-              m["front_unit"].get<std::string>().c_str(), fmt(fu["peak_current"].get<double>(), 2).c_str(),
-              fmt(fu["rms_current"].get<double>(), 2).c_str(),
-              fmt(fu["time_at_limit"].get<double>(), 4).c_str(), m["contacts"].get<long long>(),
+              m["front_unit"].get<std::string>().c_str(), fmt(fu["peak_current"], 2).c_str(),
+              fmt(fu["rms_current"], 2).c_str(),
+              fmt(fu["time_at_limit"], 4).c_str(), m["contacts"].get<long long>(),
               m["contacts_total"].get<long long>());
   std::string ev;
   for (auto it = r.report["events"]["counts"].begin(); it != r.report["events"]["counts"].end(); ++it)

@@ -44,6 +44,7 @@ struct ReproduceArgs {
   int jobs = 0;
   std::vector<std::string> sets;
   bool quiet = false;
+  bool no_figures = false;  ///< skip DIR/figures/ and DIR/report.html
 };
 
 /// Subcommands and what to run when one is parsed. A command defined in its own file provides
@@ -58,6 +59,8 @@ struct CommandRegistry {
 
 /// sweep, merge, summarize (cmd_sweep.cc).
 void addSweepCommands(CLI::App& app, CommandRegistry& reg);
+/// plot: figures of run folders and of the model (plot.cc).
+void addPlotCommand(CLI::App& app, CommandRegistry& reg);
 
 int cmdRun(const RunArgs& a, const std::atomic<bool>* stop);
 int cmdSperling(const SperlingArgs& a);

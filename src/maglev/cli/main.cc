@@ -59,6 +59,7 @@ int main(int argc, char** argv) {
   c_rep->add_option("--scenarios", rep.scenarios, "Folder of the eight scenario files (default: scenarios/paper beside the executable's source tree)");
   c_rep->add_option("--set", rep.sets, "Override a key in every case (repeatable)")->allow_extra_args(false)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   c_rep->add_flag("--quiet", rep.quiet, "Print nothing but errors");
+  c_rep->add_flag("--no-figures", rep.no_figures, "Skip DIR/figures/ and DIR/report.html (no Python needed)");
 
   // Commands that live in their own files register themselves here (commands.h).
   CommandRegistry reg;
@@ -69,6 +70,7 @@ int main(int argc, char** argv) {
   reg.add(c_design, [&] { return cmdDesign(design); });
   reg.add(c_rep, [&] { return cmdReproduce(rep, &g_stop); });
   addSweepCommands(app, reg);
+  addPlotCommand(app, reg);
 
   try {
     app.parse(argc, argv);

@@ -2,9 +2,10 @@
 /// paper's numbers, and the paper's claims checked on our numbers (SPEC 8).
 
 #include <algorithm>
-#include <chrono>
 #include <atomic>
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -18,6 +19,9 @@
 #include "maglev/metrics/table4.h"
 #include "maglev/io/config.h"
 #include "maglev/io/csv_writer.h"
+#include "maglev/report/figures.h"
+#include "maglev/report/progress.h"
+#include "maglev/report/report.h"
 #include "maglev/sim/run.h"
 
 namespace maglev::cli {
@@ -35,6 +39,73 @@ std::string findPaperScenarios(const std::string& given) {
 }
 
 int reproduceChecked(const ReproduceArgs& a, const std::atomic<bool>* stop);
+
+namespace {
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// DIR/figures/ (one overlay set per case, PIDSAT beside RobustPI, and the model figures) and
+/// DIR/report.html. Returns kExitOk, kExitError (figures could not be drawn: the page is still
+/// written, with a note) or kExitInterrupted (no page).
+int figuresAndReport(const ReproduceArgs& a, const std::vector<Scenario>& scs, const nlohmann::json& table,
+                     double wall, unsigned jobs, report::StatusLine& status,
+                     const std::atomic<bool>* stop) {
+  const auto& cases = paperCases();
+  const std::string fig_dir = a.out + "/figures";
+  const auto t0 = std::chrono::steady_clock::now();
+  report::ReportInput in;
+  in.table4 = table;
+  for (const auto& c : cases) in.case_files.push_back(c.file);
+  in.scenarios = scs;
+  in.overrides = a.sets;
+  in.figures_dir = fig_dir;
+  in.wall_seconds = wall;
+  in.jobs = jobs;
+  int rc = kExitOk;
+  try {
+    const report::Renderer renderer = report::findRenderer();
+    std::vector<nlohmann::json> plot_jobs;
+    std::size_t model_case = 0;
+    for (std::size_t i = 0; i < cases.size(); ++i) {
+      if (cases[i].file == "straight_random_robustpi") model_case = i;
+      if (cases[i].controller != "PIDSAT") continue;
+      std::vector<std::string> dirs = {a.out + "/" + cases[i].file};
+      for (std::size_t j = 0; j < cases.size(); ++j)
+        if (j != i && cases[j].case_name == cases[i].case_name) dirs.push_back(a.out + "/" + cases[j].file);
+      plot_jobs.push_back(report::prepareRunSet(dirs, cases[i].case_name, fig_dir + "/data"));
+    }
+    plot_jobs.push_back(report::prepareModelFigures(scs[model_case], fig_dir + "/data"));
+    report::RenderOptions opt;
+    opt.out_dir = fig_dir;
+    opt.jobs = static_cast<int>(jobs);  // --jobs also bounds the drawing processes
+    opt.progress = [&](int k, int n, const std::string& file) {
+      status.show("  figures " + std::to_string(k) + "/" + std::to_string(n) + ": " + file);
+    };
+    status.show("  figures: preparing the data");
+    in.figures = report::renderFigures(renderer, plot_jobs, opt);
+    status.clear();
+    if (!a.quiet)
+      status.print("  " + std::to_string(in.figures.size()) + " figures in " + fig_dir + " (" +
+                   std::to_string(static_cast<int>(std::lround(secondsSince(t0)))) + " s)");
+  } catch (const std::exception& e) {
+    status.clear();
+    if (stop && stop->load()) {
+      std::fprintf(stderr, "maglev reproduce: interrupted while drawing the figures; no report.html written\n");
+      return kExitInterrupted;
+    }
+    std::fprintf(stderr, "maglev reproduce: %s\nmaglev reproduce: report.html is written without figures "
+                         "(--no-figures skips both)\n", e.what());
+    in.figures.clear();
+    in.figures_note = std::string("No figures: ") + e.what();
+    rc = kExitError;
+  }
+  io::writeFileAtomic(a.out + "/report.html", report::reportHtml(in));
+  return rc;
+}
+
+}  // namespace
 
 int cmdReproduce(const ReproduceArgs& a, const std::atomic<bool>* stop) {
   try {
@@ -67,32 +138,78 @@ int reproduceChecked(const ReproduceArgs& a, const std::atomic<bool>* stop) {
   std::vector<sim::RunResult> results(cases.size());
   std::vector<std::string> errors(cases.size());
   std::atomic<std::size_t> next{0};
-  std::mutex print_mu;
+  // Progress on a terminal: a status line with the cases done and those running.
+  report::StatusLine status(!a.quiet);
+  std::vector<std::atomic<int>> state(cases.size());  // 0 waiting, 1 running, 2 done
+  std::vector<std::chrono::steady_clock::time_point> started(cases.size());
+  std::mutex state_mu;
   const auto t0 = std::chrono::steady_clock::now();
   auto worker = [&] {
     for (;;) {
       const std::size_t i = next.fetch_add(1);
       if (i >= cases.size()) return;
+      {
+        std::lock_guard<std::mutex> lock(state_mu);
+        started[i] = std::chrono::steady_clock::now();
+        state[i] = 1;
+      }
       try {
         sim::RunOptions opt;
         opt.out_dir = a.out + "/" + cases[i].file;
         opt.stop = stop;
         results[i] = sim::runScenario(scs[i], opt);
         if (!a.quiet) {
-          std::lock_guard<std::mutex> lock(print_mu);
-          std::fprintf(stderr, "  %-26s %s in %.2f s\n", cases[i].file.c_str(),
-                       sim::statusName(results[i].status), results[i].wall_time);
+          char line[160];
+          std::snprintf(line, sizeof line, "  %-26s %s in %.2f s", cases[i].file.c_str(),
+                        sim::statusName(results[i].status), results[i].wall_time);
+          status.print(line);
         }
       } catch (const std::exception& e) {
         errors[i] = e.what();
       }
+      state[i] = 2;
     }
   };
   std::vector<std::thread> pool;
   for (unsigned k = 0; k < std::min<unsigned>(jobs, static_cast<unsigned>(cases.size())); ++k)
     pool.emplace_back(worker);
+  std::mutex done_mu;
+  std::condition_variable done_cv;
+  bool all_done = false;
+  std::thread monitor;
+  if (status.enabled())
+    monitor = std::thread([&] {
+      std::unique_lock<std::mutex> lock(done_mu);
+      while (!done_cv.wait_for(lock, std::chrono::milliseconds(250), [&] { return all_done; })) {
+        std::size_t done = 0;
+        std::string running;
+        {
+          std::lock_guard<std::mutex> sl(state_mu);
+          for (std::size_t i = 0; i < cases.size(); ++i) {
+            done += state[i] == 2;
+            if (state[i] == 1) {
+              char b[80];
+              std::snprintf(b, sizeof b, " %s %.0fs", cases[i].file.c_str(), secondsSince(started[i]));
+              running += b;
+            }
+          }
+        }
+        char head[64];
+        std::snprintf(head, sizeof head, "  [%zu/%zu done, %.0f s] running:", done, cases.size(), secondsSince(t0));
+        status.show(head + running);
+      }
+    });
   for (auto& th : pool) th.join();
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (monitor.joinable()) {
+    {
+      std::lock_guard<std::mutex> lock(done_mu);
+      all_done = true;
+    }
+    done_cv.notify_all();
+    monitor.join();
+  }
+  status.clear();
+  const double wall = secondsSince(t0);
 
   for (std::size_t i = 0; i < cases.size(); ++i)
     if (!errors[i].empty()) {
@@ -114,11 +231,16 @@ int reproduceChecked(const ReproduceArgs& a, const std::atomic<bool>* stop) {
   io::writeFileAtomic(a.out + "/table4.json", table.dump(2) + "\n");
   const std::string md = table4Markdown(table, wall, jobs);
   io::writeFileAtomic(a.out + "/table4.md", md);
+  const int fig_rc = a.no_figures ? kExitOk : figuresAndReport(a, scs, table, wall, jobs, status, stop);
   if (!a.quiet) {
     std::cout << md;
-    std::printf("\nwrote %s/table4.json, %s/table4.md and one folder per case (%.2f s wall, %u jobs)\n",
-                a.out.c_str(), a.out.c_str(), wall, jobs);
+    const std::string more = a.no_figures ? ""
+                             : fig_rc == kExitOk ? ", " + a.out + "/report.html, " + a.out + "/figures/"
+                                                 : ", " + a.out + "/report.html (without figures)";
+    std::printf("\nwrote %s/table4.json, %s/table4.md%s and one folder per case (%.2f s wall, %u jobs)\n",
+                a.out.c_str(), a.out.c_str(), more.c_str(), wall, jobs);
   }
+  if (fig_rc != kExitOk) return fig_rc;  // 1 (figures failed) and 4 come before 3 and 5
   if (diverged) return kExitDiverged;
   for (const auto& c : table["cases"])
     if (c["contacts"].get<long long>() > 0) return kExitRunFailed;

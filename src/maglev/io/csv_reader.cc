@@ -7,6 +7,7 @@
 #include <iterator>
 #include <sstream>
 #include <system_error>
+#include <unordered_set>
 
 namespace maglev::io {
 namespace {
@@ -60,6 +61,10 @@ CsvTable readCsv(const std::string& path) {
   if (!in) throw CsvError(path, 0, "cannot open file for reading (missing or unreadable)");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (in.bad()) throw CsvError(path, 0, "read error");
+  return parseCsv(text, path);
+}
+
+CsvTable parseCsv(std::string_view text, const std::string& path) {
   if (text.empty()) throw CsvError(path, 1, "empty file (expected a header line)");
 
   std::string_view rest(text);
@@ -90,14 +95,13 @@ CsvTable readCsv(const std::string& path) {
 
     splitFields(line, fields);
     if (!have_header) {
+      std::unordered_set<std::string_view> seen;  // linear in the header's size, however wide
       for (std::size_t j = 0; j < fields.size(); ++j) {
         if (fields[j].empty()) {
           throw CsvError(path, line_no, "header field " + std::to_string(j + 1) + " is empty");
         }
-        for (std::size_t k = 0; k < j; ++k) {
-          if (fields[k] == fields[j]) {
-            throw CsvError(path, line_no, "duplicate column name " + quoted(fields[j]));
-          }
+        if (!seen.insert(fields[j]).second) {
+          throw CsvError(path, line_no, "duplicate column name " + quoted(fields[j]));
         }
         table.header.emplace_back(fields[j]);
       }
@@ -113,8 +117,11 @@ CsvTable readCsv(const std::string& path) {
     }
     for (std::size_t j = 0; j < fields.size(); ++j) {
       std::string_view f = fields[j];
-      const std::string where = "field " + std::to_string(j + 1) + " (" + table.header[j] + ")";
-      if (f.empty()) throw CsvError(path, line_no, where + " is empty");
+      // Built only for a message: no allocation per field on the good path.
+      const auto where = [&] {
+        return "field " + std::to_string(j + 1) + " (" + table.header[j] + ")";
+      };
+      if (f.empty()) throw CsvError(path, line_no, where() + " is empty");
       std::string_view num = f;
       if (num.size() > 1 && num.front() == '+' && num[1] != '+' && num[1] != '-') {
         num.remove_prefix(1);
@@ -122,13 +129,13 @@ CsvTable readCsv(const std::string& path) {
       double value = 0.0;
       const auto [ptr, err] = std::from_chars(num.data(), num.data() + num.size(), value);
       if (err == std::errc::result_out_of_range) {
-        throw CsvError(path, line_no, where + " " + quoted(f) + " is out of the double range");
+        throw CsvError(path, line_no, where() + " " + quoted(f) + " is out of the double range");
       }
       if (err != std::errc{} || ptr != num.data() + num.size()) {
-        throw CsvError(path, line_no, where + " " + quoted(f) + " is not a number");
+        throw CsvError(path, line_no, where() + " " + quoted(f) + " is not a number");
       }
       if (!std::isfinite(value)) {
-        throw CsvError(path, line_no, where + " " + quoted(f) + " is not finite");
+        throw CsvError(path, line_no, where() + " " + quoted(f) + " is not finite");
       }
       table.columns[j].push_back(value);
     }

@@ -41,6 +41,10 @@ struct CsvTable {
 /// Read a CSV file strictly (see the file comment); throws CsvError.
 CsvTable readCsv(const std::string& path);
 
+/// Parse CSV text strictly, exactly as readCsv parses a file's bytes; `name` stands for the file
+/// in messages ("NAME:LINE: what"). Throws CsvError. (Used by readCsv and the fuzz target.)
+CsvTable parseCsv(std::string_view text, const std::string& name);
+
 /// The column named `name`; throws std::invalid_argument listing the available columns.
 std::span<const double> column(const CsvTable& table, std::string_view name);
 

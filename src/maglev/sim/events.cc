@@ -21,6 +21,7 @@ bool placeIsUnit(EventKind k) {
 
 EventLog::EventLog(int places, double dt, double window_start)
     : places_(places), dt_(dt), window_start_(window_start) {
+  for (int k = 0; k < kKinds; ++k) longest_[k] = {static_cast<EventKind>(k), 0, 0.0, 0.0};
   for (auto& a : active_) a.assign(places, -1.0);
   for (auto& a : total_) a.assign(places, 0.0);
   stored_.reserve(256);
@@ -33,6 +34,7 @@ void EventLog::close(EventKind kind, int place, double start, double t_stop) {
   ++counts_[k];
   if (t_stop - dt_ >= window_start_ - 0.5 * dt_) ++in_window_[k];
   total_[k][place] += duration;
+  if (duration > longest_[k].duration) longest_[k] = {kind, place, start, duration};
   if (stored_.size() < kMaxStored) {
     stored_.push_back({kind, place, start, duration});
   } else {
@@ -60,16 +62,26 @@ nlohmann::json EventLog::toJson(const std::vector<std::string>& coil_names,
     counts[eventName(static_cast<EventKind>(k))] = counts_[k];
     window[eventName(static_cast<EventKind>(k))] = in_window_[k];
   }
+  auto placeName = [&](const Episode& e) {
+    const auto& names = placeIsUnit(e.kind) ? unit_names : coil_names;
+    return e.place < static_cast<int>(names.size()) ? names[e.place] : std::to_string(e.place);
+  };
   nlohmann::json eps = nlohmann::json::array();
   for (const auto& e : stored_) {
-    const auto& names = placeIsUnit(e.kind) ? unit_names : coil_names;
-    const std::string place =
-        e.place < static_cast<int>(names.size()) ? names[e.place] : std::to_string(e.place);
-    eps.push_back({{"kind", eventName(e.kind)}, {"place", place}, {"start", e.start},
+    eps.push_back({{"kind", eventName(e.kind)}, {"place", placeName(e)}, {"start", e.start},
                    {"duration", e.duration}});
   }
-  return {{"counts", counts}, {"counts_in_window", window}, {"episodes", eps},
-          {"episodes_truncated", truncated_}};
+  // Per kind with at least one episode: the longest one, where and when (the summary to read
+  // first; it covers the episodes past the stored 2000 too).
+  nlohmann::json longest = nlohmann::json::object();
+  for (int k = 0; k < kKinds; ++k) {
+    if (counts_[k] == 0) continue;
+    const Episode& e = longest_[k];
+    longest[eventName(e.kind)] = {{"place", placeName(e)}, {"start", e.start},
+                                  {"duration", e.duration}};
+  }
+  return {{"counts", counts}, {"counts_in_window", window}, {"longest", longest},
+          {"episodes", eps}, {"episodes_truncated", truncated_}};
 }
 
 }  // namespace maglev::sim

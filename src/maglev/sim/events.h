@@ -59,7 +59,10 @@ class EventLog {
   /// Total time spent in a kind at a place [s].
   double totalTime(EventKind k, int place) const;
   const std::vector<Episode>& episodes() const { return stored_; }
-  /// JSON: counts, in-window counts, episodes with place names.
+  /// The longest episode of a kind over the whole run (the earliest of equal ones; stored or
+  /// not); duration 0 when the kind has none.
+  const Episode& longest(EventKind k) const { return longest_[static_cast<int>(k)]; }
+  /// JSON: counts, in-window counts, the longest episode per kind, episodes with place names.
   nlohmann::json toJson(const std::vector<std::string>& coil_names,
                         const std::vector<std::string>& unit_names) const;
 
@@ -73,6 +76,7 @@ class EventLog {
   std::array<std::int64_t, kKinds> counts_{};
   std::array<std::int64_t, kKinds> in_window_{};
   std::vector<Episode> stored_;
+  std::array<Episode, kKinds> longest_{};
   bool truncated_ = false;
 };
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <utility>
@@ -32,6 +33,11 @@ const char* statusName(RunStatus s) {
 namespace {
 
 bool isRobust(const Scenario& sc) { return sc.controller.type == "robustpi"; }
+
+/// RobustPi, alone or behind UnitController (a run with user laws on some units).
+template <class Ctrl>
+constexpr bool kRobustCtrl = std::is_same_v<Ctrl, control::RobustPi> ||
+                             std::is_same_v<Ctrl, control::UnitController<control::RobustPi>>;
 
 /// Force law, track and plant built together (the plant refers to the other two).
 template <class Plant>
@@ -74,14 +80,28 @@ std::vector<std::string> defaultColumnsOf(const Scenario& sc) {
   return cols;
 }
 
+/// '*' matches any run of characters (also none), '?' any one. Iterative, backtracking only to
+/// the last '*': O(|pat| |s|) at worst (a recursive matcher is exponential in the number of
+/// stars, and `--set output.columns=` with a few dozen of them hung the run before it started).
 bool globMatch(std::string_view pat, std::string_view s) {
-  if (pat.empty()) return s.empty();
-  if (pat[0] == '*') {
-    for (std::size_t i = 0; i <= s.size(); ++i)
-      if (globMatch(pat.substr(1), s.substr(i))) return true;
-    return false;
+  constexpr std::size_t kNone = std::string_view::npos;
+  std::size_t p = 0, i = 0, star = kNone, resume = 0;
+  while (i < s.size()) {
+    if (p < pat.size() && pat[p] == '*') {
+      star = p++;
+      resume = i;
+    } else if (p < pat.size() && (pat[p] == '?' || pat[p] == s[i])) {
+      ++p;
+      ++i;
+    } else if (star != kNone) {
+      p = star + 1;
+      i = ++resume;
+    } else {
+      return false;
+    }
   }
-  return !s.empty() && (pat[0] == '?' || pat[0] == s[0]) && globMatch(pat.substr(1), s.substr(1));
+  while (p < pat.size() && pat[p] == '*') ++p;
+  return p == pat.size();
 }
 
 template <class Plant>
@@ -125,7 +145,25 @@ std::array<Ctrl, Plant::kUnits> makeControllers(std::index_sequence<I...>, Make&
 double sperlingOrNull(const std::vector<double>& a, double fs, bool& ok) {
   ok = a.size() >= 4;
   if (!ok) return 0.0;
-  return metrics::sperlingIndex(a, fs);
+  const double w = metrics::sperlingIndex(a, fs);
+  ok = std::isfinite(w);  // never rate (or write) an index that is not a number
+  return ok ? w : 0.0;
+}
+
+/// Safety net of metrics.json (docs/reliability.md): every number in `j` that is not finite
+/// becomes null and its dotted path is appended to `paths`, so that no NaN or Inf is ever written
+/// as a silent null. The divergence bound of the loop (sim/simulation.h) keeps `paths` empty.
+void nullNonFinite(nlohmann::json& j, const std::string& path, nlohmann::json& paths) {
+  if (j.is_number_float()) {
+    if (!std::isfinite(j.get<double>())) {
+      j = nullptr;
+      paths.push_back(path);
+    }
+  } else if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it) nullNonFinite(it.value(), path + "." + it.key(), paths);
+  } else if (j.is_array()) {
+    for (std::size_t i = 0; i < j.size(); ++i) nullNonFinite(j[i], path + "[" + std::to_string(i) + "]", paths);
+  }
 }
 
 template <class Plant, class Ctrl>
@@ -158,16 +196,22 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
                     const plant::MetricSignals&) {
     values[0] = t;
     plant.signals(t, x, dx, cur, ws, values.data() + 1);
-    if constexpr (std::is_same_v<Ctrl, control::RobustPi>) {
+    if constexpr (kRobustCtrl<Ctrl>) {
       int k = 1 + n_plant;
       for (int u = 0; u < Plant::kUnits; ++u) values[k++] = ctrls[u].telemetry().b_hat;
       for (int u = 0; u < Plant::kUnits; ++u) values[k++] = ctrls[u].telemetry().adaptive_gain;
       for (int u = 0; u < Plant::kUnits; ++u) values[k++] = ctrls[u].telemetry().adaptive_share;
     }
-    for (std::size_t i = 0; i < pick.size(); ++i) row[i] = values[pick[i]];
+    bool finite = true;
+    for (std::size_t i = 0; i < pick.size(); ++i) {
+      row[i] = values[pick[i]];
+      finite = finite && std::isfinite(row[i]);
+    }
+    if (!finite) return false;  // never written: the loop stops with status diverged
     if (csv) csv->row(row.data(), row.size());
     if (opt.keep_series)
       for (std::size_t i = 0; i < pick.size(); ++i) res.series[i].push_back(row[i]);
+    return true;
   };
 
   const LoopInfo info = simulate(sc, plant, ctrls, acc, events, on_row, opt.stop);
@@ -224,15 +268,24 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   m["contacts_total"] = events.count(EventKind::skid_contact) + events.count(EventKind::rail_contact);
   m["units"] = unit_json;
   json ctrl = {{"type", sc.controller.type}};
-  if constexpr (std::is_same_v<Ctrl, control::RobustPi>) {
+  if constexpr (kRobustCtrl<Ctrl>) {
     ctrl["beta1"] = beta1;
     ctrl["b_hat_front_final"] = ctrls[Plant::kFrontUnit].bHat();
     ctrl["adaptive_share_front_final"] = ctrls[Plant::kFrontUnit].telemetry().adaptive_share;
   } else {
     ctrl["feedforward_current"] = sc.controller.pidsat.feedforward ? plant.feedforwardCurrent() : 0.0;
   }
+  if constexpr (control::kIsUnitController<Ctrl>) {
+    json custom = json::array();
+    for (int u = 0; u < Plant::kUnits; ++u)
+      if (ctrls[u].isCustom()) custom.push_back(units[u]);
+    ctrl["custom_units"] = custom;
+  }
   m["controller"] = ctrl;
   m["eddy_factor_lead"] = plant.leadEddyFactor();
+  json non_finite = json::array();
+  nullNonFinite(m, "metrics", non_finite);
+  m["not_finite"] = non_finite;  // [] unless a metric could not be computed as a number
 
   const bool failed = info.status != RunStatus::ok || contacts_window > 0;
   res.report = {{"status", statusName(info.status)},
@@ -246,10 +299,33 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   res.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   res.report["run"]["wall_time_s"] = res.wall_time;
   if (csv) {
+    // The text first, so that nothing but I/O can fail between the two renames.
+    // error_handler_t::replace: a text key set to bytes that are not UTF-8 (`--set name=...`)
+    // becomes U+FFFD instead of an exception that would lose metrics.json after the run.
+    const std::string metrics_text =
+        res.report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
     csv->commit();
-    io::writeFileAtomic(opt.out_dir + "/metrics.json", res.report.dump(2) + "\n");
+    io::writeFileAtomic(opt.out_dir + "/metrics.json", metrics_text);
   }
   return res;
+}
+
+/// Runs with the built-in controllers `make(u)`, or, when `laws` holds a user law for some unit,
+/// with UnitControllers: the user law there, the built-in controller elsewhere.
+template <class Plant, class Builtin, class Make>
+RunResult runControllers(const Scenario& sc, const Rig<Plant>& rig, const RunOptions& opt,
+                         double beta1, std::vector<control::ControlLaw>& laws, Make&& make) {
+  constexpr auto seq = std::make_index_sequence<Plant::kUnits>{};
+  if (std::none_of(laws.begin(), laws.end(), [](const control::ControlLaw& l) { return bool(l); })) {
+    auto ctrls = makeControllers<Plant, Builtin>(seq, make);
+    return runWith(sc, rig, ctrls, opt, beta1);
+  }
+  using Unit = control::UnitController<Builtin>;
+  auto ctrls = makeControllers<Plant, Unit>(seq, [&](int u) {
+    return laws[u] ? Unit(control::CustomController(std::move(laws[u]), sc.controller.current_max))
+                   : Unit(make(u));
+  });
+  return runWith(sc, rig, ctrls, opt, beta1);
 }
 
 template <class Plant>
@@ -264,23 +340,22 @@ RunResult runPlant(const Scenario& sc, const RunOptions& opt) {
                                 e.what());
   }
   const double ts = sc.sim.control_period;
+  std::vector<control::ControlLaw> laws;  // user laws per unit (empty: none)
+  if (opt.custom_controller)
+    for (int u = 0; u < Plant::kUnits; ++u) laws.push_back(opt.custom_controller(u));
   if (isRobust(sc)) {
     const double beta1 = sc.controller.robustpi.beta1 > 0.0 ? sc.controller.robustpi.beta1
                                                           : control::designBeta1(sc);
-    auto ctrls = makeControllers<Plant, control::RobustPi>(
-        std::make_index_sequence<Plant::kUnits>{}, [&](int) {
-          return control::RobustPi(sc.controller.robustpi, beta1, sc.controller.current_max,
-                                   sc.sim.target_gap, ts);
-        });
-    return runWith(sc, *rig, ctrls, opt, beta1);
+    return runControllers<Plant, control::RobustPi>(sc, *rig, opt, beta1, laws, [&](int) {
+      return control::RobustPi(sc.controller.robustpi, beta1, sc.controller.current_max,
+                               sc.sim.target_gap, ts);
+    });
   }
   const double ff = sc.controller.pidsat.feedforward ? plant.feedforwardCurrent() : 0.0;
-  auto ctrls = makeControllers<Plant, control::PidSat>(
-      std::make_index_sequence<Plant::kUnits>{}, [&](int) {
-        return control::PidSat(sc.controller.pidsat, sc.controller.current_max, sc.sim.target_gap,
-                               ff, ts);
-      });
-  return runWith(sc, *rig, ctrls, opt, 0.0);
+  return runControllers<Plant, control::PidSat>(sc, *rig, opt, 0.0, laws, [&](int) {
+    return control::PidSat(sc.controller.pidsat, sc.controller.current_max, sc.sim.target_gap,
+                           ff, ts);
+  });
 }
 
 }  // namespace

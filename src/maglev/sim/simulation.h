@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <type_traits>
 #include <vector>
 
 #include <boost/numeric/odeint/algebra/array_algebra.hpp>
@@ -24,6 +25,12 @@ namespace maglev::sim {
 
 /// How a run ended.
 enum class RunStatus { ok, diverged, interrupted };
+
+/// A state component, derivative or current whose magnitude exceeds this (or is not finite) is a
+/// divergence: event `non_finite`, status diverged. No physical quantity of these plants comes
+/// near it (in SI units), and below it the metrics' sums of squares and the Sperling index's
+/// cubes cannot overflow, so a diverged run's metrics are finite numbers, never NaN or Inf.
+inline constexpr double kDivergenceBound = 1e30;
 
 /// Everything accumulated over the metrics window.
 template <int NUnits>
@@ -44,7 +51,7 @@ struct LoopInfo {
   double t_end = 0.0;
 };
 
-/// Runs `plant` with one controller per unit. `row(t, x, dx, currents, ws)` is called every
+/// Runs `plant` with one controller per unit. `row(t, x, dx, currents, ws, ms)` is called every
 /// output row; `stop` (optional) is polled to interrupt. No heap allocation per step, except
 /// in the event log when an episode is stored.
 template <class Plant, class Ctrl, class RowFn>
@@ -85,17 +92,22 @@ LoopInfo simulate(const Scenario& sc, const Plant& plant, std::array<Ctrl, Plant
   for (std::int64_t n = 0;; ++n) {
     const double t = static_cast<double>(n) * dt;
     info.t_end = t;
-    plant.kinematics(t, x, ws);
-    if (n % ctrl_stride == 0) {
-      plant.senseFrom(t, ws, meas);
-      for (int u = 0; u < Plant::kUnits; ++u) current[u] = ctrls[u].update(meas[u]);
+    // Divergence (docs/reliability.md): the state is checked before the controllers see it, so
+    // that their reported final values are those of the last good step; then the derivative and
+    // the currents. The stop is at this step; its row is not recorded.
+    bool diverged = false;
+    for (int i = 0; i < Plant::kStates; ++i) diverged |= !(std::abs(x[i]) <= kDivergenceBound);
+    if (!diverged) {
+      plant.kinematics(t, x, ws);
+      if (n % ctrl_stride == 0) {
+        plant.senseFrom(t, ws, meas);
+        for (int u = 0; u < Plant::kUnits; ++u) current[u] = ctrls[u].update(meas[u]);
+      }
+      plant.dynamics(t, x, current, ws, dx, true);
+      for (int i = 0; i < Plant::kStates; ++i) diverged |= !(std::abs(dx[i]) <= kDivergenceBound);
+      for (int u = 0; u < Plant::kUnits; ++u) diverged |= !(std::abs(current[u]) <= kDivergenceBound);
     }
-    plant.dynamics(t, x, current, ws, dx, true);
-
-    bool finite = true;
-    for (int i = 0; i < Plant::kStates; ++i) finite = finite && std::isfinite(x[i]) && std::isfinite(dx[i]);
-    for (int u = 0; u < Plant::kUnits; ++u) finite = finite && std::isfinite(current[u]);
-    if (!finite) {
+    if (diverged) {
       info.steps_done = n;
       events.mark(EventKind::non_finite, 0, true, t);
       info.status = RunStatus::diverged;
@@ -140,7 +152,20 @@ LoopInfo simulate(const Scenario& sc, const Plant& plant, std::array<Ctrl, Plant
         acc.magnet_rows.push_back(ms.magnet_accel - ms.magnet_accel_geo);
       }
     }
-    if (row_due) row(t, x, dx, current, ws, ms);
+    if (row_due) {
+      // A row function may return false when a value it would record is not finite (a derived
+      // signal of a finite state): that is a divergence too, and the row is not recorded.
+      if constexpr (std::is_same_v<decltype(row(t, x, dx, current, ws, ms)), bool>) {
+        if (!row(t, x, dx, current, ws, ms)) {
+          info.steps_done = n;
+          events.mark(EventKind::non_finite, 0, true, t);
+          info.status = RunStatus::diverged;
+          break;
+        }
+      } else {
+        row(t, x, dx, current, ws, ms);
+      }
+    }
     info.steps_done = n;
     if (n >= n_steps) break;
     if (stop && (n & 1023) == 0 && stop->load(std::memory_order_relaxed)) {

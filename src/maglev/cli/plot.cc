@@ -1,0 +1,133 @@
+/// `maglev plot`: figures of run folders (overlaid) and of the model (docs/figures.md).
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "maglev/cli/commands.h"
+#include "maglev/io/config.h"
+#include "maglev/report/figures.h"
+#include "maglev/report/progress.h"
+
+namespace maglev::cli {
+
+namespace fs = std::filesystem;
+
+std::string findPaperScenarios(const std::string& given);  // reproduce.cc
+
+namespace {
+
+struct PlotArgs {
+  std::vector<std::string> runs;
+  std::string out, format = "png", name, scenario;
+  std::vector<std::string> sets;
+  bool force_map = false, quiet = false;
+};
+
+/// Default output folder: beside the first run (its parent's figures/), or out/figures.
+std::string defaultOut(const PlotArgs& a) {
+  if (a.runs.empty()) return "out/figures";
+  fs::path run = fs::path(a.runs.front()).lexically_normal();
+  if (run.filename().empty()) run = run.parent_path();  // "runs/x/" -> "runs/x"
+  const fs::path parent = run.parent_path();
+  return (parent.empty() ? fs::path("figures") : parent / "figures").string();
+}
+
+int cmdPlot(const PlotArgs& a) {
+  if (a.runs.empty() && !a.force_map) {
+    std::fprintf(stderr, "maglev plot: give one or more RUN_DIR, or --force-map (see maglev plot --help)\n");
+    return kExitBadInput;
+  }
+  const std::string out = a.out.empty() ? defaultOut(a) : a.out;
+  std::string name = a.name;
+  if (name.empty() && !a.runs.empty()) {
+    name = report::caseStem(a.runs.front());
+    for (const auto& r : a.runs)
+      if (report::caseStem(r) != name) name = "compare";
+  }
+  if (name == "model") {
+    std::fprintf(stderr, "maglev plot: --name model is reserved for the model figures\n");
+    return kExitBadInput;
+  }
+  // Bad input first (status 2), before anything is written or Python is looked for.
+  for (const auto& r : a.runs)
+    for (const char* f : {"timeseries.csv", "metrics.json"})
+      if (!fs::is_regular_file(fs::path(r) / f)) {
+        std::fprintf(stderr, "maglev plot: %s: no %s (not a `maglev run` output folder?)\n", r.c_str(), f);
+        return kExitBadInput;
+      }
+  Scenario model_sc;
+  if (a.force_map) {
+    try {
+      std::string file = a.scenario;
+      if (file.empty()) file = findPaperScenarios("") + "/straight_random_robustpi.toml";
+      model_sc = loadScenario(file, a.sets);
+    } catch (const ConfigError& e) {
+      std::fprintf(stderr, "maglev plot: %s\n", e.what());
+      return kExitBadInput;
+    }
+  }
+  report::Renderer renderer;
+  try {
+    renderer = report::findRenderer();
+  } catch (const report::PlotSetupError& e) {
+    std::fprintf(stderr, "maglev plot: %s\n", e.what());
+    return kExitError;
+  }
+  try {
+    std::vector<nlohmann::json> jobs;
+    const std::string data = out + "/data";
+    if (!a.runs.empty()) jobs.push_back(report::prepareRunSet(a.runs, name, data));
+    if (a.force_map) jobs.push_back(report::prepareModelFigures(model_sc, data));
+    report::StatusLine status(!a.quiet);
+    report::RenderOptions opt;
+    opt.out_dir = out;
+    opt.format = a.format;
+    opt.jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    opt.progress = [&](int k, int n, const std::string& file) {
+      status.show("  figure " + std::to_string(k) + "/" + std::to_string(n) + " " + file);
+    };
+    const auto figs = report::renderFigures(renderer, jobs, opt);
+    status.clear();
+    if (!a.quiet) {
+      std::printf("wrote %zu figures to %s:\n", figs.size(), out.c_str());
+      for (const auto& f : figs) std::printf("  %-34s %s\n", f.file.c_str(), f.title.c_str());
+      std::printf("(%s/manifest.json lists them; %s/data/ holds the numbers drawn)\n", out.c_str(), out.c_str());
+    }
+    for (const auto& j : jobs)
+      for (const auto& r : j.value("runs", nlohmann::json::array()))
+        for (const auto& n : r["notes"])
+          std::fprintf(stderr, "maglev plot: note: %s: %s\n", r["dir"].get<std::string>().c_str(),
+                       n.get<std::string>().c_str());
+  } catch (const report::PlotInputError& e) {
+    std::fprintf(stderr, "maglev plot: %s\n", e.what());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "maglev plot: %s\n", e.what());
+    return kExitError;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void addPlotCommand(CLI::App& app, CommandRegistry& reg) {
+  auto a = std::make_shared<PlotArgs>();
+  auto* c = app.add_subcommand("plot", "Figures of run folders (overlaid, e.g. PIDSAT beside RobustPI) and of the model; needs Python 3 with matplotlib");
+  c->add_option("run_dirs", a->runs, "Run folders (each with timeseries.csv and metrics.json), drawn together");
+  c->add_option("--out", a->out, "Output folder (default: figures/ beside the first run folder; out/figures with --force-map alone)");
+  c->add_option("--format", a->format, "png (default), svg or pdf")->check(CLI::IsMember({"png", "svg", "pdf"}));
+  c->add_option("--name", a->name, "File name prefix of the run figures (default: the run folder's name without _pidsat/_robustpi)");
+  c->add_flag("--force-map", a->force_map, "Also draw the model figures: force against current, eddy factor against speed, random profile and PSD");
+  c->add_option("--scenario", a->scenario, "Scenario whose parameters the model figures use (default: scenarios/paper/straight_random_robustpi.toml)");
+  c->add_option("--set", a->sets, "Override a key of that scenario (repeatable)")->allow_extra_args(false)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  c->add_flag("--quiet", a->quiet, "Print nothing but errors");
+  reg.add(c, [a] { return cmdPlot(*a); });
+}
+
+}  // namespace maglev::cli

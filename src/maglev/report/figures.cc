@@ -1,0 +1,723 @@
+#include "maglev/report/figures.h"
+
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+#include "maglev/io/config.h"
+#include "maglev/io/csv_reader.h"
+#include "maglev/io/csv_writer.h"
+#include "maglev/magnet/force.h"
+#include "maglev/metrics/sperling.h"
+#include "maglev/track/random_profile.h"
+#include "maglev/track/track.h"
+
+namespace maglev::report {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+// ---------------------------------------------------------------- child processes
+
+/// Runs argv[0] (searched on PATH) with `argv`; its standard output is passed line by line to
+/// `on_line`; its standard error goes to `err_text` if not null (else it is inherited).
+/// Returns the exit status, 127 if it could not be started, 128 + N if killed by signal N.
+int runChild(const std::vector<std::string>& argv, const std::function<void(const std::string&)>& on_line,
+             std::string* err_text) {
+  int out_pipe[2], err_pipe[2] = {-1, -1};
+  if (pipe(out_pipe) != 0) return 127;
+  if (err_text && pipe(err_pipe) != 0) {
+    close(out_pipe[0]), close(out_pipe[1]);
+    return 127;
+  }
+  std::vector<char*> cargv;
+  for (const auto& a : argv) cargv.push_back(const_cast<char*>(a.c_str()));
+  cargv.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid < 0) return 127;
+  if (pid == 0) {
+    dup2(out_pipe[1], STDOUT_FILENO);
+    close(out_pipe[0]), close(out_pipe[1]);
+    if (err_text) {
+      dup2(err_pipe[1], STDERR_FILENO);
+      close(err_pipe[0]), close(err_pipe[1]);
+    }
+    execvp(cargv[0], cargv.data());
+    const std::string msg = std::string("cannot execute ") + cargv[0] + ": " + std::strerror(errno) + "\n";
+    if (write(STDERR_FILENO, msg.data(), msg.size()) < 0) _exit(127);
+    _exit(127);
+  }
+  close(out_pipe[1]);
+  if (err_text) close(err_pipe[1]);
+  // Read stdout to its end (lines to the callback), then stderr (small: an import error).
+  std::string pending;
+  char buf[4096];
+  for (;;) {
+    const ssize_t n = read(out_pipe[0], buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    pending.append(buf, static_cast<std::size_t>(n));
+    for (std::size_t nl; (nl = pending.find('\n')) != std::string::npos;) {
+      if (on_line) on_line(pending.substr(0, nl));
+      pending.erase(0, nl + 1);
+    }
+  }
+  if (!pending.empty() && on_line) on_line(pending);
+  close(out_pipe[0]);
+  if (err_text) {
+    for (;;) {
+      const ssize_t n = read(err_pipe[0], buf, sizeof buf);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) break;
+      err_text->append(buf, static_cast<std::size_t>(n));
+    }
+    close(err_pipe[0]);
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) return 127;
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return 127;
+}
+
+/// The last non-empty line of a text (an interpreter's error message).
+std::string lastLine(const std::string& text) {
+  std::istringstream in(text);
+  std::string line, last;
+  while (std::getline(in, line))
+    if (line.find_first_not_of(" \t\r") != std::string::npos) last = line;
+  return last;
+}
+
+/// Full path of `name` on PATH, or "" (for messages only).
+std::string onPath(const std::string& name) {
+  const char* path = std::getenv("PATH");
+  if (!path) return "";
+  std::stringstream ss(path);
+  for (std::string dir; std::getline(ss, dir, ':');) {
+    const fs::path p = fs::path(dir.empty() ? "." : dir) / name;
+    if (access(p.c_str(), X_OK) == 0) return p.string();
+  }
+  return "";
+}
+
+// ---------------------------------------------------------------- CSV output
+
+/// Writes columns of equal length as CSV (header row first).
+void writeColumns(const std::string& path, const std::vector<std::string>& header,
+                  const std::vector<std::vector<double>>& cols) {
+  std::string out;
+  for (std::size_t j = 0; j < header.size(); ++j) out += (j ? "," : "") + header[j];
+  out += '\n';
+  const std::size_t n = cols.empty() ? 0 : cols[0].size();
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < cols.size(); ++j) {
+      if (j) out += ',';
+      io::appendNumber(out, cols[j][i]);
+    }
+    out += '\n';
+  }
+  try {
+    io::writeFileAtomic(path, out);
+  } catch (const std::exception& e) {
+    throw PlotSetupError("cannot write " + path + ": " + e.what());
+  }
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// ---------------------------------------------------------------- JSON -> TOML
+
+toml::array tomlArray(const json& j);
+
+toml::table tomlTable(const json& j) {
+  toml::table t;
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const json& v = it.value();
+    if (v.is_object()) t.insert(it.key(), tomlTable(v));
+    else if (v.is_array()) t.insert(it.key(), tomlArray(v));
+    else if (v.is_boolean()) t.insert(it.key(), v.get<bool>());
+    else if (v.is_number_integer()) t.insert(it.key(), v.get<std::int64_t>());
+    else if (v.is_number()) t.insert(it.key(), v.get<double>());
+    else if (v.is_string()) t.insert(it.key(), v.get<std::string>());
+  }
+  return t;
+}
+
+toml::array tomlArray(const json& j) {
+  toml::array a;
+  for (const json& v : j) {
+    if (v.is_string()) a.push_back(v.get<std::string>());
+    else if (v.is_number_integer()) a.push_back(v.get<std::int64_t>());
+    else if (v.is_number()) a.push_back(v.get<double>());
+    else if (v.is_boolean()) a.push_back(v.get<bool>());
+  }
+  return a;
+}
+
+std::string fmt(const char* f, double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+// ---------------------------------------------------------------- per-run data
+
+/// The last component of a folder path, also with a trailing slash ("runs/x/" -> "x").
+std::string folderName(const std::string& dir) {
+  fs::path p = fs::path(dir).lexically_normal();
+  if (p.filename().empty()) p = p.parent_path();
+  return p.filename().string();
+}
+
+/// Where each plotted quantity lives in a run's columns (plant naming, docs/formats.md 2.2-2.4).
+json columnRoles(const Scenario& sc) {
+  if (sc.sim.plant == "single_point")
+    return {{"gap_front", "gap"},         {"gap_rear", "gap"},         {"current_front", "current"},
+            {"current_rear", "current"},  {"z_r_front", "z_r"},        {"z_r_rear", "z_r"},
+            {"magnet_accel", "accel"},    {"b_hat_front", "b_hat"},    {"b_hat_rear", "b_hat"},
+            {"adaptive_gain_front", "adaptive_gain"}, {"adaptive_gain_rear", "adaptive_gain"}};
+  return {{"gap_front", "gap_1L_front"},
+          {"gap_rear", "gap_1L_rear"},
+          {"current_front", "current_1L_front"},
+          {"current_rear", "current_1L_rear"},
+          {"z_r_front", "z_r_1L_front"},
+          {"z_r_rear", "z_r_1L_rear"},
+          {"magnet_accel", "module_accel_1L_front"},
+          {"body_accel_center", "body_accel_center"},
+          {"body_accel_front", "body_accel_front"},
+          {"body_accel_rear", "body_accel_rear"},
+          {"b_hat_front", "b_hat_1L_front"},
+          {"b_hat_rear", "b_hat_1L_rear"},
+          {"adaptive_gain_front", "adaptive_gain_1L_front"},
+          {"adaptive_gain_rear", "adaptive_gain_1L_rear"}};
+}
+
+bool hasColumn(const io::CsvTable& t, const std::string& name) {
+  return std::find(t.header.begin(), t.header.end(), name) != t.header.end();
+}
+
+double jnum(const json& m, const char* key) {
+  return m.contains(key) && m[key].is_number() ? m[key].get<double>() : std::nan("");
+}
+
+/// One run of a set: reads it, writes its derived data, returns its entry of the job.
+json prepareRun(const std::string& dir, const std::string& data_prefix) {
+  const fs::path csv = fs::path(dir) / "timeseries.csv", mj = fs::path(dir) / "metrics.json";
+  if (!fs::is_directory(dir)) throw PlotInputError(dir + ": no such run folder");
+  for (const fs::path& p : {csv, mj})
+    if (!fs::is_regular_file(p))
+      throw PlotInputError(dir + ": no " + p.filename().string() + " (not a `maglev run` output folder?)");
+  json report;
+  try {
+    report = json::parse(slurp(mj));
+  } catch (const json::exception& e) {
+    throw PlotInputError(mj.string() + ": not valid JSON: " + e.what());
+  }
+  if (!report.contains("scenario") || !report.contains("metrics"))
+    throw PlotInputError(mj.string() + ": no \"scenario\" or \"metrics\" object (not a maglev metrics.json?)");
+  Scenario sc;
+  try {
+    sc = scenarioFromJson(report["scenario"]);
+  } catch (const ConfigError& e) {
+    throw PlotInputError(mj.string() + ": scenario: " + e.what());
+  }
+  io::CsvTable table;
+  try {
+    table = io::readCsv(csv.string());
+  } catch (const io::CsvError& e) {
+    throw PlotInputError(e.what());
+  }
+  if (!hasColumn(table, "t")) throw PlotInputError(csv.string() + ": no t column");
+  const auto t = io::column(table, "t");
+  const json& m = report["metrics"];
+
+  json run = {{"dir", dir},
+              {"timeseries", csv.string()},
+              {"name", folderName(dir)},
+              {"scenario_name", sc.name},
+              {"case", describeCase(sc)},
+              {"controller", sc.controller.type == "robustpi" ? "RobustPI" : "PIDSAT"},
+              {"plant", sc.sim.plant},
+              {"status", report.value("status", "")},
+              {"metrics_from", sc.sim.metrics_from},
+              {"target_gap", sc.sim.target_gap},
+              {"current_max", sc.controller.current_max},
+              {"speed", sc.track.speed},
+              {"front_unit", m.value("front_unit", "")},
+              {"rear_unit", m.value("rear_unit", "")},
+              {"W_signal", m.value("W_signal", "")},
+              {"W", m.contains("W") ? m["W"] : json(nullptr)},
+              {"max_e_front_mm", jnum(m, "max_e_front_mm")},
+              {"max_e_rear_mm", jnum(m, "max_e_rear_mm")},
+              {"e_rms_front_mm", jnum(m, "e_rms_front_mm")},
+              {"e_rms_rear_mm", jnum(m, "e_rms_rear_mm")},
+              {"W_front_end", m.contains("W_front_end") ? m["W_front_end"] : json(nullptr)},
+              {"W_rear_end", m.contains("W_rear_end") ? m["W_rear_end"] : json(nullptr)},
+              {"a_m_rms", jnum(m, "a_m_rms")},
+              {"contacts", m.value("contacts", 0)},
+              {"columns", columnRoles(sc)},
+              {"geometry", nullptr},
+              {"spectrum", nullptr},
+              {"notes", json::array()}};
+
+  // Vertical-curve geometry z_geo = -h(s) under the units (mean of their coils, as the z_r
+  // columns) and the geometric acceleration v^2 z_geo''(s) at the W signal's point.
+  const track::VerticalCurve curve(sc.track.curve);
+  const double v = sc.track.speed;
+  // Positions relative to the reference point x(t) = v (t - t_track) (the body centre, or the
+  // single point's magnet): the coils of the front and rear units of module 1L, the front unit
+  // point (magnet acceleration) and the body ends (docs/formats.md 2.3).
+  std::vector<double> coil_front = {0.0}, coil_rear = {0.0};
+  double magnet_point = 0.0, body_end = 0.0;
+  if (sc.sim.plant == "vehicle") {
+    const double bogie = 2.0 * sc.vehicle.bogie_spacing, p = sc.vehicle.coil_pitch;
+    coil_front = {bogie + 1.5 * p, bogie + 0.5 * p};
+    coil_rear = {bogie - 0.5 * p, bogie - 1.5 * p};
+    magnet_point = bogie + p;
+    body_end = bogie + sc.vehicle.spring_offset;
+  }
+  auto zgeo = [&](double s, const std::vector<double>& offs) {
+    double sum = 0.0;
+    for (double o : offs) {
+      double h, dh, ddh;
+      curve.eval(s + o, h, dh, ddh);
+      sum += -h;
+    }
+    return sum / static_cast<double>(offs.size());
+  };
+  auto accel_geo = [&](double s) {
+    double h, dh, ddh;
+    curve.eval(s, h, dh, ddh);
+    return v * v * -ddh;
+  };
+  auto position = [&](double time) { return v * (time - sc.track.start_time); };
+  if (curve.enabled()) {
+    const std::size_t n = t.size();
+    std::vector<double> gf(n), gr(n), ac(n), am(n), abf(n), abr(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double s = position(t[i]);
+      gf[i] = zgeo(s, coil_front), gr[i] = zgeo(s, coil_rear);
+      ac[i] = accel_geo(s), am[i] = accel_geo(s + magnet_point);
+      abf[i] = accel_geo(s + body_end), abr[i] = accel_geo(s - body_end);
+    }
+    const std::string path = data_prefix + "_geometry.csv";
+    writeColumns(path,
+                 {"t", "z_geo_front", "z_geo_rear", "accel_geo_center", "accel_geo_magnet",
+                  "accel_geo_body_front", "accel_geo_body_rear"},
+                 {std::vector<double>(t.begin(), t.end()), gf, gr, ac, am, abf, abr});
+    run["geometry"] = path;
+  }
+
+  // Spectrum of the ride acceleration (W signal minus its geometric part) over the metrics
+  // window rows: the exact input of metrics.W (single FFT, rectangular window).
+  const std::string sig = m.value("W_signal", "");
+  if (sig.empty() || !hasColumn(table, sig)) {
+    run["notes"].push_back("no spectrum: the W signal column '" + sig + "' is not recorded");
+  } else {
+    const auto a = io::column(table, sig);
+    std::vector<double> tw, x;
+    for (std::size_t i = 0; i < t.size(); ++i)
+      if (t[i] >= sc.sim.metrics_from - 1e-12) {
+        tw.push_back(t[i]);
+        x.push_back(a[i] - accel_geo(position(t[i])));
+      }
+    if (x.size() < 4) {
+      run["notes"].push_back("no spectrum: fewer than 4 rows in the metrics window");
+    } else {
+      try {
+        const double fs_hz = io::sampleRateFromTime(tw);
+        const auto sp = metrics::amplitudeSpectrum(x, fs_hz);
+        std::vector<double> weight(sp.freq.size()), wcum(sp.freq.size());
+        double sum = 0.0;
+        for (std::size_t i = 0; i < sp.freq.size(); ++i) {
+          const double f = sp.freq[i], amp = sp.amplitude[i];
+          weight[i] = metrics::sperlingWeightVertical(f);
+          if (f >= 0.5 && f <= 40.0) sum += amp * amp * amp / f * weight[i];
+          wcum[i] = sum > 0.0 ? 3.57 * std::pow(sum, 0.1) : 0.0;
+        }
+        const std::string path = data_prefix + "_spectrum.csv";
+        writeColumns(path, {"freq", "amplitude", "sperling_weight", "W_cumulative"},
+                     {sp.freq, sp.amplitude, weight, wcum});
+        run["spectrum"] = path;
+        // 1/6-octave band RMS of the bin amplitudes, a readable curve over the noisy bins.
+        std::vector<double> fb, ab;
+        for (std::size_t i = 0; i < sp.freq.size();) {
+          const double hi = sp.freq[i] * std::pow(2.0, 1.0 / 6.0);
+          double lf = 0.0, a2 = 0.0;
+          std::size_t k = 0;
+          for (; i < sp.freq.size() && sp.freq[i] < hi; ++i, ++k)
+            lf += std::log(sp.freq[i]), a2 += sp.amplitude[i] * sp.amplitude[i];
+          fb.push_back(std::exp(lf / static_cast<double>(k)));
+          ab.push_back(std::sqrt(a2 / static_cast<double>(k)));
+        }
+        const std::string bpath = data_prefix + "_spectrum_bands.csv";
+        writeColumns(bpath, {"freq", "amplitude_rms"}, {fb, ab});
+        run["spectrum_bands"] = bpath;
+        run["W_spectrum"] = sum > 0.0 ? 3.57 * std::pow(sum, 0.1) : 0.0;
+        run["spectrum_signal"] = sig;
+        run["spectrum_rows"] = x.size();
+        run["sample_rate"] = fs_hz;
+      } catch (const std::invalid_argument& e) {
+        run["notes"].push_back(std::string("no spectrum: ") + e.what());
+      }
+    }
+  }
+  return run;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- public functions
+
+Renderer findRenderer() {
+  Renderer r;
+  const char* probe = "import matplotlib, numpy";
+  std::vector<std::pair<std::string, std::string>> tried;  // (candidate, why it failed)
+  std::vector<std::string> candidates;
+  const char* env = std::getenv("MAGLEV_PYTHON");
+  const bool explicit_choice = env && *env;
+  if (explicit_choice) {
+    candidates.push_back(env);
+  } else {
+    candidates = {"/usr/bin/python3", "python3"};
+  }
+  for (const auto& c : candidates) {
+    if (c.find('/') != std::string::npos && access(c.c_str(), X_OK) != 0) {
+      tried.emplace_back(c, "not found");
+      continue;
+    }
+    std::string err;
+    const int st = runChild({c, "-c", probe}, nullptr, &err);
+    if (st == 0) {
+      r.python = c;
+      break;
+    }
+    std::string why = st == 127 && err.find("cannot execute") != std::string::npos ? "not found"
+                                                                                   : lastLine(err);
+    if (why.empty()) why = "exit status " + std::to_string(st);
+    std::string shown = c;
+    if (c.find('/') == std::string::npos) {
+      const std::string full = onPath(c);
+      shown = "python3 on PATH" + (full.empty() ? std::string() : " (" + full + ")");
+    }
+    if (explicit_choice) shown = "MAGLEV_PYTHON=" + c;
+    tried.emplace_back(shown, why);
+  }
+  if (r.python.empty()) {
+    std::string msg = "figures need Python 3 with matplotlib and numpy, and none was found:";
+    for (const auto& [c, why] : tried) msg += "\n  " + c + ": " + why;
+    msg += "\nInstall them with `make deps` or `sudo apt-get install python3-matplotlib python3-numpy`";
+    msg += explicit_choice ? ", or unset MAGLEV_PYTHON / point it at a Python 3 that has them."
+                           : ", or set MAGLEV_PYTHON to a Python 3 that has them.";
+    msg += " (The simulation itself does not need Python.)";
+    throw PlotSetupError(msg);
+  }
+  std::vector<std::string> scripts;
+  if (const char* s = std::getenv("MAGLEV_PLOT_SCRIPT"); s && *s) scripts.push_back(s);
+  scripts.push_back(std::string(MAGLEV_SOURCE_DIR) + "/scripts/maglev_plot.py");
+  scripts.push_back("scripts/maglev_plot.py");
+  for (const auto& s : scripts)
+    if (fs::is_regular_file(s)) {
+      r.script = s;
+      return r;
+    }
+  std::string msg = "the plot script scripts/maglev_plot.py was not found (looked at";
+  for (std::size_t i = 0; i < scripts.size(); ++i) msg += (i ? ", " : " ") + scripts[i];
+  msg += "); set MAGLEV_PLOT_SCRIPT to its path";
+  throw PlotSetupError(msg);
+}
+
+Scenario scenarioFromJson(const json& scenario) {
+  Scenario sc = scenarioFromToml(tomlTable(scenario), "metrics.json");
+  return sc;
+}
+
+std::string describeCase(const Scenario& sc) {
+  std::string track = sc.track.curve.type == "vertical"
+                          ? "vertical curve (R = " + fmt("%g", sc.track.curve.radius) + " m, " +
+                                fmt("%.3g", 100.0 * sc.track.curve.transition_length / sc.track.curve.radius) +
+                                " % grade)"
+                          : "straight track";
+  const auto& ir = sc.track.irregularity;
+  std::string irr;
+  if (ir.type == "sine")
+    irr = fmt("%g", ir.amplitude * 1e3) + " mm / " + fmt("%g", ir.wavelength) + " m sine";
+  else if (ir.type == "random")
+    irr = "random irregularity (German low PSD, " + fmt("%g", ir.amplitude * 1e3) + " mm peak)";
+  else
+    irr = "no irregularity";
+  return track + ", " + irr + ", " + fmt("%g", sc.track.speed) + " m/s (" +
+         fmt("%g", sc.track.speed * 3.6) + " km/h), " +
+         (sc.sim.plant == "vehicle" ? "vehicle" : "single point") + ", " + sc.force.model;
+}
+
+std::string caseStem(const std::string& run_dir) {
+  const std::string s = folderName(run_dir);
+  for (const std::string suffix : {"_pidsat", "_robustpi"})
+    if (s.size() > suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0)
+      return s.substr(0, s.size() - suffix.size());
+  return s;
+}
+
+json prepareRunSet(const std::vector<std::string>& run_dirs, const std::string& name,
+                   const std::string& data_dir) {
+  if (run_dirs.empty()) throw PlotInputError("no run folder given");
+  try {
+    fs::create_directories(data_dir);
+  } catch (const fs::filesystem_error& e) {
+    throw PlotSetupError("cannot create " + data_dir + ": " + e.code().message());
+  }
+  json runs = json::array();
+  for (std::size_t k = 0; k < run_dirs.size(); ++k)
+    runs.push_back(prepareRun(run_dirs[k], data_dir + "/" + name + "_run" + std::to_string(k + 1)));
+  // Labels: the controller, plus the folder name where that alone is ambiguous.
+  for (auto& r : runs) {
+    int same = 0;
+    for (const auto& o : runs) same += o["controller"] == r["controller"];
+    r["label"] = same > 1 ? r["controller"].get<std::string>() + " (" + r["name"].get<std::string>() + ")"
+                          : r["controller"].get<std::string>();
+  }
+  bool one_case = true;
+  for (const auto& r : runs) one_case = one_case && r["case"] == runs[0]["case"];
+  std::string description = one_case ? runs[0]["case"].get<std::string>()
+                                     : std::to_string(runs.size()) + " runs of different cases (see the legends)";
+  return {{"kind", "runs"}, {"name", name}, {"description", description}, {"runs", runs}};
+}
+
+json prepareModelFigures(const Scenario& sc, const std::string& data_dir) {
+  try {
+    fs::create_directories(data_dir);
+  } catch (const fs::filesystem_error& e) {
+    throw PlotSetupError("cannot create " + data_dir + ": " + e.code().message());
+  }
+  json job = {{"kind", "model"}, {"name", "model"}};
+
+  // Force against current at several gaps, for each force model (paper Fig. 2).
+  const double phi = magnet::eddyFactorLead(sc.track.speed, sc.eddy.time_constant, sc.eddy.coil_length);
+  const std::vector<double> gaps = {0.006, 0.008, 0.010, 0.012, 0.016, 0.020};
+  const double i_top = 1.2 * sc.force.fit_current_max;
+  std::vector<double> current;
+  for (int i = 0; i <= 480; ++i) current.push_back(i_top * i / 480.0);
+  json models = json::array();
+  for (const std::string model : {"classic", "saturation", "saturation+eddy"}) {
+    ForceParams fp = sc.force;
+    fp.model = model;
+    const magnet::LevitationForce law(fp);
+    const double ph = law.usesEddy() ? phi : 1.0;
+    std::vector<std::vector<double>> cols = {current};
+    std::vector<std::string> header = {"current"};
+    json peaks = json::array();
+    for (double g : gaps) {
+      std::vector<double> f;
+      for (double c : current) f.push_back(law.force(g, c, ph));
+      cols.push_back(f);
+      header.push_back("force_gap_" + fmt("%g", g * 1e3) + "mm");
+      const double ip = law.peakCurrent(g);
+      peaks.push_back(std::isfinite(ip) ? json({{"current", ip}, {"force", law.force(g, ip, ph)}}) : json(nullptr));
+    }
+    std::string file_model = model;
+    std::replace(file_model.begin(), file_model.end(), '+', '_');
+    const std::string path = data_dir + "/model_force_" + file_model + ".csv";
+    writeColumns(path, header, cols);
+    models.push_back({{"model", model}, {"file", path}, {"phi", ph}, {"peaks", peaks}, {"columns", header}});
+  }
+  double load = 0.0;
+  std::string load_what;
+  if (sc.sim.plant == "vehicle") {
+    load = (sc.vehicle.body_mass + 10.0 * sc.vehicle.module_mass) * sc.sim.gravity / 40.0;
+    load_what = "vehicle";
+  } else {
+    load = sc.single_point.mass * sc.sim.gravity / 2.0;
+    load_what = "single point";
+  }
+  job["force"] = {{"models", models},
+                  {"gaps_mm", [&] {
+                     json g = json::array();
+                     for (double x : gaps) g.push_back(x * 1e3);
+                     return g;
+                   }()},
+                  {"target_gap_mm", sc.sim.target_gap * 1e3},
+                  {"fit_current_max", sc.force.fit_current_max},
+                  {"fit_gap_min_mm", sc.force.fit_gap_min * 1e3},
+                  {"fit_gap_max_mm", sc.force.fit_gap_max * 1e3},
+                  {"current_max", sc.controller.current_max},
+                  {"static_load", load},
+                  {"static_load_of", load_what},
+                  {"phi_speed", sc.track.speed}};
+
+  // Eddy factor of the leading coil against speed, for the scenario's tau and two others.
+  {
+    std::vector<double> speed;
+    for (int i = 0; i <= 300; ++i) speed.push_back(0.5 * i);
+    const std::vector<double> taus = {0.5 * sc.eddy.time_constant, sc.eddy.time_constant,
+                                      2.0 * sc.eddy.time_constant};
+    std::vector<std::vector<double>> cols = {speed};
+    std::vector<std::string> header = {"speed"};
+    for (double tau : taus) {
+      std::vector<double> phis;
+      for (double s : speed) phis.push_back(magnet::eddyFactorLead(s, tau, sc.eddy.coil_length));
+      cols.push_back(phis);
+      header.push_back("phi_tau_" + fmt("%g", tau * 1e3) + "ms");
+    }
+    const std::string path = data_dir + "/model_eddy_factor.csv";
+    writeColumns(path, header, cols);
+    json marks = json::array();
+    for (double s : {25.0, 40.0})
+      marks.push_back({{"speed", s}, {"phi", magnet::eddyFactorLead(s, sc.eddy.time_constant, sc.eddy.coil_length)}});
+    job["eddy"] = {{"file", path},
+                   {"columns", header},
+                   {"tau_ms", sc.eddy.time_constant * 1e3},
+                   {"coil_length", sc.eddy.coil_length},
+                   {"marks", marks}};
+  }
+
+  // A random profile and its PSD estimate against the target PSD (paper Fig. 5).
+  {
+    const auto& ir = sc.track.irregularity;
+    track::RandomProfileSpec spec;
+    spec.A_v = ir.psd_av, spec.Omega_c = ir.psd_omega_c, spec.Omega_r = ir.psd_omega_r;
+    spec.lambda_min = ir.wavelength_min, spec.lambda_max = ir.wavelength_max;
+    spec.bands = static_cast<int>(ir.bands), spec.seed = static_cast<std::uint64_t>(ir.seed);
+    spec.grid = ir.grid, spec.peak = ir.amplitude;
+    // 2^k samples (a fast FFT) covering at least 10 longest wavelengths.
+    std::size_t n = 1;
+    while (static_cast<double>(n) * spec.grid < 10.0 * spec.lambda_max) n *= 2;
+    const double length = static_cast<double>(n - 1) * spec.grid;
+    const auto prof = track::synthesizeRandomProfile(spec, 0.0, length);
+    track::RandomProfileSpec raw = spec;
+    raw.peak = 0.0;
+    const auto unscaled = track::synthesizeRandomProfile(raw, 0.0, length);
+    double max_raw = 0.0;
+    for (double z : unscaled.z) max_raw = std::max(max_raw, std::abs(z));
+    const double scale = spec.peak > 0.0 && max_raw > 0.0 ? spec.peak / max_raw : 1.0;
+    n = std::min(n, prof.z.size());
+    // Profile (every 5th node: 5 cm, enough for 1-m wavelengths).
+    std::vector<double> s_out, z_out;
+    for (std::size_t i = 0; i < n; i += 5) s_out.push_back(prof.s0 + static_cast<double>(i) * prof.ds), z_out.push_back(prof.z[i]);
+    const std::string ppath = data_dir + "/model_random_profile.csv";
+    writeColumns(ppath, {"s", "z"}, {s_out, z_out});
+    // PSD estimate: Hann window, one FFT (metrics::amplitudeSpectrum), one-sided in Omega:
+    // S(Omega_i) = A_i^2 N / (2 fs mean(w^2)) / (2 pi), fs = 1/ds [1/m], Omega_i = 2 pi f_i.
+    std::vector<double> zw(n);
+    double w2 = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double w = 0.5 * (1.0 - std::cos(2.0 * std::numbers::pi * static_cast<double>(i) / static_cast<double>(n)));
+      zw[i] = prof.z[i] * w;
+      w2 += w * w;
+    }
+    w2 /= static_cast<double>(n);
+    const double fs = 1.0 / prof.ds;
+    const auto sp = metrics::amplitudeSpectrum(zw, fs);
+    std::vector<double> omega, s_est, s_target, s_scaled;
+    for (std::size_t i = 0; i < sp.freq.size(); ++i) {
+      const double om = 2.0 * std::numbers::pi * sp.freq[i];
+      if (om > 4.0 * 2.0 * std::numbers::pi / spec.lambda_min) break;
+      omega.push_back(om);
+      s_est.push_back(sp.amplitude[i] * sp.amplitude[i] * static_cast<double>(n) / (2.0 * fs * w2) /
+                      (2.0 * std::numbers::pi));
+      const double target = track::germanLowPsd(om, spec.A_v, spec.Omega_c, spec.Omega_r);
+      s_target.push_back(target);
+      s_scaled.push_back(target * scale * scale);
+    }
+    // Band averages over 1/12-octave bands for a readable curve.
+    std::vector<double> om_avg, s_avg;
+    const double ratio = std::pow(2.0, 1.0 / 12.0);
+    std::size_t i = 0;
+    while (i < omega.size()) {
+      const double hi = omega[i] * ratio;
+      double so = 0.0, ss = 0.0;
+      std::size_t k = 0;
+      for (; i < omega.size() && omega[i] < hi; ++i, ++k) so += omega[i], ss += s_est[i];
+      om_avg.push_back(so / static_cast<double>(k)), s_avg.push_back(ss / static_cast<double>(k));
+    }
+    const std::string spath = data_dir + "/model_random_psd.csv";
+    writeColumns(spath, {"omega", "psd_estimate", "psd_target", "psd_target_scaled"},
+                 {omega, s_est, s_target, s_scaled});
+    const std::string apath = data_dir + "/model_random_psd_bands.csv";
+    writeColumns(apath, {"omega", "psd_estimate"}, {om_avg, s_avg});
+    job["random"] = {{"profile", ppath},
+                     {"psd", spath},
+                     {"psd_bands", apath},
+                     {"length", length},
+                     {"peak_mm", spec.peak * 1e3},
+                     {"scale", scale},
+                     {"seed", spec.seed},
+                     {"bands", spec.bands},
+                     {"omega_min", 2.0 * std::numbers::pi / spec.lambda_max},
+                     {"omega_max", 2.0 * std::numbers::pi / spec.lambda_min},
+                     {"A_v", spec.A_v},
+                     {"Omega_c", spec.Omega_c},
+                     {"Omega_r", spec.Omega_r},
+                     {"speed", sc.track.speed}};
+  }
+  return job;
+}
+
+std::vector<Figure> renderFigures(const Renderer& r, const std::vector<json>& jobs,
+                                  const RenderOptions& opt) {
+  try {
+    fs::create_directories(opt.out_dir);
+  } catch (const fs::filesystem_error& e) {
+    throw PlotSetupError("cannot create " + opt.out_dir + ": " + e.code().message());
+  }
+  const std::string manifest = opt.out_dir + "/manifest.json";
+  const json spec = {{"out", opt.out_dir}, {"format", opt.format}, {"manifest", manifest},
+                     {"jobs", jobs}, {"processes", std::max(1, opt.jobs)}};
+  const std::string spec_path = opt.out_dir + "/data/plot_spec.json";
+  try {
+    fs::create_directories(opt.out_dir + "/data");
+    io::writeFileAtomic(spec_path, spec.dump(1) + "\n");
+  } catch (const std::exception& e) {
+    throw PlotSetupError("cannot write " + spec_path + ": " + e.what());
+  }
+  std::error_code ec;
+  fs::remove(manifest, ec);
+  const int st = runChild({r.python, r.script, spec_path}, [&](const std::string& line) {
+    // "figure K/N FILE" progress lines; anything else is passed through.
+    int k = 0, n = 0;
+    char file[1024] = {0};
+    if (std::sscanf(line.c_str(), "figure %d/%d %1023s", &k, &n, file) == 3) {
+      if (opt.progress) opt.progress(k, n, file);
+    } else if (!line.empty()) {
+      std::fprintf(stderr, "%s\n", line.c_str());
+    }
+  }, nullptr);
+  if (st != 0)
+    throw PlotSetupError(r.script + " (run by " + r.python + ") failed with status " + std::to_string(st) +
+                         "; its messages are above; the data it was given is in " + opt.out_dir + "/data");
+  json m;
+  try {
+    m = json::parse(slurp(manifest));
+  } catch (const json::exception& e) {
+    throw PlotSetupError(manifest + ": not written or not valid JSON: " + e.what());
+  }
+  std::vector<Figure> out;
+  for (const auto& f : m["figures"])
+    out.push_back({f.value("file", ""), f.value("set", ""), f.value("kind", ""), f.value("title", ""),
+                   f.value("caption", "")});
+  return out;
+}
+
+}  // namespace maglev::report
