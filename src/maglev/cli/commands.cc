@@ -1,6 +1,8 @@
 #include "maglev/cli/commands.h"
 
+#include <chrono>
 #include <cstdio>
+#include <thread>
 #include <filesystem>
 #include <iostream>
 
@@ -11,6 +13,7 @@
 #include "maglev/io/csv_reader.h"
 #include "maglev/metrics/run_metrics.h"
 #include "maglev/metrics/sperling.h"
+#include "maglev/report/progress.h"
 #include "maglev/sim/run.h"
 
 namespace maglev::cli {
@@ -89,7 +92,34 @@ int cmdRun(const RunArgs& a, const std::atomic<bool>* stop) {
     sim::RunOptions opt;
     opt.out_dir = out;
     opt.stop = stop;
-    const auto r = sim::runScenario(sc, opt);
+    // Progress on a terminal for runs long enough to wait for (quiet in CI and pipes).
+    std::atomic<double> sim_time{0.0};
+    std::atomic<bool> finished{false};
+    opt.progress = &sim_time;
+    std::thread progress_thread;
+    if (!a.quiet && sc.sim.duration / sc.sim.dt > 2.0e5) {
+      progress_thread = std::thread([&] {
+        report::StatusLine line(true);
+        while (!finished.load()) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(250));
+          char b[96];
+          std::snprintf(b, sizeof b, "  %s: t = %.2f of %.2f s (%.0f %%)", sc.name.c_str(), sim_time.load(),
+                        sc.sim.duration, 100.0 * sim_time.load() / sc.sim.duration);
+          line.show(b);
+        }
+      });
+    }
+    const auto r = [&] {
+      struct Join {
+        std::atomic<bool>& done;
+        std::thread& th;
+        ~Join() {
+          done.store(true);
+          if (th.joinable()) th.join();
+        }
+      } join{finished, progress_thread};
+      return sim::runScenario(sc, opt);
+    }();
     if (!a.quiet) printSummary(sc, r, out);
     if (r.status == sim::RunStatus::interrupted)
       std::fprintf(stderr, "maglev run: interrupted at t = %g s; complete files written up to then\n",

@@ -214,7 +214,7 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
     return true;
   };
 
-  const LoopInfo info = simulate(sc, plant, ctrls, acc, events, on_row, opt.stop);
+  const LoopInfo info = simulate(sc, plant, ctrls, acc, events, on_row, opt.stop, opt.progress);
   res.status = info.status;
 
   // ---- metrics.json ----

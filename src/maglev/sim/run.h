@@ -25,6 +25,7 @@ struct RunOptions {
   std::string out_dir;        ///< write timeseries.csv and metrics.json here ("" = no files)
   bool keep_series = false;   ///< keep the recorded columns in memory (RunResult::series)
   const std::atomic<bool>* stop = nullptr;  ///< polled: set to interrupt the run
+  std::atomic<double>* progress = nullptr;  ///< receives the simulated time while running
   /// Optional user controllers (control/custom.h): called once per unit u (0-based, the plant's
   /// unit order) before the run; a non-empty law replaces the scenario's controller on that unit,
   /// and metrics.controller.custom_units lists those units. Unset or all empty: built-in only.

@@ -52,12 +52,14 @@ struct LoopInfo {
 };
 
 /// Runs `plant` with one controller per unit. `row(t, x, dx, currents, ws, ms)` is called every
-/// output row; `stop` (optional) is polled to interrupt. No heap allocation per step, except
+/// output row; `stop` (optional) is polled to interrupt; `progress` (optional) receives the
+/// simulated time every 1024 steps. No heap allocation per step, except
 /// in the event log when an episode is stored.
 template <class Plant, class Ctrl, class RowFn>
 LoopInfo simulate(const Scenario& sc, const Plant& plant, std::array<Ctrl, Plant::kUnits>& ctrls,
                   WindowAccumulator<Plant::kUnits>& acc, EventLog& events, RowFn&& row,
-                  const std::atomic<bool>* stop = nullptr) {
+                  const std::atomic<bool>* stop = nullptr,
+                  std::atomic<double>* progress = nullptr) {
   using State = typename Plant::State;
   using Currents = typename Plant::Currents;
   namespace odeint = boost::numeric::odeint;
@@ -168,9 +170,12 @@ LoopInfo simulate(const Scenario& sc, const Plant& plant, std::array<Ctrl, Plant
     }
     info.steps_done = n;
     if (n >= n_steps) break;
-    if (stop && (n & 1023) == 0 && stop->load(std::memory_order_relaxed)) {
-      info.status = RunStatus::interrupted;
-      break;
+    if ((n & 1023) == 0) {
+      if (progress) progress->store(t, std::memory_order_relaxed);
+      if (stop && stop->load(std::memory_order_relaxed)) {
+        info.status = RunStatus::interrupted;
+        break;
+      }
     }
     stepper.do_step(system, x, dx, t, dt);
   }
