@@ -26,13 +26,16 @@ test: build
 # (docs/reliability.md). Any finding stops the test that hit it with a report. -O1 -g1: the
 # sanitizers' usual level, with line tables for the reports, and a build that fits CI's time.
 SANITIZE_BUILD ?= build-asan
+# CI passes SANITIZE_CTEST_ARGS to leave out the slowest end-to-end tests (full-length regression
+# runs, the browser and Python suites), which repeat code paths the other tests already cover.
+SANITIZE_CTEST_ARGS ?=
 SANITIZE_ENV := ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 sanitize: deps
 	cmake -S . -B $(SANITIZE_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
 	  -DMAGLEV_SANITIZE=address,undefined $(CMAKE_FLAGS)
 	cmake --build $(SANITIZE_BUILD) -j $(JOBS)
-	cd $(SANITIZE_BUILD) && $(SANITIZE_ENV) ctest --output-on-failure -j $(JOBS)
+	cd $(SANITIZE_BUILD) && $(SANITIZE_ENV) ctest --output-on-failure -j $(JOBS) $(SANITIZE_CTEST_ARGS)
 
 # libFuzzer targets (fuzz/) built with Debian's clang, ASan + UBSan, each run FUZZ_SECONDS on the
 # seed corpora in fuzz/corpus/ (new inputs go to $(FUZZ_BUILD)/fuzz-work, not into the repo).

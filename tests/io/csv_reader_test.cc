@@ -195,3 +195,9 @@ TEST(SampleRate, BadTimeThrowsWithRow) {
 
 }  // namespace
 }  // namespace maglev::io
+
+// Found by the CSV fuzzer: a time step so small that 1/dt overflows must be rejected.
+TEST(CsvSampleRate, DenormalStepIsRejected) {
+  const std::vector<double> t = {0.0, 1.5e-323};
+  EXPECT_THROW(maglev::io::sampleRateFromTime(t), std::invalid_argument);
+}

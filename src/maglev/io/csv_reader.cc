@@ -189,7 +189,15 @@ double sampleRateFromTime(std::span<const double> t) {
       throw std::invalid_argument(msg.str());
     }
   }
-  return 1.0 / dt;
+  // A step so small that 1/dt overflows (found by the CSV fuzzer: t = 0, 1.5e-323).
+  const double rate = 1.0 / dt;
+  if (!std::isfinite(rate) || rate <= 0.0) {
+    std::ostringstream msg;
+    msg.precision(17);
+    msg << "time column: the time step " << dt << " s gives no finite sample rate";
+    throw std::invalid_argument(msg.str());
+  }
+  return rate;
 }
 
 }  // namespace maglev::io
