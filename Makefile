@@ -24,18 +24,20 @@ test: build
 
 # AddressSanitizer + UndefinedBehaviorSanitizer build of everything, and the whole test suite on it
 # (docs/reliability.md). Any finding stops the test that hit it with a report. -O1 -g1: the
-# sanitizers' usual level, with line tables for the reports, and a build that fits CI's time.
+# sanitizers' usual level, with line tables for the reports, and a build that fits CI's time (the
+# benchmarks, which no test runs, are left out).
 SANITIZE_BUILD ?= build-asan
-# CI passes SANITIZE_CTEST_ARGS to leave out the slowest end-to-end tests (full-length regression
-# runs, the browser and Python suites), which repeat code paths the other tests already cover.
-SANITIZE_CTEST_ARGS ?=
+# CI sets SANITIZE_EXCLUDE (a ctest -E regex) to leave out the slowest end-to-end tests
+# (full-length regression runs, the browser and Python suites), which repeat code paths the other
+# tests already cover.
+SANITIZE_EXCLUDE ?=
 SANITIZE_ENV := ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 sanitize: deps
 	cmake -S . -B $(SANITIZE_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
-	  -DMAGLEV_SANITIZE=address,undefined $(CMAKE_FLAGS)
+	  -DMAGLEV_SANITIZE=address,undefined -DCMAKE_DISABLE_FIND_PACKAGE_benchmark=ON $(CMAKE_FLAGS)
 	cmake --build $(SANITIZE_BUILD) -j $(JOBS)
-	cd $(SANITIZE_BUILD) && $(SANITIZE_ENV) ctest --output-on-failure -j $(JOBS) $(SANITIZE_CTEST_ARGS)
+	cd $(SANITIZE_BUILD) && $(SANITIZE_ENV) ctest --output-on-failure -j $(JOBS) $(if $(SANITIZE_EXCLUDE),-E '$(SANITIZE_EXCLUDE)')
 
 # libFuzzer targets (fuzz/) built with Debian's clang, ASan + UBSan, each run FUZZ_SECONDS on the
 # seed corpora in fuzz/corpus/ (new inputs go to $(FUZZ_BUILD)/fuzz-work, not into the repo).

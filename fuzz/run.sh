@@ -15,7 +15,7 @@ for name in "${names[@]}"; do
   work="$build/fuzz-work/$name"
   mkdir -p "$work/corpus"
   # -timeout: an input taking over 10 s counts as a hang; -rss_limit_mb: over 2 GiB as a leak/blow-up.
-  "$build/bin/maglev_fuzz_$name" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+  "$build/bin/maglev_fuzz_$name" -seed=1 -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
     -max_len=8192 -dict="fuzz/$name.dict" -artifact_prefix="$work/" -print_final_stats=1 \
     "$work/corpus" "fuzz/corpus/$name" >"$work/log.txt" 2>&1 &
   pids+=($!)
