@@ -31,8 +31,26 @@ class Counter(threading.Thread):
         return 1000 * sum(1 for s in self.stamps if t0 <= s <= t1)
 
 
+def long_enough_scenario(min_wall=0.4):
+    """A vehicle scenario whose run takes at least `min_wall` s of wall time on this machine.
+
+    The duration doubles from 1 s until one run is that long, so the test tells "released" from
+    "held" whatever the machine's speed (a fixed duration was too short on an idle machine).
+    """
+    duration = 1.0
+    while True:
+        sc = maglev.load(SCENARIOS / "paper/straight_sine_pidsat.toml",
+                         set=[f"sim.duration={duration:g}", "sim.metrics_from=0.5"])
+        t0 = time.perf_counter()
+        maglev.run(sc, series=False)
+        if time.perf_counter() - t0 >= min_wall / 2 or duration >= 256:
+            return maglev.load(SCENARIOS / "paper/straight_sine_pidsat.toml",
+                               set=[f"sim.duration={2 * duration:g}", "sim.metrics_from=0.5"])
+        duration *= 2
+
+
 def test_gil_released_during_long_run():
-    sc = maglev.load(SCENARIOS / "paper/straight_sine_pidsat.toml", set=["sim.duration=3"])
+    sc = long_enough_scenario()
     counter = Counter()
     counter.start()
     time.sleep(0.2)  # the counter's own rate, alone
