@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <complex>
+#include <cstdint>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -175,6 +178,51 @@ TEST(Sperling, BadInputsThrow) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("fs"), std::string::npos) << e.what();
   }
+}
+
+// The DFT of a real record against the textbook sum, for lengths that take each path: small
+// primes only (mixed radix), a large prime factor (Bluestein), primes.
+TEST(RealDft, MatchesTheDefiningSumForEveryKindOfLength) {
+  for (const std::size_t n : {2u, 3u, 7u, 8u, 127u, 1000u, 1009u, 2003u, 4001u, 6007u}) {
+    std::vector<double> x(n);
+    std::uint64_t state = 12345;
+    for (auto& v : x) {
+      state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+      v = static_cast<double>(state >> 11) * 0x1.0p-53 - 0.5;
+    }
+    const auto X = realDftHalf(x);
+    ASSERT_EQ(X.size(), n / 2 + 1) << n;
+    std::vector<std::complex<long double>> root(n);  // exp(-2 pi i r / n), r = 0..n-1
+    for (std::size_t r = 0; r < n; ++r) {
+      const long double a = -2.0L * std::numbers::pi_v<long double> * static_cast<long double>(r) /
+                            static_cast<long double>(n);
+      root[r] = {std::cos(a), std::sin(a)};
+    }
+    double scale = 0.0, worst = 0.0;
+    for (std::size_t k = 0; k <= n / 2; ++k) {
+      std::complex<long double> sum = 0.0L;
+      for (std::size_t j = 0; j < n; ++j) sum += static_cast<long double>(x[j]) * root[(j * k) % n];
+      const std::complex<double> ref(static_cast<double>(sum.real()), static_cast<double>(sum.imag()));
+      scale = std::max(scale, std::abs(ref));
+      worst = std::max(worst, std::abs(X[k] - ref));
+    }
+    EXPECT_LT(worst, 1e-12 * scale * std::log2(static_cast<double>(n) + 1.0) + 1e-15) << "n = " << n;
+  }
+}
+
+// A one-hour record at 1 kHz has 3,600,001 samples, a prime: the mixed-radix FFT alone would
+// need ~1.3e13 operations (hours). Here a 1,000,003-sample record (prime, ~1e12 operations the
+// old way): Bluestein keeps it O(N log N), and an on-bin sine still reads exactly.
+TEST(Sperling, PrimeLengthLongRecord) {
+  const std::size_t n = 1000003;
+  const double fs = 1000.0, f = 6000.0 * fs / static_cast<double>(n);  // bin 6000
+  std::vector<double> x(n);
+  for (std::size_t i = 0; i < n; ++i)
+    x[i] = 0.3 * std::sin(2.0 * std::numbers::pi * f * static_cast<double>(i) / fs);
+  const Spectrum sp = amplitudeSpectrum(x, fs);
+  ASSERT_EQ(sp.amplitude.size(), n / 2);
+  EXPECT_NEAR(sp.amplitude[5999], 0.3, 1e-9);
+  EXPECT_NEAR(sperlingIndex(x, fs), expectedW(0.3, f), 1e-9);
 }
 
 }  // namespace

@@ -1,8 +1,10 @@
 #include "maglev/metrics/sperling.h"
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <cstddef>
+#include <cstdint>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -41,14 +43,80 @@ void checkBand(double f_min, double f_max) {
   }
 }
 
+/// Sum of the prime factors of n, with multiplicity (kissfft's mixed-radix cost per sample).
+double primeFactorSum(std::size_t n) {
+  double sum = 0.0;
+  for (std::size_t p = 2; p * p <= n; ++p)
+    while (n % p == 0) sum += static_cast<double>(p), n /= p;
+  if (n > 1) sum += static_cast<double>(n);
+  return sum;
+}
+
+/// Smallest m >= n of the form 2^a 3^b 5^c (kissfft's fast radices).
+std::size_t smoothLength(std::size_t n) {
+  std::size_t best = 1;
+  while (best < n) best *= 2;
+  for (std::size_t p5 = 1; p5 < best; p5 *= 5)
+    for (std::size_t p35 = p5; p35 < best; p35 *= 3) {
+      std::size_t m = p35;
+      while (m < n) m *= 2;
+      best = std::min(best, m);
+    }
+  return best;
+}
+
+/// Bins 0..n/2 of the forward DFT X_k = sum_j x_j exp(-2 pi i j k / n) by Bluestein's chirp-z
+/// algorithm (Bluestein 1970; Rabiner, Schafer, Rader 1969): with w_j = exp(-i pi j^2 / n),
+/// X_k = w_k sum_j (x_j w_j) conj(w_{k-j}), a linear convolution done with FFTs of a length
+/// m >= 2n - 1 with prime factors 2, 3, 5 only. O(m log m) for any n, where a mixed-radix FFT of a length with a
+/// large prime factor p costs O(n p) (a record of 3,600,001 samples, prime, would take hours).
+/// The chirp's angle uses j^2 mod 2n in integers, so it stays accurate for long records.
+std::vector<std::complex<double>> bluesteinHalf(const std::vector<double>& x) {
+  const std::size_t n = x.size();
+  const std::size_t m = smoothLength(2 * n - 1);
+  std::vector<std::complex<double>> w(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    const auto r = static_cast<std::uint64_t>(j) * static_cast<std::uint64_t>(j) % (2 * static_cast<std::uint64_t>(n));
+    const double angle = -std::numbers::pi * static_cast<double>(r) / static_cast<double>(n);
+    w[j] = {std::cos(angle), std::sin(angle)};
+  }
+  std::vector<std::complex<double>> a(m), b(m), fa, fb, conv;
+  for (std::size_t j = 0; j < n; ++j) a[j] = x[j] * w[j];
+  b[0] = std::conj(w[0]);
+  for (std::size_t j = 1; j < n; ++j) b[j] = b[m - j] = std::conj(w[j]);
+  Eigen::FFT<double> fft;
+  fft.fwd(fa, a);
+  fft.fwd(fb, b);
+  for (std::size_t i = 0; i < m; ++i) fa[i] *= fb[i];
+  fft.inv(conv, fa);  // Eigen scales the inverse by 1/m
+  std::vector<std::complex<double>> X(n / 2 + 1);
+  for (std::size_t k = 0; k < X.size(); ++k) X[k] = w[k] * conv[k];
+  return X;
+}
+
+}  // namespace
+
+std::vector<std::complex<double>> realDftHalf(const std::vector<double>& x) {
+  const std::size_t n = x.size();
+  const std::size_t m = n > 1 ? smoothLength(2 * n - 1) : 1;
+  // kissfft's cost ~ n * (sum of n's prime factors); Bluestein's ~ 3 FFTs of length m.
+  const double direct = static_cast<double>(n) * primeFactorSum(n);
+  const double chirp = 8.0 * static_cast<double>(m) * std::log2(static_cast<double>(m));
+  if (n > 2 && direct > chirp) return bluesteinHalf(x);
+  Eigen::FFT<double> fft;
+  fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);
+  std::vector<std::complex<double>> X;
+  fft.fwd(X, x);  // n/2 + 1 bins
+  return X;
+}
+
+namespace {
+
 /// One-sided amplitude spectrum of `buf` (already mean-removed / windowed), each |X_i| scaled by
 /// `gain` (2/N, or 2/N/coherent_gain); the Nyquist bin gets half of that.
 Spectrum spectrumOf(const std::vector<double>& buf, double fs, double gain) {
   const std::size_t n = buf.size();
-  Eigen::FFT<double> fft;
-  fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);
-  std::vector<std::complex<double>> X;
-  fft.fwd(X, buf);  // n/2 + 1 bins
+  const std::vector<std::complex<double>> X = realDftHalf(buf);
   const std::size_t half = n / 2;
   Spectrum sp;
   sp.freq.resize(half);

@@ -21,10 +21,17 @@
 /// The Nyquist bin (i = N/2 for even N) uses A = |X|/N, not 2|X|/N (it has no mirror image);
 /// it only matters if f_max >= fs/2.
 
+#include <complex>
 #include <span>
 #include <vector>
 
 namespace maglev::metrics {
+
+/// Bins k = 0..N/2 of the forward DFT X_k = sum_j x_j exp(-2 pi i j k / N) of a real record
+/// (N = x.size() >= 1): Eigen's mixed-radix FFT (kissfft) when N's prime factors are small,
+/// Bluestein's chirp-z transform on FFTs of 2-3-5-smooth length when a large prime factor would make the
+/// mixed-radix FFT slow (its cost grows as N times that factor). O(N log N) for every N.
+std::vector<std::complex<double>> realDftHalf(const std::vector<double>& x);
 
 /// GB/T 5599 vertical frequency weighting F(f): 0.325 f^2 on [0.5, 5.9), 400/f^2 on [5.9, 20),
 /// 1 on [20, inf), 0 below 0.5 Hz (SPEC 7).
