@@ -22,7 +22,7 @@ find_package(nlohmann_json 3.11 REQUIRED)
 find_package(Boost 1.74 REQUIRED)
 
 # Determinism (SPEC 5): no fused multiply-add contraction, no fast-math, in every build.
-set(MAGLEV_FP_FLAGS -ffp-contract=off -fno-fast-math)
+set(MAGLEV_FP_FLAGS -ffp-contract=off -fno-fast-math -fno-trapping-math)
 # -Wno-restrict: GCC 12 reports false positives inside std::string operator+ (GCC bug 105329).
 set(MAGLEV_WARN_FLAGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")

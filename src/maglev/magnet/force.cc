@@ -30,6 +30,7 @@ LevitationForce::LevitationForce(const ForceParams& p)
   std::copy(std::begin(p.p), std::end(p.p), p_.begin());
   table_gap0_ = kTableGapMin;
   table_dgap_ = (kTableGapMax - kTableGapMin) / (kPeakTableSize - 1);
+  table_inv_dgap_ = 1.0 / table_dgap_;
   for (int i = 0; i < kPeakTableSize; ++i) {
     const double gap = table_gap0_ + i * table_dgap_;
     if (model_ == ForceModel::classic) {

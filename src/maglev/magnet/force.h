@@ -43,7 +43,7 @@ class LevitationForce {
   /// `phi` is this coil's eddy factor: the plant passes 1 unless the model has eddy currents.
   /// `flags` (optional) reports envelope and fit-domain use.
   double force(double gap, double current, double phi, ForceFlags* flags = nullptr) const {
-    const double d = std::max(gap, kMinGap);
+    const double d = minGap(gap);
     double cur = current;
     if (model_ == ForceModel::classic) {
       if (flags) flags->out_of_fit = false, flags->deep_saturation = false;
@@ -56,40 +56,51 @@ class LevitationForce {
       flags->deep_saturation = deep;
       flags->out_of_fit = gap < gap_min_ || gap > gap_max_ || current < 0.0 || current > current_max_;
     }
-    const double f = xi(d, cur) * phi * k_ * cur * cur / (d * d);
-    return f > 0.0 ? f : 0.0;
+    return saturated(d, cur, phi);
   }
 
   /// Forces [N] of `n` coils at once (no flags): out[i] = force(gap[i], current[i], phi[i]),
-  /// the same values bit for bit, written as one branch-free loop the compiler can vectorise.
+  /// the same values bit for bit, written as one branch-free loop (the table lookup is the only
+  /// indexed load) so the compiler can vectorise it.
   void forces(const double* gap, const double* current, const double* phi, double* out,
               int n) const {
     if (model_ == ForceModel::classic) {
       for (int i = 0; i < n; ++i) {
-        const double d = std::max(gap[i], kMinGap);
+        const double d = minGap(gap[i]);
         out[i] = k_ * current[i] * current[i] / (d * d);
       }
       return;
     }
-    for (int i = 0; i < n; ++i) {
-      const double d = std::max(gap[i], kMinGap);
-      const double cur = std::min(current[i], peakCurrent(d));
-      const double f = xi(d, cur) * phi[i] * k_ * cur * cur / (d * d);
-      out[i] = f > 0.0 ? f : 0.0;
+    // In blocks: the envelope's table lookups first (scalar: SSE2 has no gather), then the
+    // rational law, which vectorises.
+    constexpr int kBlock = 64;
+    double peak[kBlock];
+    for (int b = 0; b < n; b += kBlock) {
+      const int m = n - b < kBlock ? n - b : kBlock;
+      for (int i = 0; i < m; ++i) peak[i] = peakCurrent(minGap(gap[b + i]));
+      for (int i = 0; i < m; ++i) {
+        const double d = minGap(gap[b + i]);
+        const double c = current[b + i];
+        out[b + i] = saturated(d, c < peak[i] ? c : peak[i], phi[b + i]);
+      }
     }
   }
 
   /// Current I_peak(delta) [A] maximising xi(delta, I) I^2 (the saturation envelope), or
   /// +inf for `classic`.
   double peakCurrent(double gap) const {
-    if (model_ == ForceModel::classic) return std::numeric_limits<double>::infinity();
-    double x = (gap - table_gap0_) / table_dgap_;
-    x = std::clamp(x, 0.0, static_cast<double>(kPeakTableSize - 1));
-    const int i = std::min(static_cast<int>(x), kPeakTableSize - 2);
+    if (model_ == ForceModel::classic) return kInf;
+    // Values, not references (std::clamp / std::min), so that the batch loop has no branches.
+    double x = (gap - table_gap0_) * table_inv_dgap_;
+    x = x > 0.0 ? x : 0.0;
+    x = x < kLastNode ? x : kLastNode;
+    int i = static_cast<int>(x);
+    i = i < kPeakTableSize - 2 ? i : kPeakTableSize - 2;
     const double f = x - i;
     const double a = peak_table_[i], b = peak_table_[i + 1];
-    if (std::isinf(a) || std::isinf(b)) return std::numeric_limits<double>::infinity();
-    return a + f * (b - a);
+    const double v = a + f * (b - a);
+    // No peak below the search limit at either node: no envelope (inf, never NaN from inf - inf).
+    return (a == kInf || b == kInf) ? kInf : v;
   }
 
   /// Current [A] at which `force(gap, I, phi)` equals `load` [N] (bisection; the envelope
@@ -107,13 +118,25 @@ class LevitationForce {
   double riseIndicator(double gap, double current) const;
 
   static constexpr double kMinGap = 1.0e-4;  // guard against division by zero [m]
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
+  /// max(gap, kMinGap) as a value (NaN stays NaN, as with std::max(gap, kMinGap)).
+  static double minGap(double gap) { return gap < kMinGap ? kMinGap : gap; }
+
+  /// eq. (6) with xi = N/D folded into one division: N phi k I^2 / (D delta^2), floored at 0.
+  double saturated(double d, double cur, double phi) const {
+    const double num = p_[0] + p_[2] * d + p_[4] * cur + p_[6] * d * d + p_[8] * cur * cur + p_[10] * d * cur;
+    const double den = 1.0 + p_[1] * d + p_[3] * cur + p_[5] * d * d + p_[7] * cur * cur + p_[9] * d * cur;
+    const double f = num * phi * k_ * cur * cur / (den * (d * d));
+    return f > 0.0 ? f : 0.0;
+  }
   ForceModel model_;
   double k_;
   std::array<double, 11> p_;
   double gap_min_, gap_max_, current_max_;
   // I_peak(delta) table on a uniform gap grid (precomputed once), linear interpolation.
   static constexpr int kPeakTableSize = 2001;
-  double table_gap0_ = 0.0, table_dgap_ = 0.0;
+  static constexpr double kLastNode = kPeakTableSize - 1;
+  double table_gap0_ = 0.0, table_dgap_ = 0.0, table_inv_dgap_ = 0.0;
   std::array<double, kPeakTableSize> peak_table_{};
 };
 

@@ -3,6 +3,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 
 #include "maglev/io/scenario.h"
 
@@ -36,9 +37,44 @@ struct MetricSignals {
   std::array<double, 3> body_accel_geo{};  ///< geometric part at those points [m/s^2]
 };
 
+/// What the track gives a plant at one time t: it depends on t only, never on the state, so a
+/// run computes it once per distinct time (RK4's two middle stages share t + dt/2, and the last
+/// stage's t + dt is usually the next step's boundary). Structure of arrays over the coils.
+template <int NCoils, int NSprings = 0>
+struct TrackSample {
+  double t = std::numeric_limits<double>::quiet_NaN();  ///< time of the sample; NaN: empty
+  std::array<double, NCoils> rail{};       ///< rail position z_r under each coil [m]
+  std::array<double, NCoils> rail_rate{};  ///< its time rate [m/s]
+  std::array<double, NSprings> level{};       ///< air-spring levelling correction [m]
+  std::array<double, NSprings> level_rate{};  ///< its time rate [m/s]
+};
+
+/// The two most recent track samples, keyed by the exact time (a miss recomputes, so the
+/// results are bit for bit those without the cache).
+template <class Sample>
+class TrackCache {
+ public:
+  template <class Plant>
+  const Sample& at(const Plant& plant, double t) {
+    if (slot_[0].t == t) return slot_[0];
+    if (slot_[1].t == t) return slot_[1];
+    Sample& s = slot_[next_];
+    next_ ^= 1;
+    plant.trackSample(t, s);
+    ++misses_;
+    return s;
+  }
+  long long misses() const { return misses_; }
+
+ private:
+  Sample slot_[2];
+  int next_ = 0;
+  long long misses_ = 0;
+};
+
 /// What a full evaluation at a step boundary leaves for events, metrics and outputs
 /// (structure of arrays over the coils).
-template <int NCoils>
+template <int NCoils, int NSprings = 0>
 struct CoilWorkspace {
   std::array<double, NCoils> gap{};            ///< [m]
   std::array<double, NCoils> gap_rate{};       ///< [m/s]
@@ -48,6 +84,8 @@ struct CoilWorkspace {
   std::array<Contact, NCoils> contact{};
   std::array<bool, NCoils> deep_saturation{};
   std::array<bool, NCoils> out_of_fit{};
+  std::array<double, NSprings> level{};       ///< levelling correction of each air spring [m]
+  std::array<double, NSprings> level_rate{};  ///< its rate [m/s]
 };
 
 }  // namespace maglev::plant

@@ -39,12 +39,24 @@ void SinglePoint::railAt(double t, double& z, double& rate) const {
   rate = dz * track_.speed();
 }
 
-void SinglePoint::kinematics(double t, const State& x, Workspace& ws) const {
+void SinglePoint::trackSample(double t, Sample& smp) const {
+  smp.t = t;
   double zr, zr_rate;
   railAt(t, zr, zr_rate);
-  const double gap = gap0_ + x[0] - zr;
-  const double gap_rate = x[1] - zr_rate;
-  for (int c = 0; c < kCoils; ++c) ws.gap[c] = gap, ws.gap_rate[c] = gap_rate, ws.rail[c] = zr;
+  smp.rail.fill(zr);
+  smp.rail_rate.fill(zr_rate);
+}
+
+void SinglePoint::kinematics(const State& x, const Sample& smp, Workspace& ws) const {
+  const double gap = gap0_ + x[0] - smp.rail[0];
+  const double gap_rate = x[1] - smp.rail_rate[0];
+  for (int c = 0; c < kCoils; ++c) ws.gap[c] = gap, ws.gap_rate[c] = gap_rate, ws.rail[c] = smp.rail[0];
+}
+
+void SinglePoint::kinematics(double t, const State& x, Workspace& ws) const {
+  Sample smp;
+  trackSample(t, smp);
+  kinematics(x, smp, ws);
 }
 
 void SinglePoint::dynamics(double t, const State& x, const Currents& current, Workspace& ws,

@@ -22,6 +22,7 @@ class SinglePoint {
   using State = std::array<double, kStates>;
   using Currents = std::array<double, kUnits>;
   using Workspace = CoilWorkspace<kCoils>;
+  using Sample = TrackSample<kCoils>;
 
   SinglePoint(const Scenario& sc, const magnet::LevitationForce& force, const track::Track& trk);
 
@@ -32,6 +33,10 @@ class SinglePoint {
                   Workspace* ws) const;
   /// Coil gaps, rates and the rail at time t (independent of the current).
   void kinematics(double t, const State& x, Workspace& ws) const;
+  /// The same from a track sample taken at that time (see TrackCache).
+  void kinematics(const State& x, const Sample& track, Workspace& ws) const;
+  /// The rail under the coils at time t.
+  void trackSample(double t, Sample& s) const;
   /// dx/dt from the kinematics in `ws`; fills forces, contacts and (when `flags`) event flags.
   void dynamics(double t, const State& x, const Currents& current, Workspace& ws, State& dx,
                 bool flags) const;

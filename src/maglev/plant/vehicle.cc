@@ -101,6 +101,11 @@ void Vehicle::levelingCorrection(double t, std::array<double, kSprings>& d,
 void Vehicle::springDeflections(double t, const State& x, std::array<double, kSprings>& defl,
                                 std::array<double, kSprings>& rate) const {
   levelingCorrection(t, defl, rate);
+  addSpringGeometry(x, defl, rate);
+}
+
+void Vehicle::addSpringGeometry(const State& x, std::array<double, kSprings>& defl,
+                                std::array<double, kSprings>& rate) const {
   const double* q = x.data();
   const double* qd = x.data() + kDof;
   for (int m = 0; m < kModules; ++m) {
@@ -120,14 +125,12 @@ void Vehicle::springDeflections(double t, const State& x, std::array<double, kSp
   }
 }
 
-void Vehicle::kinematics(double t, const State& x, Workspace& ws) const {
-  const double* q = x.data();
-  const double* qd = x.data() + kDof;
+void Vehicle::trackSample(double t, Sample& smp) const {
+  smp.t = t;
   const double pos = track_.position(t), v = track_.speed();
   for (int j = 0; j < kBogies; ++j)
     for (int k = 0; k < kCoilsPerModule; ++k) {
-      const double ex = coil_x_[k];
-      const double s = pos + bogie_x_[j] + ex;
+      const double s = pos + bogie_x_[j] + coil_x_[k];
       double zr[2], dzr[2];
       track_.rail(0, s, zr[0], dzr[0]);
       if (independent_rails_) {
@@ -136,23 +139,43 @@ void Vehicle::kinematics(double t, const State& x, Workspace& ws) const {
         zr[1] = zr[0], dzr[1] = dzr[0];  // the same rail under both sides
       }
       for (int side = 0; side < 2; ++side) {
-        const int m = module(j, side);
-        const int c = kCoilsPerModule * m + k;
-        ws.gap[c] = gap0_ + q[moduleZ(m)] - ex * q[modulePitch(m)] - zr[side];
-        ws.gap_rate[c] = qd[moduleZ(m)] - ex * qd[modulePitch(m)] - dzr[side] * v;
-        ws.rail[c] = zr[side];
+        const int c = kCoilsPerModule * module(j, side) + k;
+        smp.rail[c] = zr[side];
+        smp.rail_rate[c] = dzr[side] * v;
       }
     }
+  levelingCorrection(t, smp.level, smp.level_rate);
 }
 
-void Vehicle::dynamics(double t, const State& x, const Currents& current, Workspace& ws, State& dx,
+void Vehicle::kinematics(const State& x, const Sample& smp, Workspace& ws) const {
+  const double* q = x.data();
+  const double* qd = x.data() + kDof;
+  for (int m = 0; m < kModules; ++m)
+    for (int k = 0; k < kCoilsPerModule; ++k) {
+      const double ex = coil_x_[k];
+      const int c = kCoilsPerModule * m + k;
+      ws.gap[c] = gap0_ + q[moduleZ(m)] - ex * q[modulePitch(m)] - smp.rail[c];
+      ws.gap_rate[c] = qd[moduleZ(m)] - ex * qd[modulePitch(m)] - smp.rail_rate[c];
+      ws.rail[c] = smp.rail[c];
+    }
+  ws.level = smp.level;
+  ws.level_rate = smp.level_rate;
+}
+
+void Vehicle::kinematics(double t, const State& x, Workspace& ws) const {
+  Sample smp;
+  trackSample(t, smp);
+  kinematics(x, smp, ws);
+}
+
+void Vehicle::dynamics(double /*t*/, const State& x, const Currents& current, Workspace& ws, State& dx,
                        bool flags) const {
   const double* qd = x.data() + kDof;
   double* acc = dx.data() + kDof;
   for (int i = 0; i < kDof; ++i) dx[i] = qd[i];
 
-  std::array<double, kSprings> defl, rate;
-  springDeflections(t, x, defl, rate);
+  std::array<double, kSprings> defl = ws.level, rate = ws.level_rate;
+  addSpringGeometry(x, defl, rate);
 
   double body_f = m_c_ * g_, body_roll = 0.0, body_pitch = 0.0;
   std::array<double, kModules> mod_f, mod_m;
@@ -294,7 +317,7 @@ std::vector<std::string> Vehicle::defaultColumns() {
           "z_r_1L_front", "z_r_1L_rear", "module_accel_1L_front"};
 }
 
-void Vehicle::signals(double t, const State& x, const State& dx, const Currents& current,
+void Vehicle::signals(double /*t*/, const State& x, const State& dx, const Currents& current,
                       const Workspace& ws, double* out) const {
   const double* q = x.data();
   const double* acc = dx.data() + kDof;
@@ -317,8 +340,8 @@ void Vehicle::signals(double t, const State& x, const State& dx, const Currents&
     out[k++] = acc[moduleZ(m)] - xu * acc[modulePitch(m)];
     out[k++] = acc[moduleZ(m)] + xu * acc[modulePitch(m)];
   }
-  std::array<double, kSprings> defl, rate;
-  springDeflections(t, x, defl, rate);
+  std::array<double, kSprings> defl = ws.level, rate = ws.level_rate;
+  addSpringGeometry(x, defl, rate);
   for (int s = 0; s < kSprings; ++s) out[k++] = defl[s];
   for (int c = 0; c < kCoils; ++c) out[k++] = ws.gap[c];
   for (int c = 0; c < kCoils; ++c) out[k++] = ws.force[c];

@@ -50,7 +50,8 @@ class Vehicle {
 
   using State = std::array<double, kStates>;
   using Currents = std::array<double, kUnits>;
-  using Workspace = CoilWorkspace<kCoils>;
+  using Workspace = CoilWorkspace<kCoils, kSprings>;
+  using Sample = TrackSample<kCoils, kSprings>;
 
   Vehicle(const Scenario& sc, const magnet::LevitationForce& force, const track::Track& trk);
 
@@ -62,6 +63,10 @@ class Vehicle {
   /// Coil gaps, gap rates and rail positions at time t (the part of the derivative that does not
   /// depend on the currents).
   void kinematics(double t, const State& x, Workspace& ws) const;
+  /// The same from a track sample taken at that time (see TrackCache).
+  void kinematics(const State& x, const Sample& track, Workspace& ws) const;
+  /// Everything the track gives at time t: rails under the coils, levelling corrections.
+  void trackSample(double t, Sample& s) const;
   /// The state derivative from the kinematics in `ws`; fills forces, contacts and (when
   /// `flags`) the event flags of `ws`.
   void dynamics(double t, const State& x, const Currents& current, Workspace& ws, State& dx,
@@ -124,6 +129,10 @@ class Vehicle {
   // Least-squares line through the 10 spring positions of a side (levelling).
   std::array<double, kBogies * kSpringsPerModule> level_x_{};
   double level_sxx_ = 0.0;
+
+  /// eq. (22)/(23) from given levelling corrections (`defl`, `rate` hold them on entry).
+  void addSpringGeometry(const State& x, std::array<double, kSprings>& defl,
+                         std::array<double, kSprings>& rate) const;
 };
 
 }  // namespace maglev::plant

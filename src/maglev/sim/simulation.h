@@ -86,8 +86,9 @@ LoopInfo simulate(const Scenario& sc, const Plant& plant, std::array<Ctrl, Plant
 
   // The RK4 stages see the currents held over the step (scratch workspace allocated once).
   typename Plant::Workspace stage_ws;
+  plant::TrackCache<typename Plant::Sample> track;
   auto system = [&](const State& xs, State& dxs, double ts) {
-    plant.kinematics(ts, xs, stage_ws);
+    plant.kinematics(xs, track.at(plant, ts), stage_ws);
     plant.dynamics(ts, xs, current, stage_ws, dxs, false);
   };
 
@@ -100,7 +101,7 @@ LoopInfo simulate(const Scenario& sc, const Plant& plant, std::array<Ctrl, Plant
     bool diverged = false;
     for (int i = 0; i < Plant::kStates; ++i) diverged |= !(std::abs(x[i]) <= kDivergenceBound);
     if (!diverged) {
-      plant.kinematics(t, x, ws);
+      plant.kinematics(x, track.at(plant, t), ws);
       if (n % ctrl_stride == 0) {
         plant.senseFrom(t, ws, meas);
         for (int u = 0; u < Plant::kUnits; ++u) current[u] = ctrls[u].update(meas[u]);
