@@ -13,6 +13,7 @@
 #include "maglev/plant/single_point.h"
 #include "maglev/plant/vehicle.h"
 #include "maglev/sim/run.h"
+#include "maglev/track/random_profile.h"
 #include "maglev/track/track.h"
 
 namespace {
@@ -77,14 +78,15 @@ void BM_Rk4StepVehicleWithControllers(benchmark::State& st) {
   plant::Vehicle::Currents cur{};
   plant::Vehicle::Workspace ws, stage;
   std::array<control::Measurement, plant::Vehicle::kUnits> meas;
+  plant::TrackCache<plant::Vehicle::Sample> track;  // as in sim::simulate
   auto sys = [&](const plant::Vehicle::State& xs, plant::Vehicle::State& d, double ts) {
-    plant.kinematics(ts, xs, stage);
+    plant.kinematics(xs, track.at(plant, ts), stage);
     plant.dynamics(ts, xs, cur, stage, d, false);
   };
   long n = 0;
   for (auto _ : st) {
     const double t = static_cast<double>(n++) * 1e-4;
-    plant.kinematics(t, x, ws);
+    plant.kinematics(x, track.at(plant, t), ws);
     plant.senseFrom(t, ws, meas);
     for (int u = 0; u < plant::Vehicle::kUnits; ++u) cur[u] = ctrls[u].update(meas[u]);
     plant.dynamics(t, x, cur, ws, dx, true);
@@ -94,9 +96,13 @@ void BM_Rk4StepVehicleWithControllers(benchmark::State& st) {
 }
 BENCHMARK(BM_Rk4StepVehicleWithControllers);
 
+// Whole runs. One untimed run first fills the per-process caches (the random profile's
+// synthesis, BM_RandomProfileSynthesis, and the beta1 design rule), as in `reproduce` and sweeps,
+// where they are paid once per distinct configuration.
 void runCase(benchmark::State& st, const std::string& file) {
   const Scenario sc = loadScenario(file);
   sim::RunOptions opt;  // no files: the simulation, metrics and events only
+  benchmark::DoNotOptimize(sim::runScenario(sc, opt).report);
   double simulated = 0.0;
   for (auto _ : st) {
     const auto r = sim::runScenario(sc, opt);
@@ -110,6 +116,20 @@ void BM_Run10sStraightRandomRobustPi(benchmark::State& st) { runCase(st, paper("
 void BM_Run5sSinglePointPidsat(benchmark::State& st) {
   runCase(st, std::string(MAGLEV_SOURCE_DIR) + "/scenarios/single_point_pid_sine.toml");
 }
+// The random profile of the straight case (2000 harmonics on the grid its 10-s run traverses).
+void BM_RandomProfileSynthesis(benchmark::State& st) {
+  const Scenario sc = loadScenario(paper("straight_random_pidsat"));
+  const auto& ir = sc.track.irregularity;
+  const track::RandomProfileSpec spec{ir.psd_av, ir.psd_omega_c, ir.psd_omega_r, ir.wavelength_min,
+                                      ir.wavelength_max, static_cast<int>(ir.bands),
+                                      static_cast<std::uint64_t>(ir.seed), ir.grid, ir.amplitude};
+  const double reach = plant::Vehicle::reach(sc);
+  for (auto _ : st) {
+    auto p = track::synthesizeRandomProfile(spec, 0.0, sc.track.speed * sc.sim.duration + 2.0 * reach);
+    benchmark::DoNotOptimize(p.z.data());
+  }
+}
+BENCHMARK(BM_RandomProfileSynthesis)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Run10sStraightRandomPidsat)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Run10sStraightRandomRobustPi)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Run5sSinglePointPidsat)->Unit(benchmark::kMillisecond)->UseRealTime();

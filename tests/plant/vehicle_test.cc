@@ -257,7 +257,8 @@ TEST(VehicleSymmetry, IndependentRailsDifferAndSensorsAverageTheirCoils) {
     for (int k = 0; k < 4; ++k) {
       const int cl = 4 * Vehicle::module(j, 0) + k, cr = 4 * Vehicle::module(j, 1) + k;
       double zl, dl, zr, dr;
-      const double s = rig.track.position(t) + kBogieX[j] + kCoilX[k];
+      // The coil offset first, as the vehicle sums it (RailProbe: pos + offset).
+      const double s = rig.track.position(t) + (kBogieX[j] + kCoilX[k]);
       rig.track.rail(0, s, zl, dl);
       rig.track.rail(1, s, zr, dr);
       EXPECT_EQ(ws.rail[cl], zl);

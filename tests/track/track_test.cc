@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 #include "maglev/io/scenario.h"
 
@@ -268,6 +269,48 @@ TEST(TrackRandom, SlopeConsistentWithValue) {
     a.irregularity(0, s - 1e-5, zm, dzm);
     a.irregularity(0, s + 1e-5, zp, dzp);
     EXPECT_NEAR(dz, (zp - zm) / 2e-5, 1e-6) << s;
+  }
+}
+
+// The batched probe equals Track::rail point by point (to rounding: angle addition for the sine,
+// offsets summed first) for every irregularity kind, on a curve, in the onset and before s = 0.
+TEST(RailProbe, MatchesRailAtEveryOffset) {
+  const std::vector<double> offsets = {15.4, 14.7, 14.0, 13.3, 7.7, 0.35, 0.0, -0.35, -7.7,
+                                       -13.3, -14.0, -14.7, -15.4};
+  struct Case {
+    const char* name;
+    TrackParams p;
+  };
+  TrackParams sine_curve = sineParams(30.0);
+  sine_curve.curve = curveParams().curve;
+  TrackParams random_curve = randomParams(3, "independent");
+  random_curve.irregularity.onset_length = 20.0;
+  random_curve.curve = curveParams().curve;
+  const Case cases[] = {{"none", curveParams()}, {"sine", sineParams(0.0)},
+                        {"sine onset curve", sine_curve}, {"random", randomParams(5, "same")},
+                        {"random independent onset curve", random_curve}};
+  for (const auto& c : cases) {
+    const Track trk(c.p, -20.0, 420.0);
+    for (int side = 0; side < 2; ++side) {
+      const RailProbe probe(trk, offsets, side);
+      ASSERT_EQ(probe.size(), offsets.size());
+      std::vector<double> z(offsets.size()), dz(offsets.size());
+      double worst_z = 0.0, worst_dz = 0.0;
+      for (double pos = -16.0; pos < 400.0; pos += 0.377) {
+        probe.eval(pos, z.data(), dz.data());
+        for (std::size_t i = 0; i < offsets.size(); ++i) {
+          double zr, dzr;
+          trk.rail(side, pos + offsets[i], zr, dzr);
+          worst_z = std::max(worst_z, std::abs(z[i] - zr));
+          worst_dz = std::max(worst_dz, std::abs(dz[i] - dzr));
+          if (pos + offsets[i] < 0.0) {
+            EXPECT_EQ(z[i], zr) << c.name << " before the track starts";
+          }
+        }
+      }
+      EXPECT_LT(worst_z, 4e-15) << c.name;  // [m]: a few ulps of the curve's ~15 m rise
+      EXPECT_LT(worst_dz, 1e-13) << c.name;
+    }
   }
 }
 

@@ -38,6 +38,10 @@ Vehicle::Vehicle(const Scenario& sc, const magnet::LevitationForce& force, const
       if (sc.eddy.coils == "leading" && leading) p = lead_phi_;
       phi_[kCoilsPerModule * m + k] = p;
     }
+  std::array<double, kBogies * kCoilsPerModule> offsets{};
+  for (int j = 0; j < kBogies; ++j)
+    for (int k = 0; k < kCoilsPerModule; ++k) offsets[kCoilsPerModule * j + k] = bogie_x_[j] + coil_x_[k];
+  for (int side = 0; side < (independent_rails_ ? 2 : 1); ++side) probes_.emplace_back(trk, offsets, side);
   for (int j = 0; j < kBogies; ++j)
     for (int i = 0; i < kSpringsPerModule; ++i) {
       level_x_[kSpringsPerModule * j + i] = bogie_x_[j] + spring_x_[i];
@@ -128,20 +132,18 @@ void Vehicle::addSpringGeometry(const State& x, std::array<double, kSprings>& de
 void Vehicle::trackSample(double t, Sample& smp) const {
   smp.t = t;
   const double pos = track_.position(t), v = track_.speed();
+  constexpr int kPositions = kBogies * kCoilsPerModule;
+  double zr[2][kPositions], dzr[2][kPositions];
+  for (std::size_t side = 0; side < probes_.size(); ++side) probes_[side].eval(pos, zr[side], dzr[side]);
+  const int right = independent_rails_ ? 1 : 0;  // else the same rail under both sides
   for (int j = 0; j < kBogies; ++j)
     for (int k = 0; k < kCoilsPerModule; ++k) {
-      const double s = pos + bogie_x_[j] + coil_x_[k];
-      double zr[2], dzr[2];
-      track_.rail(0, s, zr[0], dzr[0]);
-      if (independent_rails_) {
-        track_.rail(1, s, zr[1], dzr[1]);
-      } else {
-        zr[1] = zr[0], dzr[1] = dzr[0];  // the same rail under both sides
-      }
+      const int p = kCoilsPerModule * j + k;
       for (int side = 0; side < 2; ++side) {
+        const int r = side == 0 ? 0 : right;
         const int c = kCoilsPerModule * module(j, side) + k;
-        smp.rail[c] = zr[side];
-        smp.rail_rate[c] = dzr[side] * v;
+        smp.rail[c] = zr[r][p];
+        smp.rail_rate[c] = dzr[r][p] * v;
       }
     }
   levelingCorrection(t, smp.level, smp.level_rate);

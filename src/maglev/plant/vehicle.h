@@ -129,6 +129,9 @@ class Vehicle {
   // Least-squares line through the 10 spring positions of a side (levelling).
   std::array<double, kBogies * kSpringsPerModule> level_x_{};
   double level_sxx_ = 0.0;
+  // The rails at the 20 longitudinal coil positions (bogie j, coil k at index 4 j + k): one
+  // probe, or one per side with independent rails.
+  std::vector<track::RailProbe> probes_;
 
   /// eq. (22)/(23) from given levelling corrections (`defl`, `rate` hold them on entry).
   void addSpringGeometry(const State& x, std::array<double, kSprings>& defl,

@@ -151,4 +151,62 @@ void Track::rail(int side, double s, double& z, double& dz_ds) const {
   dz_ds = dzg + dzi;
 }
 
+RailProbe::RailProbe(const Track& trk, std::span<const double> offsets, int side)
+    : track_(trk), side_(side), offset_(offsets.begin(), offsets.end()) {
+  sin_o_.resize(offset_.size());
+  cos_o_.resize(offset_.size());
+  for (std::size_t i = 0; i < offset_.size(); ++i) {
+    sin_o_[i] = std::sin(track_.wavenumber_ * offset_[i]);
+    cos_o_[i] = std::cos(track_.wavenumber_ * offset_[i]);
+  }
+}
+
+void RailProbe::eval(double pos, double* z, double* dz_ds) const {
+  const std::size_t n = offset_.size();
+  const Track& t = track_;
+  switch (t.kind_) {
+    case Track::Kind::none:
+      for (std::size_t i = 0; i < n; ++i) z[i] = dz_ds[i] = 0.0;
+      break;
+    case Track::Kind::sine: {
+      // sin(k (pos + o)) = sin(k pos) cos(k o) + cos(k pos) sin(k o), and the same for cos.
+      const double a = t.wavenumber_ * pos, sa = std::sin(a), ca = std::cos(a);
+      const double amp = t.amplitude_, amp_k = t.amplitude_ * t.wavenumber_;
+      for (std::size_t i = 0; i < n; ++i) {
+        z[i] = amp * (sa * cos_o_[i] + ca * sin_o_[i]);
+        dz_ds[i] = amp_k * (ca * cos_o_[i] - sa * sin_o_[i]);
+      }
+      break;
+    }
+    case Track::Kind::random: {
+      const SampledProfile& prof = *t.profile_[t.independent_ ? side_ : 0];
+      for (std::size_t i = 0; i < n; ++i) z[i] = prof.eval(pos + offset_[i], &dz_ds[i]);
+      break;
+    }
+  }
+  if (t.kind_ != Track::Kind::none) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const double s = pos + offset_[i];
+      if (s >= t.onset_ && s >= 0.0) continue;  // past the onset: weight 1
+      if (s < 0.0) {
+        z[i] = dz_ds[i] = 0.0;
+        continue;
+      }
+      double w, dw;
+      onsetWeight(s, t.onset_, w, dw);
+      const double r = z[i], dr = dz_ds[i];
+      z[i] = w * r;
+      dz_ds[i] = dw * r + w * dr;
+    }
+  }
+  if (t.curve_.enabled()) {
+    for (std::size_t i = 0; i < n; ++i) {
+      double zg, dzg, d2;
+      t.geometry(pos + offset_[i], zg, dzg, d2);
+      z[i] = zg + z[i];
+      dz_ds[i] = dzg + dz_ds[i];
+    }
+  }
+}
+
 }  // namespace maglev::track

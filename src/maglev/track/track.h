@@ -3,6 +3,8 @@
 /// evaluated at any longitudinal track position s, per rail side.
 
 #include <memory>
+#include <span>
+#include <vector>
 
 #include "maglev/io/scenario.h"
 #include "maglev/track/random_profile.h"
@@ -47,6 +49,7 @@ class Track {
   const VerticalCurve& curve() const { return curve_; }
 
  private:
+  friend class RailProbe;
   enum class Kind { none, sine, random };
   Kind kind_;
   double speed_, start_time_;
@@ -54,6 +57,24 @@ class Track {
   bool independent_;
   VerticalCurve curve_;
   std::shared_ptr<const SampledProfile> profile_[2];
+};
+
+/// The rail of one side at a fixed set of offsets o_i from a moving reference point (a vehicle's
+/// coil positions), evaluated together: z_i = rail(side, pos + o_i) up to rounding. The
+/// irregularity kind is decided once per call, not per point; for a sine, sin/cos of k o_i are
+/// precomputed so that a call costs one sincos instead of one per point (angle addition), and
+/// the onset weight is evaluated only at points inside the onset length.
+class RailProbe {
+ public:
+  RailProbe(const Track& trk, std::span<const double> offsets, int side);
+  /// z[i] [m] and dz_ds[i] [-] at track positions pos + offset i.
+  void eval(double pos, double* z, double* dz_ds) const;
+  std::size_t size() const { return offset_.size(); }
+
+ private:
+  const Track& track_;
+  int side_;
+  std::vector<double> offset_, sin_o_, cos_o_;
 };
 
 }  // namespace maglev::track
