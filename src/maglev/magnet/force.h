@@ -59,20 +59,23 @@ class LevitationForce {
     return saturated(d, cur, phi);
   }
 
-  /// Forces [N] of `n` coils at once (no flags): out[i] = force(gap[i], current[i], phi[i]),
-  /// the same values bit for bit, written as one branch-free loop (the table lookup is the only
-  /// indexed load) so the compiler can vectorise it.
-  void forces(const double* gap, const double* current, const double* phi, double* out,
-              int n) const {
+  /// Forces [N] of `n` coils at once: out[i] = force(gap[i], current[i], phi[i]), the same
+  /// values bit for bit, written as branch-free loops (the envelope's table lookup is the only
+  /// indexed load) so the compiler can vectorise them. With `deep` and `out_of_fit` (both or
+  /// neither), also the flags of force().
+  void forces(const double* gap, const double* current, const double* phi, double* out, int n,
+              bool* deep = nullptr, bool* out_of_fit = nullptr) const {
     if (model_ == ForceModel::classic) {
       for (int i = 0; i < n; ++i) {
         const double d = minGap(gap[i]);
         out[i] = k_ * current[i] * current[i] / (d * d);
       }
+      if (deep) {
+        for (int i = 0; i < n; ++i) deep[i] = false, out_of_fit[i] = false;
+      }
       return;
     }
-    // In blocks: the envelope's table lookups first (scalar: SSE2 has no gather), then the
-    // rational law, which vectorises.
+    // In blocks: the table lookups first (scalar: SSE2 has no gather), then the rational law.
     constexpr int kBlock = 64;
     double peak[kBlock];
     for (int b = 0; b < n; b += kBlock) {
@@ -82,6 +85,13 @@ class LevitationForce {
         const double d = minGap(gap[b + i]);
         const double c = current[b + i];
         out[b + i] = saturated(d, c < peak[i] ? c : peak[i], phi[b + i]);
+      }
+      if (deep) {
+        for (int i = 0; i < m; ++i) {
+          const double g = gap[b + i], c = current[b + i];
+          deep[b + i] = c > peak[i];
+          out_of_fit[b + i] = g < gap_min_ || g > gap_max_ || c < 0.0 || c > current_max_;
+        }
       }
     }
   }

@@ -21,7 +21,12 @@ Vehicle::Vehicle(const Scenario& sc, const magnet::LevitationForce& force, const
       b_y_(sc.vehicle.spring_lateral),
       preload_(sc.vehicle.body_mass * sc.sim.gravity / kSprings),
       level_(sc.vehicle.leveling == "ideal"),
-      independent_rails_(sc.track.irregularity.rails == "independent") {
+      independent_rails_(sc.track.irregularity.rails == "independent"),
+      inv_m_c_(1.0 / m_c_),
+      inv_i_cx_(1.0 / i_cx_),
+      inv_i_cy_(1.0 / i_cy_),
+      inv_m_m_(1.0 / m_m_),
+      inv_i_my_(1.0 / i_my_) {
   for (int j = 0; j < kBogies; ++j) bogie_x_[j] = (2 - j) * sc.vehicle.bogie_spacing;
   spring_x_ = {sc.vehicle.spring_offset, -sc.vehicle.spring_offset};
   for (int k = 0; k < kCoilsPerModule; ++k) coil_x_[k] = (1.5 - k) * sc.vehicle.coil_pitch;
@@ -197,34 +202,42 @@ void Vehicle::dynamics(double /*t*/, const State& x, const Currents& current, Wo
       mod_m[m] -= spring_x_[i] * f;  // eq. (27)
     }
   }
+  std::array<double, kCoils> coil_current;
+  for (int c = 0; c < kCoils; ++c) coil_current[c] = current[c / kCoilsPerUnit];
   if (flags) {
-    // Step boundary: coil by coil, with the event flags.
-    for (int c = 0; c < kCoils; ++c) {
-      magnet::ForceFlags ff;
-      ws.force[c] = force_.force(ws.gap[c], current[c / kCoilsPerUnit], phi_[c], &ff);
-      ws.deep_saturation[c] = ff.deep_saturation, ws.out_of_fit[c] = ff.out_of_fit;
-    }
+    force_.forces(ws.gap.data(), coil_current.data(), phi_.data(), ws.force.data(), kCoils,
+                  ws.deep_saturation.data(), ws.out_of_fit.data());
   } else {
-    std::array<double, kCoils> coil_current;
-    for (int c = 0; c < kCoils; ++c) coil_current[c] = current[c / kCoilsPerUnit];
     force_.forces(ws.gap.data(), coil_current.data(), phi_.data(), ws.force.data(), kCoils);
   }
+  // Contacts, branch-free (contactForce() as values); which contact only at step boundaries.
+  const double ks = contact_.stiffness, cs = contact_.damping;
+  const double skid = contact_.skid_gap, railg = contact_.rail_gap;
   for (int c = 0; c < kCoils; ++c) {
-    const int m = c / kCoilsPerModule;
-    const double ex = coil_x_[c % kCoilsPerModule];
-    Contact which;
-    const double f = ws.force[c];
-    const double fc = contactForce(contact_, ws.gap[c], ws.gap_rate[c], &which);
-    mod_f[m] += fc - f;
-    mod_m[m] += ex * (f - fc);
-    ws.contact_force[c] = fc, ws.contact[c] = which;
+    const double g = ws.gap[c], gr = ws.gap_rate[c];
+    const double up = -(ks * (g - skid) + cs * gr), down = ks * (railg - g) - cs * gr;
+    const double f_skid = up < 0.0 ? up : 0.0, f_rail = down > 0.0 ? down : 0.0;
+    ws.contact_force[c] = g > skid ? f_skid : (g < railg ? f_rail : 0.0);
   }
-  acc[kBodyZ] = body_f / m_c_;
-  acc[kBodyRoll] = body_roll / i_cx_;
-  acc[kBodyPitch] = body_pitch / i_cy_;
+  if (flags) {
+    for (int c = 0; c < kCoils; ++c) {
+      const double g = ws.gap[c];
+      ws.contact[c] = g > skid ? Contact::skid : (g < railg ? Contact::rail : Contact::none);
+    }
+  }
+  for (int m = 0; m < kModules; ++m)
+    for (int k = 0; k < kCoilsPerModule; ++k) {
+      const int c = kCoilsPerModule * m + k;
+      const double f = ws.force[c], fc = ws.contact_force[c];
+      mod_f[m] += fc - f;
+      mod_m[m] += coil_x_[k] * (f - fc);
+    }
+  acc[kBodyZ] = body_f * inv_m_c_;
+  acc[kBodyRoll] = body_roll * inv_i_cx_;
+  acc[kBodyPitch] = body_pitch * inv_i_cy_;
   for (int m = 0; m < kModules; ++m) {
-    acc[moduleZ(m)] = mod_f[m] / m_m_;
-    acc[modulePitch(m)] = mod_m[m] / i_my_;
+    acc[moduleZ(m)] = mod_f[m] * inv_m_m_;
+    acc[modulePitch(m)] = mod_m[m] * inv_i_my_;
   }
 }
 

@@ -125,6 +125,8 @@ class Vehicle {
   std::array<double, kCoilsPerModule> coil_x_{};
   std::array<double, kCoils> phi_{};
   bool independent_rails_ = false;
+  // Inverse masses and inertias: the accelerations multiply instead of divide.
+  double inv_m_c_, inv_i_cx_, inv_i_cy_, inv_m_m_, inv_i_my_;
   double lead_phi_ = 1.0;
   // Least-squares line through the 10 spring positions of a side (levelling).
   std::array<double, kBogies * kSpringsPerModule> level_x_{};
