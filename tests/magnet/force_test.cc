@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -238,6 +239,47 @@ TEST(ForceLawEddy, LeadingCoilFactor) {
   const LevitationForce f(paramsFor("saturation+eddy"));
   EXPECT_TRUE(f.usesEddy());
   EXPECT_NEAR(f.force(0.010, 30.0, 0.8), 0.8 * f.force(0.010, 30.0, 1.0), 1e-9);
+}
+
+// The batch (what the plants call) equals the coil-by-coil law bit for bit, flags included, for
+// batches entirely below the envelope (the fast path without table lookups), batches with some
+// coils past the peak, out-of-fit values, and every force model.
+TEST(ForceLawBatch, EqualsCoilByCoilBitForBit) {
+  for (const char* model : {"classic", "saturation", "saturation+eddy"}) {
+    ForceParams p;
+    p.model = model;
+    const LevitationForce f(p);
+    if (std::string(model) != "classic") {
+      EXPECT_TRUE(f.peakRisesWithGap()) << "Table 1's I_peak should rise with the gap";
+    }
+    std::uint64_t state = 99;
+    auto uniform = [&state](double lo, double hi) {
+      state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+      return lo + (hi - lo) * static_cast<double>(state >> 11) * 0x1.0p-53;
+    };
+    for (int batch = 0; batch < 400; ++batch) {
+      constexpr int n = 40;
+      double gap[n], cur[n], phi[n], out[n];
+      bool deep[n], off[n];
+      const double i_hi = batch % 3 == 0 ? 50.0 : (batch % 3 == 1 ? 250.0 : 1500.0);
+      for (int i = 0; i < n; ++i) {
+        gap[i] = uniform(batch % 5 == 0 ? 0.0 : 0.004, 0.024);
+        cur[i] = uniform(batch % 7 == 0 ? -5.0 : 0.0, i_hi);
+        phi[i] = i % 4 == 0 ? 0.8 : 1.0;
+      }
+      f.forces(gap, cur, phi, out, n, deep, off);
+      double out2[n];
+      f.forces(gap, cur, phi, out2, n);
+      for (int i = 0; i < n; ++i) {
+        ForceFlags fl;
+        const double ref = f.force(gap[i], cur[i], phi[i], &fl);
+        ASSERT_EQ(out[i], ref) << model << " batch " << batch << " coil " << i;
+        ASSERT_EQ(out2[i], ref) << model << " batch " << batch << " coil " << i;
+        ASSERT_EQ(deep[i], fl.deep_saturation) << model << " batch " << batch << " coil " << i;
+        ASSERT_EQ(off[i], fl.out_of_fit) << model << " batch " << batch << " coil " << i;
+      }
+    }
+  }
 }
 
 }  // namespace

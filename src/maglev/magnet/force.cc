@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
+#include <mutex>
+#include <utility>
 #include <limits>
 #include <stdexcept>
 
@@ -31,12 +34,33 @@ LevitationForce::LevitationForce(const ForceParams& p)
   table_gap0_ = kTableGapMin;
   table_dgap_ = (kTableGapMax - kTableGapMin) / (kPeakTableSize - 1);
   table_inv_dgap_ = 1.0 / table_dgap_;
+  if (model_ == ForceModel::classic) {
+    peak_table_.fill(std::numeric_limits<double>::infinity());
+  } else {
+    // The table depends on the fit's coefficients only; reproduce and sweeps build the same law
+    // for many runs, so tables are remembered per process (the last few), identical either way.
+    static std::mutex mu;
+    static std::deque<std::pair<std::array<double, 11>, std::array<double, kPeakTableSize>>> cache;
+    bool found = false;
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      for (const auto& e : cache)
+        if (e.first == p_) peak_table_ = e.second, found = true;
+    }
+    if (!found) {
+      buildPeakTable();
+      std::lock_guard<std::mutex> lock(mu);
+      cache.emplace_back(p_, peak_table_);
+      if (cache.size() > 4) cache.pop_front();
+    }
+  }
+  peak_monotone_ = model_ != ForceModel::classic;
+  for (int i = 1; i < kPeakTableSize; ++i) peak_monotone_ = peak_monotone_ && !(peak_table_[i] < peak_table_[i - 1]);
+}
+
+void LevitationForce::buildPeakTable() {
   for (int i = 0; i < kPeakTableSize; ++i) {
     const double gap = table_gap0_ + i * table_dgap_;
-    if (model_ == ForceModel::classic) {
-      peak_table_[i] = std::numeric_limits<double>::infinity();
-      continue;
-    }
     // Coarse scan of g(I) = xi I^2 for its global maximum, then bisection on dg/dI = 0.
     const double step = 2.0;
     double best_i = 0.0, best_g = -std::numeric_limits<double>::infinity();
@@ -54,6 +78,77 @@ LevitationForce::LevitationForce(const ForceParams& p)
       if (riseIndicator(gap, mid) > 0.0) lo = mid; else hi = mid;
     }
     peak_table_[i] = 0.5 * (lo + hi);
+  }
+}
+
+namespace {
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define MAGLEV_FORCE_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define MAGLEV_FORCE_CLONES
+#endif
+
+/// The rational law of saturated() over arrays: d = gap already floored at the minimum gap,
+/// c = current already limited to the envelope. The same operations in the same order as
+/// saturated(), so every clone gives its bits.
+MAGLEV_FORCE_CLONES void saturatedBatch(const double* p, double k, const double* d_in,
+                                        const double* c_in, const double* phi, double* out, int n) {
+  for (int i = 0; i < n; ++i) {
+    const double d = d_in[i], cur = c_in[i];
+    const double num = p[0] + p[2] * d + p[4] * cur + p[6] * d * d + p[8] * cur * cur + p[10] * d * cur;
+    const double den = 1.0 + p[1] * d + p[3] * cur + p[5] * d * d + p[7] * cur * cur + p[9] * d * cur;
+    const double f = num * phi[i] * k * cur * cur / (den * (d * d));
+    out[i] = f > 0.0 ? f : 0.0;
+  }
+}
+
+}  // namespace
+
+void LevitationForce::forces(const double* gap, const double* current, const double* phi,
+                             double* out, int n, bool* deep, bool* out_of_fit) const {
+  if (model_ == ForceModel::classic) {
+    for (int i = 0; i < n; ++i) {
+      const double d = minGap(gap[i]);
+      out[i] = k_ * current[i] * current[i] / (d * d);
+    }
+    if (deep) {
+      for (int i = 0; i < n; ++i) deep[i] = false, out_of_fit[i] = false;
+    }
+    return;
+  }
+  constexpr int kBlock = 64;
+  double d[kBlock], c[kBlock];
+  for (int b = 0; b < n; b += kBlock) {
+    const int m = n - b < kBlock ? n - b : kBlock;
+    double g_lo = gap[b], c_hi = current[b];
+    for (int i = 0; i < m; ++i) {
+      d[i] = minGap(gap[b + i]);
+      g_lo = gap[b + i] < g_lo ? gap[b + i] : g_lo;
+      c_hi = current[b + i] > c_hi ? current[b + i] : c_hi;
+    }
+    // I_peak rises with the gap (checked when the table is built): when even the smallest
+    // gap's peak is above every current, no coil reaches the envelope and the table lookups
+    // are skipped (the same values: min(I, I_peak) = I).
+    if (peak_monotone_ && c_hi < peakCurrent(minGap(g_lo))) {
+      for (int i = 0; i < m; ++i) c[i] = current[b + i];
+      if (deep) {
+        for (int i = 0; i < m; ++i) deep[b + i] = false;
+      }
+    } else {
+      for (int i = 0; i < m; ++i) {
+        const double peak = peakCurrent(d[i]), cur = current[b + i];
+        c[i] = cur < peak ? cur : peak;
+        if (deep) deep[b + i] = cur > peak;
+      }
+    }
+    saturatedBatch(p_.data(), k_, d, c, phi + b, out + b, m);
+    if (deep) {
+      for (int i = 0; i < m; ++i) {
+        const double g = gap[b + i], cur = current[b + i];
+        out_of_fit[b + i] = g < gap_min_ || g > gap_max_ || cur < 0.0 || cur > current_max_;
+      }
+    }
   }
 }
 

@@ -61,40 +61,11 @@ class LevitationForce {
 
   /// Forces [N] of `n` coils at once: out[i] = force(gap[i], current[i], phi[i]), the same
   /// values bit for bit, written as branch-free loops (the envelope's table lookup is the only
-  /// indexed load) so the compiler can vectorise them. With `deep` and `out_of_fit` (both or
+  /// indexed load) so the compiler can vectorise them; on x86-64 with GCC the rational law is
+  /// compiled for AVX2 too and chosen at run time (no FMA contraction, so the same bits). With `deep` and `out_of_fit` (both or
   /// neither), also the flags of force().
   void forces(const double* gap, const double* current, const double* phi, double* out, int n,
-              bool* deep = nullptr, bool* out_of_fit = nullptr) const {
-    if (model_ == ForceModel::classic) {
-      for (int i = 0; i < n; ++i) {
-        const double d = minGap(gap[i]);
-        out[i] = k_ * current[i] * current[i] / (d * d);
-      }
-      if (deep) {
-        for (int i = 0; i < n; ++i) deep[i] = false, out_of_fit[i] = false;
-      }
-      return;
-    }
-    // In blocks: the table lookups first (scalar: SSE2 has no gather), then the rational law.
-    constexpr int kBlock = 64;
-    double peak[kBlock];
-    for (int b = 0; b < n; b += kBlock) {
-      const int m = n - b < kBlock ? n - b : kBlock;
-      for (int i = 0; i < m; ++i) peak[i] = peakCurrent(minGap(gap[b + i]));
-      for (int i = 0; i < m; ++i) {
-        const double d = minGap(gap[b + i]);
-        const double c = current[b + i];
-        out[b + i] = saturated(d, c < peak[i] ? c : peak[i], phi[b + i]);
-      }
-      if (deep) {
-        for (int i = 0; i < m; ++i) {
-          const double g = gap[b + i], c = current[b + i];
-          deep[b + i] = c > peak[i];
-          out_of_fit[b + i] = g < gap_min_ || g > gap_max_ || c < 0.0 || c > current_max_;
-        }
-      }
-    }
-  }
+               bool* deep = nullptr, bool* out_of_fit = nullptr) const;
 
   /// Current I_peak(delta) [A] maximising xi(delta, I) I^2 (the saturation envelope), or
   /// +inf for `classic`.
@@ -117,6 +88,9 @@ class LevitationForce {
   /// makes force monotone in I). Throws std::domain_error when the load cannot be carried.
   double equilibriumCurrent(double gap, double load, double phi = 1.0) const;
 
+  /// True when the tabulated I_peak(delta) never falls as the gap grows (the batch's fast path).
+  bool peakRisesWithGap() const { return peak_monotone_; }
+
   /// k = mu0 N^2 A / 4 [N m^2 / A^2].
   double k() const { return k_; }
   ForceModel model() const { return model_; }
@@ -126,6 +100,9 @@ class LevitationForce {
  private:
   /// d(xi I^2)/dI divided by I times D^2: its sign tells whether xi I^2 still rises at I.
   double riseIndicator(double gap, double current) const;
+  /// Fills peak_table_: per gap node, a coarse scan of xi I^2 for its global maximum, refined
+  /// by bisection on its derivative.
+  void buildPeakTable();
 
   static constexpr double kMinGap = 1.0e-4;  // guard against division by zero [m]
   static constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -148,6 +125,7 @@ class LevitationForce {
   static constexpr double kLastNode = kPeakTableSize - 1;
   double table_gap0_ = 0.0, table_dgap_ = 0.0, table_inv_dgap_ = 0.0;
   std::array<double, kPeakTableSize> peak_table_{};
+  bool peak_monotone_ = false;  // table non-decreasing in the gap (inf counts as largest)
 };
 
 /// Eddy-current factor of the leading coil, SPEC 2:

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <deque>
+#include <exception>
+#include <future>
 #include <mutex>
 #include <numbers>
 #include <stdexcept>
@@ -56,26 +58,41 @@ void onsetWeight(double s, double length, double& w, double& dw) {
 namespace {
 
 /// Synthesised profiles are remembered per process (the last few), because reproduce and sweeps
-/// build the same profile for several runs; the result is identical either way.
+/// build the same profile for several runs; the result is identical either way. A profile being
+/// synthesised by one thread is waited for by the others, not synthesised twice.
 std::shared_ptr<const SampledProfile> cachedProfile(const RandomProfileSpec& spec, double lo,
                                                     double hi) {
   using Key = std::vector<double>;
+  using Entry = std::shared_future<std::shared_ptr<const SampledProfile>>;
   const Key key{spec.A_v,  spec.Omega_c, spec.Omega_r, spec.lambda_min,
                 spec.lambda_max, static_cast<double>(spec.bands),
                 static_cast<double>(spec.seed >> 32), static_cast<double>(spec.seed & 0xffffffffu),
                 spec.grid, spec.peak, lo, hi};
   static std::mutex mu;
-  static std::deque<std::pair<Key, std::shared_ptr<const SampledProfile>>> cache;
+  static std::deque<std::pair<Key, Entry>> cache;
+  std::promise<std::shared_ptr<const SampledProfile>> promise;
+  Entry entry;
+  bool mine = false;
   {
     std::lock_guard<std::mutex> lock(mu);
     for (const auto& e : cache)
-      if (e.first == key) return e.second;
+      if (e.first == key) entry = e.second;
+    if (!entry.valid()) {
+      entry = promise.get_future().share();
+      cache.emplace_back(key, entry);
+      if (cache.size() > 8) cache.pop_front();
+      mine = true;
+    }
   }
-  auto prof = std::make_shared<const SampledProfile>(synthesizeRandomProfile(spec, lo, hi));
-  std::lock_guard<std::mutex> lock(mu);
-  cache.emplace_back(key, prof);
-  if (cache.size() > 8) cache.pop_front();
-  return prof;
+  if (!mine) return entry.get();  // made (or being made) by another run; rethrows its error
+  try {
+    auto prof = std::make_shared<const SampledProfile>(synthesizeRandomProfile(spec, lo, hi));
+    promise.set_value(prof);
+    return prof;
+  } catch (...) {
+    promise.set_exception(std::current_exception());
+    throw;
+  }
 }
 
 }  // namespace
