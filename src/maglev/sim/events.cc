@@ -48,6 +48,7 @@ void EventLog::finish(double t_end) {
       if (active_[k][p] >= 0.0) {
         close(static_cast<EventKind>(k), p, active_[k][p], t_end + dt_);
         active_[k][p] = -1.0;
+        --open_;
       }
 }
 

@@ -44,12 +44,15 @@ class EventLog {
   void mark(EventKind kind, int place, bool on, double t) {
     auto& s = active_[static_cast<int>(kind)][place];
     if (on) {
-      if (s < 0.0) s = t;
+      if (s < 0.0) s = t, ++open_;
     } else if (s >= 0.0) {
       close(kind, place, s, t);
-      s = -1.0;
+      s = -1.0, --open_;
     }
   }
+  /// Number of episodes open now (of every kind and place): when 0, marking a condition that
+  /// is off everywhere changes nothing, and the caller may skip it.
+  int openEpisodes() const { return open_; }
   /// Closes every open episode at the run's end time t_end (the last step counts).
   void finish(double t_end);
   /// Number of episodes of a kind (stored or not).
@@ -78,6 +81,7 @@ class EventLog {
   std::vector<Episode> stored_;
   std::array<Episode, kKinds> longest_{};
   bool truncated_ = false;
+  int open_ = 0;
 };
 
 /// True for kinds whose place is a control unit (current limits), false for coil kinds.

@@ -117,16 +117,23 @@ LoopInfo simulate(const Scenario& sc, const Plant& plant, std::array<Ctrl, Plant
       break;
     }
 
-    // Events, at step boundaries only.
-    for (int c = 0; c < Plant::kCoils; ++c) {
-      events.mark(EventKind::skid_contact, c, ws.contact[c] == plant::Contact::skid, t);
-      events.mark(EventKind::rail_contact, c, ws.contact[c] == plant::Contact::rail, t);
-      events.mark(EventKind::deep_saturation, c, ws.deep_saturation[c], t);
-      events.mark(EventKind::out_of_fit, c, ws.out_of_fit[c], t);
-    }
-    for (int u = 0; u < Plant::kUnits; ++u) {
-      events.mark(EventKind::current_upper_limit, u, current[u] >= current_max, t);
-      events.mark(EventKind::current_lower_limit, u, current[u] <= 0.0, t);
+    // Events, at step boundaries only; skipped when nothing is on and no episode is open (the
+    // usual case: the marks would change nothing).
+    bool any_on = false;
+    for (int c = 0; c < Plant::kCoils; ++c)
+      any_on |= (ws.contact[c] != plant::Contact::none) | ws.deep_saturation[c] | ws.out_of_fit[c];
+    for (int u = 0; u < Plant::kUnits; ++u) any_on |= (current[u] >= current_max) | (current[u] <= 0.0);
+    if (any_on || events.openEpisodes() > 0) {
+      for (int c = 0; c < Plant::kCoils; ++c) {
+        events.mark(EventKind::skid_contact, c, ws.contact[c] == plant::Contact::skid, t);
+        events.mark(EventKind::rail_contact, c, ws.contact[c] == plant::Contact::rail, t);
+        events.mark(EventKind::deep_saturation, c, ws.deep_saturation[c], t);
+        events.mark(EventKind::out_of_fit, c, ws.out_of_fit[c], t);
+      }
+      for (int u = 0; u < Plant::kUnits; ++u) {
+        events.mark(EventKind::current_upper_limit, u, current[u] >= current_max, t);
+        events.mark(EventKind::current_lower_limit, u, current[u] <= 0.0, t);
+      }
     }
 
     const bool in_window = t >= from;
