@@ -187,8 +187,10 @@ TEST_P(InterruptRun, ExitFourCompleteFilesNoTemporary) {
   const TempDir tmp;
   const fs::path work = tmp.path() / "work";
   fs::create_directories(work);
+  // 240 s simulated: several seconds of wall time even at the fastest, so the signal lands
+  // mid-run.
   const Child c = start({"run", source("scenarios/paper/vcurve_random_robustpi.toml"), "--out", "res",
-                         "--set", "sim.duration=60"},
+                         "--set", "sim.duration=240"},
                         work, tmp.path());
   ASSERT_GT(c.pid, 0);
   // The temporary CSV appears once the run has its handlers and has started; then ~0.5 s more.
@@ -260,8 +262,10 @@ TEST(InterruptRun, SigkillLeavesNoPartialResultFile) {
   const TempDir tmp;
   const fs::path work = tmp.path() / "work";
   fs::create_directories(work);
+  // 240 s simulated: several seconds of wall time even at the fastest, so the signal lands
+  // mid-run.
   const Child c = start({"run", source("scenarios/paper/vcurve_random_robustpi.toml"), "--out", "res",
-                         "--set", "sim.duration=60"},
+                         "--set", "sim.duration=240"},
                         work, tmp.path());
   ASSERT_GT(c.pid, 0);
   ASSERT_TRUE(waitForFile(work / "res", "timeseries.csv.tmp.", std::chrono::seconds(120)));

@@ -67,30 +67,42 @@ std::size_t smoothLength(std::size_t n) {
 
 /// Bins 0..n/2 of the forward DFT X_k = sum_j x_j exp(-2 pi i j k / n) by Bluestein's chirp-z
 /// algorithm (Bluestein 1970; Rabiner, Schafer, Rader 1969): with w_j = exp(-i pi j^2 / n),
-/// X_k = w_k sum_j (x_j w_j) conj(w_{k-j}), a linear convolution done with FFTs of a length
-/// m >= 2n - 1 with prime factors 2, 3, 5 only. O(m log m) for any n, where a mixed-radix FFT of a length with a
+/// X_k = w_k sum_j (x_j w_j) conj(w_{k-j}), a convolution done with FFTs of a length m with
+/// prime factors 2, 3, 5 only. O(m log m) for any n, where a mixed-radix FFT of a length with a
 /// large prime factor p costs O(n p) (a record of 3,600,001 samples, prime, would take hours).
-/// The chirp's angle uses j^2 mod 2n in integers, so it stays accurate for long records.
+/// Only bins k <= n/2 are wanted, so the circular convolution needs m >= n + n/2 + 1, not
+/// 2n - 1 (the lags k - j span [-(n-1), n/2]). Memory: four arrays of m complex numbers at the
+/// peak (input, two spectra, Eigen's twiddles), ~100 bytes per sample; the chirp is recomputed
+/// rather than stored, its angle from j^2 mod 2n in integers so that it stays accurate.
 std::vector<std::complex<double>> bluesteinHalf(const std::vector<double>& x) {
-  const std::size_t n = x.size();
-  const std::size_t m = smoothLength(2 * n - 1);
-  std::vector<std::complex<double>> w(n);
-  for (std::size_t j = 0; j < n; ++j) {
-    const auto r = static_cast<std::uint64_t>(j) * static_cast<std::uint64_t>(j) % (2 * static_cast<std::uint64_t>(n));
+  const std::size_t n = x.size(), half = n / 2;
+  const std::size_t m = smoothLength(n + half + 1);
+  const auto two_n = 2 * static_cast<std::uint64_t>(n);
+  auto chirp = [&](std::size_t j) {
+    const auto r = static_cast<std::uint64_t>(j) * static_cast<std::uint64_t>(j) % two_n;
     const double angle = -std::numbers::pi * static_cast<double>(r) / static_cast<double>(n);
-    w[j] = {std::cos(angle), std::sin(angle)};
-  }
-  std::vector<std::complex<double>> a(m), b(m), fa, fb, conv;
-  for (std::size_t j = 0; j < n; ++j) a[j] = x[j] * w[j];
-  b[0] = std::conj(w[0]);
-  for (std::size_t j = 1; j < n; ++j) b[j] = b[m - j] = std::conj(w[j]);
+    return std::complex<double>(std::cos(angle), std::sin(angle));
+  };
   Eigen::FFT<double> fft;
-  fft.fwd(fa, a);
-  fft.fwd(fb, b);
-  for (std::size_t i = 0; i < m; ++i) fa[i] *= fb[i];
-  fft.inv(conv, fa);  // Eigen scales the inverse by 1/m
-  std::vector<std::complex<double>> X(n / 2 + 1);
-  for (std::size_t k = 0; k < X.size(); ++k) X[k] = w[k] * conv[k];
+  std::vector<std::complex<double>> buf(m), spec_b, spec_a;
+  // conj(w) at lags 0..n/2 and -(n-1)..-1 (stored at m - lag).
+  buf[0] = std::conj(chirp(0));
+  for (std::size_t j = 1; j < n; ++j) {
+    const std::complex<double> c = std::conj(chirp(j));
+    if (j <= half) buf[j] = c;
+    buf[m - j] = c;
+  }
+  fft.fwd(spec_b, buf);
+  std::fill(buf.begin(), buf.end(), std::complex<double>(0.0, 0.0));
+  for (std::size_t j = 0; j < n; ++j) buf[j] = x[j] * chirp(j);
+  fft.fwd(spec_a, buf);
+  std::vector<std::complex<double>>().swap(buf);
+  for (std::size_t i = 0; i < m; ++i) spec_a[i] *= spec_b[i];
+  std::vector<std::complex<double>>().swap(spec_b);
+  fft.inv(buf, spec_a);  // Eigen scales the inverse by 1/m
+  std::vector<std::complex<double>>().swap(spec_a);
+  std::vector<std::complex<double>> X(half + 1);
+  for (std::size_t k = 0; k <= half; ++k) X[k] = chirp(k) * buf[k];
   return X;
 }
 
@@ -98,7 +110,7 @@ std::vector<std::complex<double>> bluesteinHalf(const std::vector<double>& x) {
 
 std::vector<std::complex<double>> realDftHalf(const std::vector<double>& x) {
   const std::size_t n = x.size();
-  const std::size_t m = n > 1 ? smoothLength(2 * n - 1) : 1;
+  const std::size_t m = n > 1 ? smoothLength(n + n / 2 + 1) : 1;
   // kissfft's cost ~ n * (sum of n's prime factors); Bluestein's ~ 3 FFTs of length m.
   const double direct = static_cast<double>(n) * primeFactorSum(n);
   const double chirp = 8.0 * static_cast<double>(m) * std::log2(static_cast<double>(m));
