@@ -86,7 +86,8 @@ double SampledProfile::eval(double s, double* dz_ds) const {
     if (dz_ds) *dz_ds = 0.0;
     return 0.0;
   }
-  const double u = (s - s0) / ds;
+  const double inv = inv_ds > 0.0 ? inv_ds : 1.0 / ds;  // multiply, not divide, per call
+  const double u = (s - s0) * inv;
   // Exactly on a node (as s0 + i ds): the node's own values, bit for bit.
   const double r = std::floor(u + 0.5);
   if (r <= static_cast<double>(n - 1)) {
@@ -107,7 +108,7 @@ double SampledProfile::eval(double s, double* dz_ds) const {
   if (dz_ds) {
     const double d00 = 6.0 * t2 - 6.0 * t, d10 = 3.0 * t2 - 4.0 * t + 1.0;
     const double d11 = 3.0 * t2 - 2.0 * t;
-    *dz_ds = (d00 * (z0 - z1) + d10 * m0 + d11 * m1) / ds;  // d01 = -d00
+    *dz_ds = (d00 * (z0 - z1) + d10 * m0 + d11 * m1) * inv;  // d01 = -d00
   }
   return h00 * z0 + h10 * m0 + h01 * z1 + h11 * m1;
 }
@@ -144,6 +145,7 @@ SampledProfile synthesizeRandomProfile(const RandomProfileSpec& spec, double s_b
   SampledProfile out;
   out.s0 = s_begin;
   out.ds = spec.grid;
+  out.inv_ds = 1.0 / spec.grid;
   out.z.resize(n);
   out.dz.resize(n);
   for (std::size_t j = 0; j < n; ++j) {

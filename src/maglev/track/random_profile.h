@@ -16,6 +16,7 @@ double germanLowPsd(double Omega, double A_v, double Omega_c, double Omega_r);
 struct SampledProfile {
   double s0 = 0;              ///< first node [m]
   double ds = 0.01;           ///< grid spacing [m]
+  double inv_ds = 0.0;        ///< 1/ds when set (synthesizeRandomProfile does); 0: 1/ds per call
   std::vector<double> z;      ///< z(s_i) [m]
   std::vector<double> dz;     ///< dz/ds(s_i) [-]
   /// Cubic Hermite interpolation of (z, dz) between nodes (C1; position and slope consistent):
