@@ -115,23 +115,28 @@ void Vehicle::springDeflections(double t, const State& x, std::array<double, kSp
 
 void Vehicle::addSpringGeometry(const State& x, std::array<double, kSprings>& defl,
                                 std::array<double, kSprings>& rate) const {
-  const double* q = x.data();
-  const double* qd = x.data() + kDof;
+  // The state read into locals first: the stores into defl/rate could otherwise alias it, and
+  // every term would be reloaded.
+  const double zc = x[kBodyZ], roll = x[kBodyRoll], pitch = x[kBodyPitch];
+  const double zc_r = x[kDof + kBodyZ], roll_r = x[kDof + kBodyRoll], pitch_r = x[kDof + kBodyPitch];
+  double d[kSprings], r[kSprings];
   for (int m = 0; m < kModules; ++m) {
     const int j = m / 2, side = m % 2;
     const double y = lateral(side);
+    const double zm = x[moduleZ(m)], pm = x[modulePitch(m)];
+    const double zm_r = x[kDof + moduleZ(m)], pm_r = x[kDof + modulePitch(m)];
     for (int i = 0; i < kSpringsPerModule; ++i) {
       const double xb = bogie_x_[j] + spring_x_[i];
       // eq. (22)/(23): body point minus module point.
-      const double body = q[kBodyZ] - xb * q[kBodyPitch] + y * q[kBodyRoll];
-      const double body_r = qd[kBodyZ] - xb * qd[kBodyPitch] + y * qd[kBodyRoll];
-      const double mod = q[moduleZ(m)] - spring_x_[i] * q[modulePitch(m)];
-      const double mod_r = qd[moduleZ(m)] - spring_x_[i] * qd[modulePitch(m)];
-      const int s = kSpringsPerModule * m + i;
-      defl[s] += body - mod;
-      rate[s] += body_r - mod_r;
+      const double body = zc - xb * pitch + y * roll;
+      const double body_r = zc_r - xb * pitch_r + y * roll_r;
+      const double mod = zm - spring_x_[i] * pm;
+      const double mod_r = zm_r - spring_x_[i] * pm_r;
+      d[kSpringsPerModule * m + i] = body - mod;
+      r[kSpringsPerModule * m + i] = body_r - mod_r;
     }
   }
+  for (int i = 0; i < kSprings; ++i) defl[i] += d[i], rate[i] += r[i];
 }
 
 void Vehicle::trackSample(double t, Sample& smp) const {
@@ -155,16 +160,23 @@ void Vehicle::trackSample(double t, Sample& smp) const {
 }
 
 void Vehicle::kinematics(const State& x, const Sample& smp, Workspace& ws) const {
-  const double* q = x.data();
-  const double* qd = x.data() + kDof;
-  for (int m = 0; m < kModules; ++m)
+  // Locals first (the workspace's stores could otherwise alias the state and the sample).
+  const double cx[kCoilsPerModule] = {coil_x_[0], coil_x_[1], coil_x_[2], coil_x_[3]};
+  const double gap0 = gap0_;
+  for (int m = 0; m < kModules; ++m) {
+    const double zm = x[moduleZ(m)], pm = x[modulePitch(m)];
+    const double zm_r = x[kDof + moduleZ(m)], pm_r = x[kDof + modulePitch(m)];
+    double g[kCoilsPerModule], gr[kCoilsPerModule];
     for (int k = 0; k < kCoilsPerModule; ++k) {
-      const double ex = coil_x_[k];
       const int c = kCoilsPerModule * m + k;
-      ws.gap[c] = gap0_ + q[moduleZ(m)] - ex * q[modulePitch(m)] - smp.rail[c];
-      ws.gap_rate[c] = qd[moduleZ(m)] - ex * qd[modulePitch(m)] - smp.rail_rate[c];
-      ws.rail[c] = smp.rail[c];
+      g[k] = gap0 + zm - cx[k] * pm - smp.rail[c];
+      gr[k] = zm_r - cx[k] * pm_r - smp.rail_rate[c];
     }
+    for (int k = 0; k < kCoilsPerModule; ++k) {
+      const int c = kCoilsPerModule * m + k;
+      ws.gap[c] = g[k], ws.gap_rate[c] = gr[k], ws.rail[c] = smp.rail[c];
+    }
+  }
   ws.level = smp.level;
   ws.level_rate = smp.level_rate;
 }
