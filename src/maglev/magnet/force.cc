@@ -83,16 +83,10 @@ void LevitationForce::buildPeakTable() {
 
 namespace {
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define MAGLEV_FORCE_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define MAGLEV_FORCE_CLONES
-#endif
-
 /// The rational law of saturated() over arrays: d = gap already floored at the minimum gap,
 /// c = current already limited to the envelope. The same operations in the same order as
 /// saturated(), so every clone gives its bits.
-MAGLEV_FORCE_CLONES void saturatedBatch(const double* p, double k, const double* d_in,
+MAGLEV_TARGET_CLONES void saturatedBatch(const double* p, double k, const double* d_in,
                                         const double* c_in, const double* phi, double* out, int n) {
   for (int i = 0; i < n; ++i) {
     const double d = d_in[i], cur = c_in[i];

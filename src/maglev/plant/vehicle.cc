@@ -113,7 +113,7 @@ void Vehicle::springDeflections(double t, const State& x, std::array<double, kSp
   addSpringGeometry(x, defl, rate);
 }
 
-void Vehicle::addSpringGeometry(const State& x, std::array<double, kSprings>& defl,
+MAGLEV_TARGET_CLONES void Vehicle::addSpringGeometry(const State& x, std::array<double, kSprings>& defl,
                                 std::array<double, kSprings>& rate) const {
   // The state read into locals first: the stores into defl/rate could otherwise alias it, and
   // every term would be reloaded.
@@ -159,7 +159,7 @@ void Vehicle::trackSample(double t, Sample& smp) const {
   levelingCorrection(t, smp.level, smp.level_rate);
 }
 
-void Vehicle::kinematics(const State& x, const Sample& smp, Workspace& ws) const {
+MAGLEV_TARGET_CLONES void Vehicle::kinematics(const State& x, const Sample& smp, Workspace& ws) const {
   // Locals first (the workspace's stores could otherwise alias the state and the sample).
   const double cx[kCoilsPerModule] = {coil_x_[0], coil_x_[1], coil_x_[2], coil_x_[3]};
   const double gap0 = gap0_;
@@ -187,7 +187,7 @@ void Vehicle::kinematics(double t, const State& x, Workspace& ws) const {
   kinematics(x, smp, ws);
 }
 
-void Vehicle::dynamics(double /*t*/, const State& x, const Currents& current, Workspace& ws, State& dx,
+MAGLEV_TARGET_CLONES void Vehicle::dynamics(double /*t*/, const State& x, const Currents& current, Workspace& ws, State& dx,
                        bool flags) const {
   const double* qd = x.data() + kDof;
   double* acc = dx.data() + kDof;
