@@ -241,7 +241,7 @@ TEST(ForceLawEddy, LeadingCoilFactor) {
   EXPECT_NEAR(f.force(0.010, 30.0, 0.8), 0.8 * f.force(0.010, 30.0, 1.0), 1e-9);
 }
 
-// The batch (what the plants call) equals the coil-by-coil law bit for bit, flags included, for
+// The batches (what the plants call) equal the coil-by-coil law bit for bit, flags included, for
 // batches entirely below the envelope (the fast path without table lookups), batches with some
 // coils past the peak, out-of-fit values, and every force model.
 TEST(ForceLawBatch, EqualsCoilByCoilBitForBit) {
@@ -270,6 +270,15 @@ TEST(ForceLawBatch, EqualsCoilByCoilBitForBit) {
       f.forces(gap, cur, phi, out, n, deep, off);
       double out2[n];
       f.forces(gap, cur, phi, out2, n);
+      // The shared-state form (the single point's two coils) for coil 0's gap and current.
+      double shared[n];
+      ForceFlags shared_flags;
+      f.forcesShared(gap[0], cur[0], phi, shared, n, &shared_flags);
+      for (int i = 0; i < n; ++i) {
+        ASSERT_EQ(shared[i], f.force(gap[0], cur[0], phi[i])) << model << " batch " << batch << " coil " << i;
+      }
+      ASSERT_EQ(shared_flags.deep_saturation, deep[0]) << model << " batch " << batch;
+      ASSERT_EQ(shared_flags.out_of_fit, off[0]) << model << " batch " << batch;
       for (int i = 0; i < n; ++i) {
         ForceFlags fl;
         const double ref = f.force(gap[i], cur[i], phi[i], &fl);

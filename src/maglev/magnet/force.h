@@ -68,6 +68,34 @@ class LevitationForce {
     return saturated(d, cur, phi);
   }
 
+  /// Forces [N] of `n` coils that share one gap and one current (coils in series on one magnet,
+  /// differing only in phi): out[i] = force(gap, current, phi[i], flags), the same bits, with the
+  /// envelope and the rational law's numerator and denominator evaluated once.
+  void forcesShared(double gap, double current, const double* phi, double* out, int n,
+                    ForceFlags* flags = nullptr) const {
+    const double d = minGap(gap);
+    if (model_ == ForceModel::classic) {
+      if (flags) flags->out_of_fit = false, flags->deep_saturation = false;
+      const double f = k_ * current * current / (d * d);
+      for (int i = 0; i < n; ++i) out[i] = f;
+      return;
+    }
+    const double peak = peakCurrent(d);
+    const bool deep = current > peak;
+    const double cur = deep ? peak : current;
+    if (flags) {
+      flags->deep_saturation = deep;
+      flags->out_of_fit = gap < gap_min_ || gap > gap_max_ || current < 0.0 || current > current_max_;
+    }
+    const double num = p_[0] + p_[2] * d + p_[4] * cur + p_[6] * d * d + p_[8] * cur * cur + p_[10] * d * cur;
+    const double den = 1.0 + p_[1] * d + p_[3] * cur + p_[5] * d * d + p_[7] * cur * cur + p_[9] * d * cur;
+    const double den_d2 = den * (d * d);
+    for (int i = 0; i < n; ++i) {
+      const double f = num * phi[i] * k_ * cur * cur / den_d2;  // as in saturated()
+      out[i] = f > 0.0 ? f : 0.0;
+    }
+  }
+
   /// Forces [N] of `n` coils at once: out[i] = force(gap[i], current[i], phi[i]), the same
   /// values bit for bit, written as branch-free loops (the envelope's table lookup is the only
   /// indexed load) so the compiler can vectorise them; on x86-64 with GCC the rational law is

@@ -61,14 +61,17 @@ void SinglePoint::kinematics(double t, const State& x, Workspace& ws) const {
 
 void SinglePoint::dynamics(double t, const State& x, const Currents& current, Workspace& ws,
                            State& dx, bool flags) const {
+  // Both coils see the same gap (kinematics) and carry the same current (in series): the force
+  // law's common part and the contact are evaluated once.
   double total = mass_ * g_ + externalForce(t);
+  magnet::ForceFlags ff;
+  double f[kCoils];
+  force_.forcesShared(ws.gap[0], current[0], phi_.data(), f, kCoils, flags ? &ff : nullptr);
+  Contact which;
+  const double fc = contactForce(contact_, ws.gap[0], ws.gap_rate[0], &which);
   for (int c = 0; c < kCoils; ++c) {
-    magnet::ForceFlags ff;
-    Contact which;
-    const double f = force_.force(ws.gap[c], current[0], phi_[c], flags ? &ff : nullptr);
-    const double fc = contactForce(contact_, ws.gap[c], ws.gap_rate[c], &which);
-    total += fc - f;
-    ws.force[c] = f, ws.contact_force[c] = fc, ws.contact[c] = which;
+    total += fc - f[c];
+    ws.force[c] = f[c], ws.contact_force[c] = fc, ws.contact[c] = which;
     if (flags) ws.deep_saturation[c] = ff.deep_saturation, ws.out_of_fit[c] = ff.out_of_fit;
   }
   dx[0] = x[1];
