@@ -83,17 +83,15 @@ void LevitationForce::buildPeakTable() {
 
 namespace {
 
-/// The rational law of saturated() over arrays: d = gap already floored at the minimum gap,
-/// c = current already limited to the envelope. The same operations in the same order as
-/// saturated(), so every clone gives its bits.
+/// The saturated law over arrays: d = gap already floored at the minimum gap, c = current
+/// already limited to the envelope. The same functions as the one-coil law, so every clone
+/// gives its bits.
 MAGLEV_TARGET_CLONES void saturatedBatch(const double* p, double k, const double* d_in,
                                         const double* c_in, const double* phi, double* out, int n) {
   for (int i = 0; i < n; ++i) {
-    const double d = d_in[i], cur = c_in[i];
-    const double num = p[0] + p[2] * d + p[4] * cur + p[6] * d * d + p[8] * cur * cur + p[10] * d * cur;
-    const double den = 1.0 + p[1] * d + p[3] * cur + p[5] * d * d + p[7] * cur * cur + p[9] * d * cur;
-    const double f = num * phi[i] * k * cur * cur / (den * (d * d));
-    out[i] = f > 0.0 ? f : 0.0;
+    double num, den;
+    LevitationForce::xiParts(p, d_in[i], c_in[i], num, den);
+    out[i] = LevitationForce::saturatedFrom(num, den, d_in[i], c_in[i], phi[i], k);
   }
 }
 
@@ -102,10 +100,7 @@ MAGLEV_TARGET_CLONES void saturatedBatch(const double* p, double k, const double
 void LevitationForce::forces(const double* gap, const double* current, const double* phi,
                              double* out, int n, bool* deep, bool* out_of_fit) const {
   if (model_ == ForceModel::classic) {
-    for (int i = 0; i < n; ++i) {
-      const double d = minGap(gap[i]);
-      out[i] = k_ * current[i] * current[i] / (d * d);
-    }
+    for (int i = 0; i < n; ++i) out[i] = classicForce(minGap(gap[i]), current[i]);
     if (deep) {
       for (int i = 0; i < n; ++i) deep[i] = false, out_of_fit[i] = false;
     }

@@ -41,10 +41,23 @@ class LevitationForce {
 
   /// Saturation factor xi(delta, I) of eq. (4) (rational fit, Table 1), not clamped.
   double xi(double gap, double current) const {
-    const double d = gap, c = current;
-    const double num = p_[0] + p_[2] * d + p_[4] * c + p_[6] * d * d + p_[8] * c * c + p_[10] * d * c;
-    const double den = 1.0 + p_[1] * d + p_[3] * c + p_[5] * d * d + p_[7] * c * c + p_[9] * d * c;
+    double num, den;
+    xiParts(p_.data(), gap, current, num, den);
     return num / den;
+  }
+
+  /// Numerator and denominator of xi (Table 1's rational fit) with coefficients p[0..10]; the
+  /// one place the fit is written (xi, the force laws and the vectorised batch call it).
+  static void xiParts(const double* p, double d, double c, double& num, double& den) {
+    num = p[0] + p[2] * d + p[4] * c + p[6] * d * d + p[8] * c * c + p[10] * d * c;
+    den = 1.0 + p[1] * d + p[3] * c + p[5] * d * d + p[7] * c * c + p[9] * d * c;
+  }
+
+  /// eq. (6) from xi's parts, with xi = N/D folded into one division: N phi k I^2 / (D delta^2),
+  /// floored at 0 (d floored at the minimum gap, cur limited to the envelope).
+  static double saturatedFrom(double num, double den, double d, double cur, double phi, double k) {
+    const double f = num * phi * k * cur * cur / (den * (d * d));
+    return f > 0.0 ? f : 0.0;
   }
 
   /// Force [N] of one coil, eq. (6): lambda k I^2 / delta^2 with lambda = xi * phi
@@ -56,7 +69,7 @@ class LevitationForce {
     double cur = current;
     if (model_ == ForceModel::classic) {
       if (flags) flags->out_of_fit = false, flags->deep_saturation = false;
-      return k_ * cur * cur / (d * d);
+      return classicForce(d, cur);
     }
     const double peak = peakCurrent(d);
     const bool deep = cur > peak;
@@ -76,7 +89,7 @@ class LevitationForce {
     const double d = minGap(gap);
     if (model_ == ForceModel::classic) {
       if (flags) flags->out_of_fit = false, flags->deep_saturation = false;
-      const double f = k_ * current * current / (d * d);
+      const double f = classicForce(d, current);
       for (int i = 0; i < n; ++i) out[i] = f;
       return;
     }
@@ -87,13 +100,9 @@ class LevitationForce {
       flags->deep_saturation = deep;
       flags->out_of_fit = gap < gap_min_ || gap > gap_max_ || current < 0.0 || current > current_max_;
     }
-    const double num = p_[0] + p_[2] * d + p_[4] * cur + p_[6] * d * d + p_[8] * cur * cur + p_[10] * d * cur;
-    const double den = 1.0 + p_[1] * d + p_[3] * cur + p_[5] * d * d + p_[7] * cur * cur + p_[9] * d * cur;
-    const double den_d2 = den * (d * d);
-    for (int i = 0; i < n; ++i) {
-      const double f = num * phi[i] * k_ * cur * cur / den_d2;  // as in saturated()
-      out[i] = f > 0.0 ? f : 0.0;
-    }
+    double num, den;
+    xiParts(p_.data(), d, cur, num, den);
+    for (int i = 0; i < n; ++i) out[i] = saturatedFrom(num, den, d, cur, phi[i], k_);
   }
 
   /// Forces [N] of `n` coils at once: out[i] = force(gap[i], current[i], phi[i]), the same
@@ -146,12 +155,14 @@ class LevitationForce {
   /// max(gap, kMinGap) as a value (NaN stays NaN, as with std::max(gap, kMinGap)).
   static double minGap(double gap) { return gap < kMinGap ? kMinGap : gap; }
 
-  /// eq. (6) with xi = N/D folded into one division: N phi k I^2 / (D delta^2), floored at 0.
+  /// eq. (2), the classic law k I^2 / delta^2 (d already floored at kMinGap).
+  double classicForce(double d, double cur) const { return k_ * cur * cur / (d * d); }
+
+  /// saturatedFrom() for one coil.
   double saturated(double d, double cur, double phi) const {
-    const double num = p_[0] + p_[2] * d + p_[4] * cur + p_[6] * d * d + p_[8] * cur * cur + p_[10] * d * cur;
-    const double den = 1.0 + p_[1] * d + p_[3] * cur + p_[5] * d * d + p_[7] * cur * cur + p_[9] * d * cur;
-    const double f = num * phi * k_ * cur * cur / (den * (d * d));
-    return f > 0.0 ? f : 0.0;
+    double num, den;
+    xiParts(p_.data(), d, cur, num, den);
+    return saturatedFrom(num, den, d, cur, phi, k_);
   }
   ForceModel model_;
   double k_;

@@ -74,9 +74,9 @@ std::size_t smoothLength(std::size_t n) {
 /// 2n - 1 (the lags k - j span [-(n-1), n/2]). Memory: four arrays of m complex numbers at the
 /// peak (input, two spectra, Eigen's twiddles), ~100 bytes per sample; the chirp is recomputed
 /// rather than stored, its angle from j^2 mod 2n in integers so that it stays accurate.
-std::vector<std::complex<double>> bluesteinHalf(const std::vector<double>& x) {
+/// `m` = smoothLength(n + n/2 + 1).
+std::vector<std::complex<double>> bluesteinHalf(const std::vector<double>& x, std::size_t m) {
   const std::size_t n = x.size(), half = n / 2;
-  const std::size_t m = smoothLength(n + half + 1);
   const auto two_n = 2 * static_cast<std::uint64_t>(n);
   auto chirp = [&](std::size_t j) {
     const auto r = static_cast<std::uint64_t>(j) * static_cast<std::uint64_t>(j) % two_n;
@@ -114,7 +114,7 @@ std::vector<std::complex<double>> realDftHalf(const std::vector<double>& x) {
   // kissfft's cost ~ n * (sum of n's prime factors); Bluestein's ~ 3 FFTs of length m.
   const double direct = static_cast<double>(n) * primeFactorSum(n);
   const double chirp = 8.0 * static_cast<double>(m) * std::log2(static_cast<double>(m));
-  if (n > 2 && direct > chirp) return bluesteinHalf(x);
+  if (n > 2 && direct > chirp) return bluesteinHalf(x, m);
   Eigen::FFT<double> fft;
   fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);
   std::vector<std::complex<double>> X;

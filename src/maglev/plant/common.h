@@ -14,19 +14,17 @@ enum class Contact : std::uint8_t { none = 0, skid = 1, rail = 2 };
 
 /// Penalty contact force on a magnet [N], z down positive (SPEC 4): the skid pushes up when the
 /// gap exceeds skid_gap, the rail pushes down when the gap falls under rail_gap; never pulls.
-inline double contactForce(const ContactParams& c, double gap, double gap_rate, Contact* which) {
-  if (gap > c.skid_gap) {
-    const double f = -(c.stiffness * (gap - c.skid_gap) + c.damping * gap_rate);
-    if (which) *which = Contact::skid;
-    return f < 0.0 ? f : 0.0;
-  }
-  if (gap < c.rail_gap) {
-    const double f = c.stiffness * (c.rail_gap - gap) - c.damping * gap_rate;
-    if (which) *which = Contact::rail;
-    return f > 0.0 ? f : 0.0;
-  }
-  if (which) *which = Contact::none;
-  return 0.0;
+/// Written as values without branches so that loops over the coils vectorise.
+inline double contactForce(const ContactParams& c, double gap, double gap_rate) {
+  const double up = -(c.stiffness * (gap - c.skid_gap) + c.damping * gap_rate);
+  const double down = c.stiffness * (c.rail_gap - gap) - c.damping * gap_rate;
+  const double f_skid = up < 0.0 ? up : 0.0, f_rail = down > 0.0 ? down : 0.0;
+  return gap > c.skid_gap ? f_skid : (gap < c.rail_gap ? f_rail : 0.0);
+}
+
+/// Which contact a coil at this gap is in (the branch contactForce() takes).
+inline Contact contactKind(const ContactParams& c, double gap) {
+  return gap > c.skid_gap ? Contact::skid : (gap < c.rail_gap ? Contact::rail : Contact::none);
 }
 
 /// Metric signals a plant provides at a step boundary (SPEC 7).
@@ -61,15 +59,12 @@ class TrackCache {
     Sample& s = slot_[next_];
     next_ ^= 1;
     plant.trackSample(t, s);
-    ++misses_;
     return s;
   }
-  long long misses() const { return misses_; }
 
  private:
   Sample slot_[2];
   int next_ = 0;
-  long long misses_ = 0;
 };
 
 /// What a full evaluation at a step boundary leaves for events, metrics and outputs

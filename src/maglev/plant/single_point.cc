@@ -67,8 +67,8 @@ void SinglePoint::dynamics(double t, const State& x, const Currents& current, Wo
   magnet::ForceFlags ff;
   double f[kCoils];
   force_.forcesShared(ws.gap[0], current[0], phi_.data(), f, kCoils, flags ? &ff : nullptr);
-  Contact which;
-  const double fc = contactForce(contact_, ws.gap[0], ws.gap_rate[0], &which);
+  const double fc = contactForce(contact_, ws.gap[0], ws.gap_rate[0]);
+  const Contact which = contactKind(contact_, ws.gap[0]);
   for (int c = 0; c < kCoils; ++c) {
     total += fc - f[c];
     ws.force[c] = f[c], ws.contact_force[c] = fc, ws.contact[c] = which;

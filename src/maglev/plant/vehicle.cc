@@ -222,20 +222,12 @@ MAGLEV_TARGET_CLONES void Vehicle::dynamics(double /*t*/, const State& x, const 
   } else {
     force_.forces(ws.gap.data(), coil_current.data(), phi_.data(), ws.force.data(), kCoils);
   }
-  // Contacts, branch-free (contactForce() as values); which contact only at step boundaries.
-  const double ks = contact_.stiffness, cs = contact_.damping;
-  const double skid = contact_.skid_gap, railg = contact_.rail_gap;
-  for (int c = 0; c < kCoils; ++c) {
-    const double g = ws.gap[c], gr = ws.gap_rate[c];
-    const double up = -(ks * (g - skid) + cs * gr), down = ks * (railg - g) - cs * gr;
-    const double f_skid = up < 0.0 ? up : 0.0, f_rail = down > 0.0 ? down : 0.0;
-    ws.contact_force[c] = g > skid ? f_skid : (g < railg ? f_rail : 0.0);
-  }
+  // Contacts (a local copy of the parameters, which the stores below cannot alias); which
+  // contact only at step boundaries.
+  const ContactParams contact = contact_;
+  for (int c = 0; c < kCoils; ++c) ws.contact_force[c] = contactForce(contact, ws.gap[c], ws.gap_rate[c]);
   if (flags) {
-    for (int c = 0; c < kCoils; ++c) {
-      const double g = ws.gap[c];
-      ws.contact[c] = g > skid ? Contact::skid : (g < railg ? Contact::rail : Contact::none);
-    }
+    for (int c = 0; c < kCoils; ++c) ws.contact[c] = contactKind(contact, ws.gap[c]);
   }
   for (int m = 0; m < kModules; ++m)
     for (int k = 0; k < kCoilsPerModule; ++k) {

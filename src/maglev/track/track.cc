@@ -143,10 +143,8 @@ void Track::irregularity(int side, double s, double& z, double& dz_ds) const {
   } else {
     r = profile_[independent_ ? side : 0]->eval(s, &dr);
   }
-  double w, dw;
-  onsetWeight(s, onset_, w, dw);
-  z = w * r;
-  dz_ds = dw * r + w * dr;
+  taper(s, r, dr);
+  z = r, dz_ds = dr;
 }
 
 void Track::geometry(double s, double& z, double& dz_ds, double& d2z_ds2) const {
@@ -156,16 +154,8 @@ void Track::geometry(double s, double& z, double& dz_ds, double& d2z_ds2) const 
 }
 
 void Track::rail(int side, double s, double& z, double& dz_ds) const {
-  double zi, dzi;
-  irregularity(side, s, zi, dzi);
-  if (!curve_.enabled()) {
-    z = zi, dz_ds = dzi;
-    return;
-  }
-  double zg, dzg, d2;
-  geometry(s, zg, dzg, d2);
-  z = zg + zi;
-  dz_ds = dzg + dzi;
+  irregularity(side, s, z, dz_ds);
+  addCurve(s, z, dz_ds);
 }
 
 RailProbe::RailProbe(const Track& trk, std::span<const double> offsets, int side)
@@ -201,28 +191,16 @@ void RailProbe::eval(double pos, double* z, double* dz_ds) const {
       break;
     }
   }
-  if (t.kind_ != Track::Kind::none) {
-    for (std::size_t i = 0; i < n; ++i) {
-      const double s = pos + offset_[i];
-      if (s >= t.onset_ && s >= 0.0) continue;  // past the onset: weight 1
-      if (s < 0.0) {
-        z[i] = dz_ds[i] = 0.0;
-        continue;
-      }
-      double w, dw;
-      onsetWeight(s, t.onset_, w, dw);
-      const double r = z[i], dr = dz_ds[i];
-      z[i] = w * r;
-      dz_ds[i] = dw * r + w * dr;
+  // As in Track::irregularity and Track::rail: zero before the track starts, the onset taper,
+  // the vertical curve.
+  for (std::size_t i = 0; i < n; ++i) {
+    const double s = pos + offset_[i];
+    if (s < 0.0) {
+      z[i] = dz_ds[i] = 0.0;
+    } else {
+      t.taper(s, z[i], dz_ds[i]);
     }
-  }
-  if (t.curve_.enabled()) {
-    for (std::size_t i = 0; i < n; ++i) {
-      double zg, dzg, d2;
-      t.geometry(pos + offset_[i], zg, dzg, d2);
-      z[i] = zg + z[i];
-      dz_ds[i] = dzg + dz_ds[i];
-    }
+    t.addCurve(s, z[i], dz_ds[i]);
   }
 }
 

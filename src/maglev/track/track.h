@@ -51,6 +51,23 @@ class Track {
  private:
   friend class RailProbe;
   enum class Kind { none, sine, random };
+  /// The onset taper (SPEC 6) applied to an irregularity value r and slope dr at s >= 0.
+  void taper(double s, double& r, double& dr) const {
+    if (s >= onset_) return;  // past the onset (or none): weight 1
+    double w, dw;
+    onsetWeight(s, onset_, w, dw);
+    const double r0 = r, dr0 = dr;
+    r = w * r0;
+    dr = dw * r0 + w * dr0;
+  }
+  /// Adds the vertical curve's rail position and slope at s (nothing without a curve).
+  void addCurve(double s, double& z, double& dz_ds) const {
+    if (!curve_.enabled()) return;
+    double zg, dzg, d2;
+    geometry(s, zg, dzg, d2);
+    z = zg + z;
+    dz_ds = dzg + dz_ds;
+  }
   Kind kind_;
   double speed_, start_time_;
   double amplitude_, wavenumber_, onset_;
