@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <limits>
 #include <numbers>
+#include <utility>
 #include <stdexcept>
 #include <vector>
 
@@ -223,6 +224,72 @@ TEST(Sperling, PrimeLengthLongRecord) {
   ASSERT_EQ(sp.amplitude.size(), n / 2);
   EXPECT_NEAR(sp.amplitude[5999], 0.3, 1e-9);
   EXPECT_NEAR(sperlingIndex(x, fs), expectedW(0.3, f), 1e-9);
+}
+
+std::vector<double> noise(std::size_t n, std::uint64_t state) {
+  std::vector<double> x(n);
+  for (auto& v : x) {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    v = static_cast<double>(state >> 11) * 0x1.0p-53 - 0.5 + 0.2;  // mean 0.2
+  }
+  return x;
+}
+
+// A band of bins by the block-wise chirp-z transform equals the same bins of the whole DFT, for
+// one block and many (N > 32768), primes and smooth lengths, bands at 0, inside and up to N/2.
+TEST(DftBand, MatchesTheWholeDftOnEveryBand) {
+  struct Case {
+    std::size_t n, k0, count;
+  };
+  const Case cases[] = {{2, 0, 2},        {7, 1, 3},          {1009, 0, 505},
+                        {8000, 4, 320},   {8001, 1, 4000},    {14001, 7, 560},
+                        {100003, 0, 17},  {100003, 50, 4000}, {200000, 99000, 1001},
+                        {131101, 12, 65539}};
+  for (const Case& c : cases) {
+    const std::vector<double> x = noise(c.n, 99 + c.n);
+    double mean = 0.0;
+    for (double v : x) mean += v;
+    mean /= static_cast<double>(c.n);
+    std::vector<double> centred(x);
+    for (double& v : centred) v -= mean;
+    const auto whole = realDftHalf(centred);
+    const auto band = dftBand(x, mean, c.k0, c.count);
+    ASSERT_EQ(band.size(), c.count);
+    double scale = 0.0, worst = 0.0;
+    for (std::size_t q = 0; q < c.count; ++q) {
+      scale = std::max(scale, std::abs(whole[c.k0 + q]));
+      worst = std::max(worst, std::abs(band[q] - whole[c.k0 + q]));
+    }
+    EXPECT_LT(worst, 1e-12 * std::max(scale, 1.0) * std::log2(static_cast<double>(c.n) + 1.0))
+        << "n = " << c.n << ", bins " << c.k0 << " + " << c.count;
+  }
+  EXPECT_TRUE(dftBand(noise(10, 1), 0.0, 3, 0).empty());
+  EXPECT_THROW(dftBand(noise(10, 1), 0.0, 4, 3), std::invalid_argument);  // bin 6 > N/2
+  EXPECT_THROW(dftBand(noise(1, 1), 0.0, 0, 1), std::invalid_argument);
+}
+
+// Long records take the band path (memory O(band)); it gives the whole DFT's W to rounding, on
+// noise and on an on-bin sine, including a band that ends at the Nyquist bin and an empty band.
+TEST(Sperling, BandPathEqualsTheWholeDft) {
+  const std::size_t none = std::numeric_limits<std::size_t>::max();
+  for (const std::size_t n : {4001u, 60000u, 100003u}) {
+    const std::vector<double> x = noise(n, 7 * n);
+    for (const auto& [lo, hi] : {std::pair{0.5, 40.0}, std::pair{0.0, 500.0},
+                                std::pair{13.0, 13.001}}) {
+      const double ref = sperlingIndex(x, kFs, lo, hi, none);
+      const double band = sperlingIndex(x, kFs, lo, hi, 0);
+      EXPECT_NEAR(band, ref, 1e-12 * ref + 1e-300) << n << " [" << lo << ", " << hi << "]";
+    }
+  }
+  // Above the default threshold the band path is taken without asking: a 2^20 + 1 record.
+  const std::size_t n = kSperlingBandAbove + 1;
+  const double f = 6000.0 * kFs / static_cast<double>(n);  // bin 6000
+  std::vector<double> x(n);
+  for (std::size_t i = 0; i < n; ++i)
+    x[i] = 0.3 * std::sin(2.0 * std::numbers::pi * f * static_cast<double>(i) / kFs);
+  const double w = sperlingIndex(x, kFs);
+  EXPECT_NEAR(w, expectedW(0.3, f), 1e-9);
+  EXPECT_NEAR(w, sperlingIndex(x, kFs, 0.5, 40.0, none), 1e-12 * w);
 }
 
 }  // namespace

@@ -278,5 +278,77 @@ TEST(RandomProfile, BadSpecThrows) {
   EXPECT_THROW(naturalRms(bad([](auto& p) { p.Omega_c = -1.0; })), std::invalid_argument);
 }
 
+// A block of the synthesis does not depend on which blocks were made before it, and the whole
+// profile is made of these blocks: any block alone gives the whole profile's unscaled nodes.
+TEST(ProfileSynth, BlocksAreIndependentAndMakeTheWholeProfile) {
+  RandomProfileSpec p;
+  p.seed = 11;
+  p.peak = 0.0;  // unscaled, to compare with the blocks directly
+  const double s0 = 1.25, s1 = 57.3;  // 5606 nodes: five full blocks and a partial one
+  const SampledProfile whole = synthesizeRandomProfile(p, s0, s1);
+  ProfileSynth synth(p, s0, s1);
+  ASSERT_EQ(synth.nodes(), whole.z.size());
+  ASSERT_EQ(synth.blocks(), 6u);
+  std::vector<double> z(ProfileSynth::kBlock), dz(ProfileSynth::kBlock);
+  for (std::size_t b : {5u, 2u, 0u, 2u, 4u, 1u, 3u}) {  // any order, repeated
+    const std::size_t c = synth.block(b, z.data(), dz.data());
+    ASSERT_EQ(c, b == 5 ? 606u : ProfileSynth::kBlock);
+    for (std::size_t i = 0; i < c; ++i) {
+      ASSERT_EQ(z[i], whole.z[b * ProfileSynth::kBlock + i]) << b << " " << i;
+      ASSERT_EQ(dz[i], whole.dz[b * ProfileSynth::kBlock + i]) << b << " " << i;
+    }
+  }
+  EXPECT_EQ(synth.block(6, z.data(), dz.data()), 0u);
+}
+
+// The scale from one pass over the blocks is the whole profile's, whatever the thread count.
+TEST(ProfileSynth, ScaleIsTheWholeProfilesOnAnyThreadCount) {
+  RandomProfileSpec p;
+  p.seed = 5;
+  RandomProfileSpec raw = p;
+  raw.peak = 0.0;
+  const SampledProfile unscaled = synthesizeRandomProfile(raw, 0.0, 123.4);
+  const double expect = p.peak / maxAbs(unscaled.z);
+  for (unsigned t : {1u, 2u, 3u, 7u}) EXPECT_EQ(profileScale(p, 0.0, 123.4, t), expect) << t;
+  EXPECT_EQ(profileScale(raw, 0.0, 123.4, 2), 1.0);
+}
+
+// The streamed profile reads the same bits as the whole one: at nodes, between them, across
+// block edges, outside the range, reading forward (as a run does) and jumping around.
+TEST(StreamedProfile, SameBitsAsTheWholeProfile) {
+  RandomProfileSpec p;
+  p.seed = 9;
+  const double s0 = 3.0, s1 = 250.0;
+  const SampledProfile whole = synthesizeRandomProfile(p, s0, s1);
+  const StreamedProfile streamed(p, s0, s1, profileScale(p, s0, s1));
+  ASSERT_EQ(streamed.size(), whole.z.size());
+  auto same = [&](double s) {
+    double d1 = -1.0, d2 = -2.0;
+    const double z1 = whole.eval(s, &d1), z2 = streamed.eval(s, &d2);
+    ASSERT_EQ(z1, z2) << s;
+    ASSERT_EQ(d1, d2) << s;
+    ASSERT_EQ(whole.eval(s, nullptr), streamed.eval(s, nullptr)) << s;
+  };
+  for (std::size_t i = 0; i < whole.z.size(); ++i) same(s0 + static_cast<double>(i) * p.grid);
+  const std::size_t after_forward = streamed.blocksMade();
+  EXPECT_EQ(after_forward, (whole.z.size() + ProfileSynth::kBlock - 1) / ProfileSynth::kBlock)
+      << "a forward sweep makes each block once";
+  for (double s = s0 - 1.0; s < s1 + 1.0; s += 0.00737) same(s);  // forward, between nodes
+  for (std::size_t b = 1; b < 24; ++b) {  // block edges: nodes b kBlock - 1 and b kBlock
+    const double edge = s0 + static_cast<double>(b * ProfileSynth::kBlock) * p.grid;
+    same(edge), same(edge - 0.5 * p.grid), same(edge - 1e-9), same(edge + 1e-9);
+  }
+  std::mt19937_64 gen(3);
+  std::uniform_real_distribution<double> pos(s0 - 2.0, s1 + 2.0);
+  for (int k = 0; k < 1500; ++k) same(pos(gen));  // random jumps: misses, still the same bits
+  EXPECT_GT(streamed.blocksMade(), after_forward);
+}
+
+TEST(StreamedProfile, BadScaleThrows) {
+  EXPECT_THROW(StreamedProfile(RandomProfileSpec{}, 0.0, 1.0, 0.0), std::invalid_argument);
+  EXPECT_THROW(StreamedProfile(RandomProfileSpec{}, 0.0, 1.0, std::nan("")), std::invalid_argument);
+  EXPECT_THROW(StreamedProfile(RandomProfileSpec{}, 2.0, 1.0, 1.0), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace maglev::track

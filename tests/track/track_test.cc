@@ -314,5 +314,39 @@ TEST(RailProbe, MatchesRailAtEveryOffset) {
   }
 }
 
+// A long track's random profile is streamed (StreamedProfile) instead of held whole: the rail
+// and the probe read the same bits either way, on both rails, with onset and curve.
+TEST(TrackRandom, StreamedProfileGivesTheSameRail) {
+  TrackParams p = randomParams(4, "independent");
+  p.irregularity.onset_length = 10.0;
+  p.curve = curveParams().curve;
+  const Track whole(p, -20.0, 420.0);
+  const Track streamed(p, -20.0, 420.0, /*whole_limit=*/1000);
+  const Track copy = streamed;  // a copy has its own cache
+  EXPECT_FALSE(whole.streamed(0));
+  EXPECT_TRUE(streamed.streamed(0));
+  EXPECT_TRUE(streamed.streamed(1));
+  const std::vector<double> offsets = {15.4, 14.7, 7.7, 0.0, -7.7, -14.7, -15.4};
+  for (int side = 0; side < 2; ++side) {
+    const RailProbe pw(whole, offsets, side), ps(streamed, offsets, side);
+    std::vector<double> zw(offsets.size()), dw(offsets.size()), zs(offsets.size()),
+        ds(offsets.size());
+    for (double pos = -16.0; pos < 400.0; pos += 0.0377) {
+      pw.eval(pos, zw.data(), dw.data());
+      ps.eval(pos, zs.data(), ds.data());
+      ASSERT_EQ(zw, zs) << pos;
+      ASSERT_EQ(dw, ds) << pos;
+      double a, da, b, db, c, dc;
+      whole.rail(side, pos, a, da);
+      streamed.rail(side, pos, b, db);
+      copy.rail(side, pos, c, dc);
+      ASSERT_EQ(a, b) << pos;
+      ASSERT_EQ(da, db) << pos;
+      ASSERT_EQ(a, c) << pos;
+      ASSERT_EQ(da, dc) << pos;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace maglev::track

@@ -106,7 +106,66 @@ std::vector<std::complex<double>> bluesteinHalf(const std::vector<double>& x, st
   return X;
 }
 
+/// exp(sign i pi d^2 / n) for an integer lag d, from d^2 mod 2n in integers (accurate for any d).
+std::complex<double> chirpOf(std::int64_t d, std::uint64_t two_n, double n, double sign) {
+  const auto a = static_cast<std::uint64_t>(d < 0 ? -d : d);
+  const auto r = a * a % two_n;
+  const double angle = sign * std::numbers::pi * static_cast<double>(r) / n;
+  return {std::cos(angle), std::sin(angle)};
+}
+
 }  // namespace
+
+std::vector<std::complex<double>> dftBand(std::span<const double> x, double mean,
+                                          std::size_t k0, std::size_t count) {
+  using C = std::complex<double>;
+  const std::size_t n = x.size();
+  if (n < 2) throw std::invalid_argument("dftBand: need at least 2 samples");
+  if (count == 0) return {};
+  if (k0 + count - 1 > n / 2) {
+    throw std::invalid_argument("dftBand: bins " + std::to_string(k0) + ".." +
+                                std::to_string(k0 + count - 1) + " past N/2 = " +
+                                std::to_string(n / 2));
+  }
+  const auto two_n = 2 * static_cast<std::uint64_t>(n);
+  const double nd = static_cast<double>(n);
+  // Block length L: at least the band (so M ~ 2 L), at least 2^15 (fewer, larger FFTs).
+  const std::size_t len = std::min(n, std::max<std::size_t>(count, 32768));
+  const std::size_t m = smoothLength(count + len - 1);
+  Eigen::FFT<double> fft;
+  std::vector<C> in(m), fa, fh, acc(m, C(0.0, 0.0));
+  for (std::size_t b0 = 0; b0 < n; b0 += len) {
+    const std::size_t l = std::min(len, n - b0);
+    // a_r = (x - mean) w_j at j = b0 + r, zero-padded to m.
+    std::fill(in.begin(), in.end(), C(0.0, 0.0));
+    for (std::size_t r = 0; r < l; ++r) {
+      const auto j = static_cast<std::int64_t>(b0 + r);
+      in[r] = (x[b0 + r] - mean) * chirpOf(j, two_n, nd, -1.0);
+    }
+    fft.fwd(fa, in);
+    // f_t = conj(w) at lag k0 - b0 - (len - 1) + t, t = 0 .. count + len - 2; output
+    // kappa + len - 1 of the block's linear convolution is sum_r a_r conj(w_{k0+kappa-b0-r}).
+    std::fill(in.begin(), in.end(), C(0.0, 0.0));
+    const auto d0 = static_cast<std::int64_t>(k0) - static_cast<std::int64_t>(b0) -
+                    static_cast<std::int64_t>(len - 1);
+    for (std::size_t t = 0; t + 1 < count + len; ++t)
+      in[t] = chirpOf(d0 + static_cast<std::int64_t>(t), two_n, nd, +1.0);
+    fft.fwd(fh, in);
+    for (std::size_t i = 0; i < m; ++i) acc[i] += fa[i] * fh[i];
+  }
+  std::vector<C>().swap(fa);
+  std::vector<C>().swap(fh);
+  // Inverse by the forward transform of the conjugate (one plan): conv = conj(FFT(conj(acc)))/m.
+  for (C& v : acc) v = std::conj(v);
+  fft.fwd(in, acc);
+  std::vector<C> X(count);
+  const double inv_m = 1.0 / static_cast<double>(m);
+  for (std::size_t q = 0; q < count; ++q) {
+    const C c = std::conj(in[q + len - 1]) * inv_m;
+    X[q] = chirpOf(static_cast<std::int64_t>(k0 + q), two_n, nd, -1.0) * c;
+  }
+  return X;
+}
 
 std::vector<std::complex<double>> realDftHalf(const std::vector<double>& x) {
   const std::size_t n = x.size();
@@ -177,8 +236,36 @@ Spectrum amplitudeSpectrum(std::span<const double> x, double fs) {
   return spectrumOf(buf, fs, 2.0 / static_cast<double>(x.size()));
 }
 
-double sperlingIndex(std::span<const double> accel, double fs, double f_min, double f_max) {
-  return sperlingIndex(accel, fs, SperlingMethod::single_fft, f_min, f_max);
+double sperlingIndex(std::span<const double> accel, double fs, double f_min, double f_max,
+                     std::size_t band_above) {
+  if (accel.size() <= band_above) {
+    return sperlingIndex(accel, fs, SperlingMethod::single_fft, f_min, f_max);
+  }
+  checkInput(accel, fs, "sperlingIndex");
+  checkBand(f_min, f_max);
+  // The bins amplitudeSpectrum + weightedSum would use: i = 1..N/2 with f_min <= i df <= f_max
+  // (i df is monotone in i, so they are a contiguous range), each from dftBand.
+  const std::size_t n = accel.size(), half = n / 2;
+  const double df = fs / static_cast<double>(n);
+  auto freq = [&](std::size_t i) { return static_cast<double>(i) * df; };
+  const double below = std::floor(f_min / df) - 1.0;  // a bin at or just below the band
+  std::size_t lo = below < 1.0 ? 1 : below > static_cast<double>(half) ? half + 1
+                                                                       : static_cast<std::size_t>(below);
+  while (lo <= half && freq(lo) < f_min) ++lo;
+  std::size_t hi = static_cast<std::size_t>(std::min<double>(static_cast<double>(half),
+                                                             std::floor(f_max / df) + 1.0));
+  while (hi >= lo && hi >= 1 && freq(hi) > f_max) --hi;
+  if (lo > half || hi < lo) return 0.0;  // no bin in the band: W = 3.57 * 0^(1/10)
+  const std::vector<std::complex<double>> X = dftBand(accel, meanOf(accel), lo, hi - lo + 1);
+  const double gain = 2.0 / static_cast<double>(n);
+  double sum = 0.0;
+  for (std::size_t i = lo; i <= hi; ++i) {
+    const bool nyquist = (n % 2 == 0) && (i == half);
+    const double a = std::abs(X[i - lo]) * (nyquist ? 0.5 * gain : gain);
+    const double f = freq(i);
+    sum += a * a * a / f * sperlingWeightVertical(f);
+  }
+  return 3.57 * std::pow(sum, 0.1);
 }
 
 double sperlingIndex(std::span<const double> accel, double fs, SperlingMethod method,

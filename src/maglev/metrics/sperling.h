@@ -22,6 +22,7 @@
 /// it only matters if f_max >= fs/2.
 
 #include <complex>
+#include <cstddef>
 #include <span>
 #include <vector>
 
@@ -32,6 +33,17 @@ namespace maglev::metrics {
 /// Bluestein's chirp-z transform on FFTs of 2-3-5-smooth length when a large prime factor would make the
 /// mixed-radix FFT slow (its cost grows as N times that factor). O(N log N) for every N.
 std::vector<std::complex<double>> realDftHalf(const std::vector<double>& x);
+
+/// Bins k = k0 .. k0 + count - 1 (each <= N/2) of the forward DFT of the real record x - mean
+/// (N = x.size() >= 2): X_k = sum_j (x_j - mean) exp(-2 pi i j k / N). Bluestein's chirp-z form
+/// X_k = w_k sum_j (x_j - mean) w_j conj(w_{k-j}), w_d = exp(-i pi d^2 / N), with the
+/// convolution done block by block (overlap-save: blocks of L >= count samples, FFTs of a
+/// 2-3-5-smooth length M >= count + L - 1, products summed in the frequency domain): O(N log M)
+/// operations and O(M) memory (about 5 M complex numbers) whatever N, against realDftHalf's
+/// O(N) memory. For a band of the spectrum of a long record, such as the Sperling band.
+/// Throws std::invalid_argument for N < 2 or bins past N/2.
+std::vector<std::complex<double>> dftBand(std::span<const double> x, double mean,
+                                          std::size_t k0, std::size_t count);
 
 /// GB/T 5599 vertical frequency weighting F(f): 0.325 f^2 on [0.5, 5.9), 400/f^2 on [5.9, 20),
 /// 1 on [20, inf), 0 below 0.5 Hz (SPEC 7).
@@ -54,12 +66,18 @@ enum class SperlingMethod {
   segmented,   ///< 5-s periodic-Hann segments, 50 % overlap, power mean of the segment W's
 };
 
+/// Records longer than this (2^20 samples: 17.5 min at 1 kHz) get the single-FFT method's
+/// band of bins from dftBand (memory O(band), not O(N)); shorter ones from realDftHalf. The two
+/// agree to rounding (tested to 1e-12).
+inline constexpr std::size_t kSperlingBandAbove = std::size_t{1} << 20;
+
 /// Sperling index W = (sum W_i^10)^(1/10), W_i = 3.57 (A_i^3/f_i F(f_i))^(1/10), over bins with
 /// f_min <= f_i <= f_max, single-FFT method (SPEC 7, GB/T 5599). accel [m/s^2], fs [Hz].
+/// Records of more than `band_above` samples take dftBand (see kSperlingBandAbove).
 /// Throws std::invalid_argument for fs <= 0, fewer than 2 samples, a non-finite sample, or a
 /// band that is not 0 <= f_min < f_max.
 double sperlingIndex(std::span<const double> accel, double fs, double f_min = 0.5,
-                     double f_max = 40.0);
+                     double f_max = 40.0, std::size_t band_above = kSperlingBandAbove);
 
 /// Sperling index with the chosen spectral method (SPEC 7, GB/T 5599); same checks as above.
 double sperlingIndex(std::span<const double> accel, double fs, SperlingMethod method,

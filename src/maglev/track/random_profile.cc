@@ -7,25 +7,14 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <thread>
+
+#include "maglev/simd.h"
 
 namespace maglev::track {
 namespace {
 
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
-/// Bands per block: the inner loop runs over these lanes with one accumulator each, so the sum
-/// order is fixed (deterministic) and the loop vectorises without reassociation.
-constexpr std::size_t kLanes = 8;
-/// Samples between exact re-anchoring of the rotation recurrence (bounds its round-off growth).
-constexpr std::size_t kReanchor = 1000;
-
-/// kLanes bands in structure-of-arrays form: state c = a e^{i theta}, step r = e^{i Omega ds}.
-struct alignas(64) BandBlock {
-  double cr[kLanes];  ///< Re c
-  double ci[kLanes];  ///< Im c
-  double rr[kLanes];  ///< Re r
-  double ri[kLanes];  ///< Im r
-  double w[kLanes];   ///< Omega [rad/m]
-};
 
 struct Bands {
   std::vector<double> omega, amplitude, phase;
@@ -80,9 +69,14 @@ double germanLowPsd(double Omega, double A_v, double Omega_c, double Omega_r) {
   return A_v * Omega_c * Omega_c / ((w2 + Omega_r * Omega_r) * (w2 + Omega_c * Omega_c));
 }
 
-double SampledProfile::eval(double s, double* dz_ds) const {
-  const std::size_t n = z.size();
-  if (n < 2 || dz.size() != n || !(s >= s0) || !(s <= s0 + static_cast<double>(n - 1) * ds)) {
+namespace {
+
+/// Cubic Hermite interpolation (SampledProfile::eval's contract) on the grid s0 + i ds with n
+/// nodes, read through node(i, z_i, dz_i): the one definition both profile kinds use.
+template <class Node>
+double hermite(double s, double s0, double ds, double inv_ds, std::size_t n, const Node& node,
+               double* dz_ds) {
+  if (n < 2 || !(s >= s0) || !(s <= s0 + static_cast<double>(n - 1) * ds)) {
     if (dz_ds) *dz_ds = 0.0;
     return 0.0;
   }
@@ -91,18 +85,21 @@ double SampledProfile::eval(double s, double* dz_ds) const {
   // Exactly on a node (as s0 + i ds): the node's own values, bit for bit.
   const double r = std::floor(u + 0.5);
   if (r <= static_cast<double>(n - 1)) {
-    const auto ir = static_cast<std::size_t>(r);
     if (s0 + r * ds == s) {
-      if (dz_ds) *dz_ds = dz[ir];
-      return z[ir];
+      double zr, dzr;
+      node(static_cast<std::size_t>(r), zr, dzr);
+      if (dz_ds) *dz_ds = dzr;
+      return zr;
     }
   }
   std::size_t i = static_cast<std::size_t>(u);
   if (i > n - 2) i = n - 2;
   const double t = std::clamp(u - static_cast<double>(i), 0.0, 1.0);
   const double t2 = t * t, t3 = t2 * t;
-  const double z0 = z[i], z1 = z[i + 1];
-  const double m0 = dz[i] * ds, m1 = dz[i + 1] * ds;  // slopes per unit t
+  double z0, z1, d0, d1;
+  node(i, z0, d0);
+  node(i + 1, z1, d1);
+  const double m0 = d0 * ds, m1 = d1 * ds;  // slopes per unit t
   const double h00 = 2.0 * t3 - 3.0 * t2 + 1.0, h10 = t3 - 2.0 * t2 + t;
   const double h01 = -2.0 * t3 + 3.0 * t2, h11 = t3 - t2;
   if (dz_ds) {
@@ -113,69 +110,121 @@ double SampledProfile::eval(double s, double* dz_ds) const {
   return h00 * z0 + h10 * m0 + h01 * z1 + h11 * m1;
 }
 
-SampledProfile synthesizeRandomProfile(const RandomProfileSpec& spec, double s_begin,
-                                       double s_end) {
+}  // namespace
+
+double SampledProfile::eval(double s, double* dz_ds) const {
+  const std::size_t n = dz.size() == z.size() ? z.size() : 0;
+  return hermite(
+      s, s0, ds, inv_ds, n,
+      [this](std::size_t i, double& zi, double& dzi) { zi = z[i], dzi = dz[i]; }, dz_ds);
+}
+
+ProfileSynth::ProfileSynth(const RandomProfileSpec& spec, double s_begin, double s_end)
+    : s_begin_(s_begin), grid_(spec.grid) {
   checkSpec(spec);
   require(std::isfinite(s_begin) && std::isfinite(s_end) && s_end >= s_begin,
           "need finite s_begin <= s_end, got " + std::to_string(s_begin) + ", " +
               std::to_string(s_end));
   const double cells = std::ceil((s_end - s_begin) / spec.grid);
   require(cells < 2.0e9, "too many grid points (" + std::to_string(cells) + ")");
-  const std::size_t n = std::max<std::size_t>(2, static_cast<std::size_t>(cells) + 1);
-
+  n_ = std::max<std::size_t>(2, static_cast<std::size_t>(cells) + 1);
   double dOmega = 0.0;
-  const Bands bands = makeBands(spec, dOmega);
-  const std::size_t nb = bands.omega.size();
-  const std::size_t nblocks = (nb + kLanes - 1) / kLanes;
-  std::vector<BandBlock> blk(nblocks);
-  for (std::size_t b = 0; b < nblocks; ++b) {
+  Bands bands = makeBands(spec, dOmega);
+  omega_ = std::move(bands.omega);
+  amplitude_ = std::move(bands.amplitude);
+  phase_ = std::move(bands.phase);
+  const std::size_t nb = omega_.size();
+  lanes_.resize((nb + kLanes - 1) / kLanes);
+  for (std::size_t b = 0; b < lanes_.size(); ++b) {
+    Lanes& B = lanes_[b];
     for (std::size_t l = 0; l < kLanes; ++l) {
       const std::size_t k = b * kLanes + l;
-      BandBlock& B = blk[b];
       B.cr[l] = B.ci[l] = B.ri[l] = B.w[l] = 0.0;  // padding lanes: a = 0, r = 1
       B.rr[l] = 1.0;
       if (k < nb) {
-        B.w[l] = bands.omega[k];
-        B.rr[l] = std::cos(bands.omega[k] * spec.grid);
-        B.ri[l] = std::sin(bands.omega[k] * spec.grid);
+        B.w[l] = omega_[k];
+        B.rr[l] = std::cos(omega_[k] * grid_);
+        B.ri[l] = std::sin(omega_[k] * grid_);
       }
     }
   }
+}
 
+MAGLEV_TARGET_CLONES std::size_t ProfileSynth::block(std::size_t b, double* z, double* dz) {
+  const std::size_t j0 = b * kBlock;
+  if (j0 >= n_) return 0;
+  const std::size_t count = std::min(kBlock, n_ - j0);
+  // Exact state a_k e^{i (Omega_k s_j0 + phi_k)} at s_j0 = s_begin + j0 ds (bounds the
+  // recurrence's round-off growth to one block).
+  const double s = s_begin_ + static_cast<double>(j0) * grid_;
+  for (std::size_t k = 0; k < omega_.size(); ++k) {
+    const double th = omega_[k] * s + phase_[k];
+    lanes_[k / kLanes].cr[k % kLanes] = amplitude_[k] * std::cos(th);
+    lanes_[k / kLanes].ci[k % kLanes] = amplitude_[k] * std::sin(th);
+  }
+  // One accumulator per lane and node: each node's sum runs over the bands in the same fixed
+  // order (deterministic, and the loop vectorises without reassociation). kNodes nodes per pass
+  // over the bands: the rotation of a lane is kNodes steps in registers, so the band state is
+  // read and written once per kNodes nodes (the same operations, in the same order per node).
+  constexpr std::size_t kNodes = 2;
+  for (std::size_t j = 0; j < count; j += kNodes) {
+    const std::size_t m = std::min(kNodes, count - j);
+    double acc_z[kNodes][kLanes] = {}, acc_d[kNodes][kLanes] = {};
+    if (m == kNodes) {
+      for (Lanes& B : lanes_) {
+        for (std::size_t l = 0; l < kLanes; ++l) {
+          double cr = B.cr[l], ci = B.ci[l];
+          const double rr = B.rr[l], ri = B.ri[l], w = B.w[l];
+          for (std::size_t q = 0; q < kNodes; ++q) {
+            acc_z[q][l] += cr;
+            acc_d[q][l] += w * ci;
+            const double nr = cr * rr - ci * ri;
+            ci = cr * ri + ci * rr;
+            cr = nr;
+          }
+          B.cr[l] = cr, B.ci[l] = ci;
+        }
+      }
+    } else {
+      for (Lanes& B : lanes_) {
+        for (std::size_t l = 0; l < kLanes; ++l) {
+          double cr = B.cr[l], ci = B.ci[l];
+          for (std::size_t q = 0; q < m; ++q) {
+            acc_z[q][l] += cr;
+            acc_d[q][l] += B.w[l] * ci;
+            const double nr = cr * B.rr[l] - ci * B.ri[l];
+            ci = cr * B.ri[l] + ci * B.rr[l];
+            cr = nr;
+          }
+          B.cr[l] = cr, B.ci[l] = ci;
+        }
+      }
+    }
+    for (std::size_t q = 0; q < m; ++q) {
+      double sz = 0.0, sd = 0.0;
+      for (std::size_t l = 0; l < kLanes; ++l) {
+        sz += acc_z[q][l];
+        sd += acc_d[q][l];
+      }
+      z[j + q] = sz;   // sum a cos(theta)
+      dz[j + q] = -sd;  // d/ds: -sum a Omega sin(theta)
+    }
+  }
+  return count;
+}
+
+SampledProfile synthesizeRandomProfile(const RandomProfileSpec& spec, double s_begin,
+                                       double s_end) {
+  ProfileSynth synth(spec, s_begin, s_end);
+  const std::size_t n = synth.nodes();
   SampledProfile out;
   out.s0 = s_begin;
   out.ds = spec.grid;
   out.inv_ds = 1.0 / spec.grid;
   out.z.resize(n);
   out.dz.resize(n);
-  for (std::size_t j = 0; j < n; ++j) {
-    if (j % kReanchor == 0) {
-      // Exact state a_k e^{i (Omega_k s_j + phi_k)} at s_j = s_begin + j ds.
-      const double s = s_begin + static_cast<double>(j) * spec.grid;
-      for (std::size_t k = 0; k < nb; ++k) {
-        const double th = bands.omega[k] * s + bands.phase[k];
-        blk[k / kLanes].cr[k % kLanes] = bands.amplitude[k] * std::cos(th);
-        blk[k / kLanes].ci[k % kLanes] = bands.amplitude[k] * std::sin(th);
-      }
-    }
-    double acc_z[kLanes] = {}, acc_d[kLanes] = {};
-    for (BandBlock& B : blk) {
-      for (std::size_t l = 0; l < kLanes; ++l) {
-        const double cr = B.cr[l], ci = B.ci[l];
-        acc_z[l] += cr;
-        acc_d[l] += B.w[l] * ci;
-        B.cr[l] = cr * B.rr[l] - ci * B.ri[l];
-        B.ci[l] = cr * B.ri[l] + ci * B.rr[l];
-      }
-    }
-    double sz = 0.0, sd = 0.0;
-    for (std::size_t l = 0; l < kLanes; ++l) {
-      sz += acc_z[l];
-      sd += acc_d[l];
-    }
-    out.z[j] = sz;   // sum a cos(theta)
-    out.dz[j] = -sd;  // d/ds: -sum a Omega sin(theta)
-  }
+  for (std::size_t b = 0; b < synth.blocks(); ++b)
+    synth.block(b, out.z.data() + b * ProfileSynth::kBlock, out.dz.data() + b * ProfileSynth::kBlock);
 
   if (spec.peak > 0.0) {
     double zmax = 0.0;
@@ -187,6 +236,69 @@ SampledProfile synthesizeRandomProfile(const RandomProfileSpec& spec, double s_b
     }
   }
   return out;
+}
+
+double profileScale(const RandomProfileSpec& spec, double s_begin, double s_end,
+                    unsigned threads) {
+  ProfileSynth synth(spec, s_begin, s_end);
+  if (!(spec.peak > 0.0)) return 1.0;
+  const std::size_t nblk = synth.blocks();
+  const auto nt = static_cast<std::size_t>(std::clamp<unsigned>(threads, 1u, 64u));
+  std::vector<double> zmax(nt, 0.0);
+  // Blocks b = t, t + nt, ... on thread t; the maximum is exact whatever the order.
+  auto work = [&](std::size_t t, ProfileSynth& sy) {
+    std::vector<double> z(ProfileSynth::kBlock), dz(ProfileSynth::kBlock);
+    for (std::size_t b = t; b < nblk; b += nt) {
+      const std::size_t c = sy.block(b, z.data(), dz.data());
+      for (std::size_t j = 0; j < c; ++j) zmax[t] = std::max(zmax[t], std::abs(z[j]));
+    }
+  };
+  if (nt == 1 || nblk < 2 * nt) {
+    for (std::size_t t = 0; t < nt; ++t) work(t, synth);
+  } else {
+    std::vector<ProfileSynth> copies(nt - 1, synth);
+    std::vector<std::thread> pool;
+    for (std::size_t t = 1; t < nt; ++t) pool.emplace_back(work, t, std::ref(copies[t - 1]));
+    work(0, synth);
+    for (auto& th : pool) th.join();
+  }
+  const double m = *std::max_element(zmax.begin(), zmax.end());
+  return m > 0.0 ? spec.peak / m : 1.0;
+}
+
+StreamedProfile::StreamedProfile(const RandomProfileSpec& spec, double s_begin, double s_end,
+                                 double scale)
+    : synth_(spec, s_begin, s_end),
+      s0_(s_begin),
+      ds_(spec.grid),
+      inv_ds_(1.0 / spec.grid),
+      scale_(scale),
+      z_(kSlots * ProfileSynth::kBlock),
+      dz_(kSlots * ProfileSynth::kBlock) {
+  require(std::isfinite(scale) && scale > 0.0, "scale must be finite and > 0");
+  tag_.fill(static_cast<std::size_t>(-1));
+}
+
+void StreamedProfile::fetch(std::size_t j, double& z, double& dz) const {
+  const std::size_t b = j / ProfileSynth::kBlock, slot = b % kSlots;
+  double* zs = z_.data() + slot * ProfileSynth::kBlock;
+  double* ds = dz_.data() + slot * ProfileSynth::kBlock;
+  if (tag_[slot] != b) {
+    const std::size_t c = synth_.block(b, zs, ds);
+    // The same multiplication synthesizeRandomProfile applies (x * 1 is x: unscaled is exact).
+    for (std::size_t i = 0; i < c; ++i) zs[i] *= scale_;
+    for (std::size_t i = 0; i < c; ++i) ds[i] *= scale_;
+    tag_[slot] = b;
+    ++made_;
+  }
+  const std::size_t i = j - b * ProfileSynth::kBlock;
+  z = zs[i], dz = ds[i];
+}
+
+double StreamedProfile::eval(double s, double* dz_ds) const {
+  return hermite(
+      s, s0_, ds_, inv_ds_, synth_.nodes(),
+      [this](std::size_t j, double& zj, double& dzj) { fetch(j, zj, dzj); }, dz_ds);
 }
 
 double naturalRms(const RandomProfileSpec& spec) {

@@ -3,6 +3,8 @@
 /// superposition, held on a uniform grid with its exact slope and read by cubic Hermite
 /// interpolation.
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -47,6 +49,67 @@ struct RandomProfileSpec {
 /// max_i |z_i| = peak (peak <= 0: unscaled). Throws std::invalid_argument for a bad spec/range.
 SampledProfile synthesizeRandomProfile(const RandomProfileSpec& spec, double s_begin,
                                        double s_end);
+
+/// The harmonic superposition of a RandomProfileSpec over the nodes s_j = s_begin + j grid,
+/// j = 0..n-1 (n as in synthesizeRandomProfile), unscaled, made block by block: block b holds
+/// nodes b kBlock .. min(n, (b + 1) kBlock) - 1. Each block starts from the exact phase state at
+/// its first node and advances by the rotation recurrence, so a block's values are the same
+/// bits whichever blocks were made before it, and the same as synthesizeRandomProfile's (which
+/// is made of these blocks). Making a block costs kBlock x bands complex rotations.
+class ProfileSynth {
+ public:
+  static constexpr std::size_t kBlock = 1000;
+  /// Throws std::invalid_argument for a bad spec or range (as synthesizeRandomProfile).
+  ProfileSynth(const RandomProfileSpec& spec, double s_begin, double s_end);
+  std::size_t nodes() const { return n_; }
+  std::size_t blocks() const { return (n_ + kBlock - 1) / kBlock; }
+  /// Unscaled z and dz/ds of block b's nodes into z[0..count), dz[0..count); returns count.
+  /// Uses the object's phase state: one thread per object.
+  std::size_t block(std::size_t b, double* z, double* dz);
+
+ private:
+  static constexpr std::size_t kLanes = 8;
+  /// kLanes bands in structure-of-arrays form: state c = a e^{i theta}, step r = e^{i Omega ds}.
+  struct alignas(64) Lanes {
+    double cr[kLanes], ci[kLanes], rr[kLanes], ri[kLanes], w[kLanes];
+  };
+  std::vector<double> omega_, amplitude_, phase_;
+  std::vector<Lanes> lanes_;
+  double s_begin_, grid_;
+  std::size_t n_;
+};
+
+/// The factor synthesizeRandomProfile scales a profile by: peak / max_j |z_j| over the unscaled
+/// nodes (1 when peak <= 0 or every node is 0). One pass over all blocks, none kept; split over
+/// up to `threads` threads (the maximum does not depend on the split).
+double profileScale(const RandomProfileSpec& spec, double s_begin, double s_end,
+                    unsigned threads = 1);
+
+/// The profile synthesizeRandomProfile(spec, s_begin, s_end) would return, read through the
+/// same interpolation (eval gives the same bits), but made block by block as it is read and
+/// held in a few blocks (kSlots x ProfileSynth::kBlock nodes, 128 KB) whatever the track's
+/// length: for long runs, whose whole profile (16 bytes per grid cell) would grow with the run.
+/// Blocks are cached direct-mapped by block number, so reads that move along the track, as a
+/// vehicle's coils do, make each block once. `scale` is profileScale's. Reads fill the cache:
+/// one thread per object (copies are independent).
+class StreamedProfile {
+ public:
+  static constexpr std::size_t kSlots = 8;
+  StreamedProfile(const RandomProfileSpec& spec, double s_begin, double s_end, double scale);
+  /// As SampledProfile::eval, bit for bit.
+  double eval(double s, double* dz_ds) const;
+  std::size_t size() const { return synth_.nodes(); }
+  /// Blocks made so far (a cache miss each).
+  std::size_t blocksMade() const { return made_; }
+
+ private:
+  void fetch(std::size_t j, double& z, double& dz) const;
+  mutable ProfileSynth synth_;
+  double s0_, ds_, inv_ds_, scale_;
+  mutable std::array<std::size_t, kSlots> tag_;
+  mutable std::vector<double> z_, dz_;  // kSlots x kBlock
+  mutable std::size_t made_ = 0;
+};
 
 /// Unscaled RMS of the superposition, sqrt(sum_k S(Omega_k) dOmega) [m] (SPEC 6).
 double naturalRms(const RandomProfileSpec& spec);

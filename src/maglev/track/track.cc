@@ -6,6 +6,7 @@
 #include <future>
 #include <mutex>
 #include <numbers>
+#include <thread>
 #include <stdexcept>
 #include <utility>
 #include <vector>
@@ -57,20 +58,20 @@ void onsetWeight(double s, double length, double& w, double& dw) {
 
 namespace {
 
-/// Synthesised profiles are remembered per process (the last few), because reproduce and sweeps
-/// build the same profile for several runs; the result is identical either way. A profile being
-/// synthesised by one thread is waited for by the others, not synthesised twice.
-std::shared_ptr<const SampledProfile> cachedProfile(const RandomProfileSpec& spec, double lo,
-                                                    double hi) {
+/// Per-process memo of synthesis results (the last few of each kind), because reproduce and
+/// sweeps build the same profile for several runs; the result is identical either way. A value
+/// being made by one thread is waited for by the others, not made twice.
+template <class T, class Make>
+T cached(const RandomProfileSpec& spec, double lo, double hi, const Make& make) {
   using Key = std::vector<double>;
-  using Entry = std::shared_future<std::shared_ptr<const SampledProfile>>;
+  using Entry = std::shared_future<T>;
   const Key key{spec.A_v,  spec.Omega_c, spec.Omega_r, spec.lambda_min,
                 spec.lambda_max, static_cast<double>(spec.bands),
                 static_cast<double>(spec.seed >> 32), static_cast<double>(spec.seed & 0xffffffffu),
                 spec.grid, spec.peak, lo, hi};
   static std::mutex mu;
   static std::deque<std::pair<Key, Entry>> cache;
-  std::promise<std::shared_ptr<const SampledProfile>> promise;
+  std::promise<T> promise;
   Entry entry;
   bool mine = false;
   {
@@ -86,18 +87,32 @@ std::shared_ptr<const SampledProfile> cachedProfile(const RandomProfileSpec& spe
   }
   if (!mine) return entry.get();  // made (or being made) by another run; rethrows its error
   try {
-    auto prof = std::make_shared<const SampledProfile>(synthesizeRandomProfile(spec, lo, hi));
-    promise.set_value(prof);
-    return prof;
+    T value = make();
+    promise.set_value(value);
+    return value;
   } catch (...) {
     promise.set_exception(std::current_exception());
     throw;
   }
 }
 
+std::shared_ptr<const SampledProfile> cachedProfile(const RandomProfileSpec& spec, double lo,
+                                                    double hi) {
+  return cached<std::shared_ptr<const SampledProfile>>(spec, lo, hi, [&] {
+    return std::make_shared<const SampledProfile>(synthesizeRandomProfile(spec, lo, hi));
+  });
+}
+
+/// A streamed profile's scale: one synthesis pass over the whole track, on all cores.
+double cachedScale(const RandomProfileSpec& spec, double lo, double hi) {
+  return cached<double>(spec, lo, hi, [&] {
+    return profileScale(spec, lo, hi, std::max(1u, std::thread::hardware_concurrency()));
+  });
+}
+
 }  // namespace
 
-Track::Track(const TrackParams& p, double s_min, double s_max)
+Track::Track(const TrackParams& p, double s_min, double s_max, std::size_t whole_limit)
     : speed_(p.speed),
       start_time_(p.start_time),
       amplitude_(p.irregularity.amplitude),
@@ -118,11 +133,21 @@ Track::Track(const TrackParams& p, double s_min, double s_max)
     // Irregularity is zero at s < 0; sample what the coils traverse (one grid cell of margin).
     const double lo = std::max(0.0, s_min - ir.grid);
     const double hi = std::max(lo + 2.0 * ir.grid, s_max + ir.grid);
-    profile_[0] = cachedProfile(spec, lo, hi);
+    // Short tracks: the whole profile, shared by the runs of a process; long ones: streamed
+    // (the same values), in memory that does not grow with the run.
+    const bool whole = ProfileSynth(spec, lo, hi).nodes() <= whole_limit;
+    auto make = [&](int side) {
+      if (whole) {
+        profile_[side] = cachedProfile(spec, lo, hi);
+      } else {
+        stream_[side].emplace(spec, lo, hi, cachedScale(spec, lo, hi));
+      }
+    };
+    make(0);
     if (independent_) {
       // The right rail's phases come from a derived seed (documented in docs/model.md).
       spec.seed = static_cast<std::uint64_t>(ir.seed) ^ 0x9E3779B97F4A7C15ULL;
-      profile_[1] = cachedProfile(spec, lo, hi);
+      make(1);
     }
   } else {
     throw std::invalid_argument("unknown irregularity type '" + ir.type + "'");
@@ -141,7 +166,8 @@ void Track::irregularity(int side, double s, double& z, double& dz_ds) const {
     r = amplitude_ * std::sin(a);
     dr = amplitude_ * wavenumber_ * std::cos(a);
   } else {
-    r = profile_[independent_ ? side : 0]->eval(s, &dr);
+    const int k = independent_ ? side : 0;
+    r = stream_[k] ? stream_[k]->eval(s, &dr) : profile_[k]->eval(s, &dr);
   }
   taper(s, r, dr);
   z = r, dz_ds = dr;
@@ -186,8 +212,14 @@ void RailProbe::eval(double pos, double* z, double* dz_ds) const {
       break;
     }
     case Track::Kind::random: {
-      const SampledProfile& prof = *t.profile_[t.independent_ ? side_ : 0];
-      for (std::size_t i = 0; i < n; ++i) z[i] = prof.eval(pos + offset_[i], &dz_ds[i]);
+      const int k = t.independent_ ? side_ : 0;
+      if (t.stream_[k]) {
+        const StreamedProfile& prof = *t.stream_[k];
+        for (std::size_t i = 0; i < n; ++i) z[i] = prof.eval(pos + offset_[i], &dz_ds[i]);
+      } else {
+        const SampledProfile& prof = *t.profile_[k];
+        for (std::size_t i = 0; i < n; ++i) z[i] = prof.eval(pos + offset_[i], &dz_ds[i]);
+      }
       break;
     }
   }

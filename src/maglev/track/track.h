@@ -2,7 +2,9 @@
 /// Track input (SPEC 6): vertical-curve elevation plus irregularity (none, sine, random),
 /// evaluated at any longitudinal track position s, per rail side.
 
+#include <cstddef>
 #include <memory>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -32,8 +34,16 @@ void onsetWeight(double s, double length, double& w, double& dw);
 /// The rail under a coil, in the z-down frame: z_r(s) = -h(s) + w(s) * irregularity(s).
 class Track {
  public:
+  /// Random profiles of at most this many grid nodes (1 cm: 10.5 km) are synthesised whole and
+  /// shared by the process's runs; longer ones are streamed (StreamedProfile: the same values,
+  /// 128 KB per rail, one more synthesis pass for the scale).
+  static constexpr std::size_t kWholeProfileNodes = std::size_t{1} << 20;
   /// `s_min`, `s_max`: the track positions the run's coils traverse (for the random profile).
-  Track(const TrackParams& p, double s_min, double s_max);
+  /// `whole_limit`: see kWholeProfileNodes (tests lower it).
+  Track(const TrackParams& p, double s_min, double s_max,
+        std::size_t whole_limit = kWholeProfileNodes);
+  /// Whether side's random profile is streamed rather than held whole.
+  bool streamed(int side) const { return stream_[independent_ ? side : 0].has_value(); }
 
   /// Rail position z_r [m] (z down) and slope dz_r/ds at track position s on `side`
   /// (0 = left, 1 = right).
@@ -74,6 +84,7 @@ class Track {
   bool independent_;
   VerticalCurve curve_;
   std::shared_ptr<const SampledProfile> profile_[2];
+  std::optional<StreamedProfile> stream_[2];
 };
 
 /// The rail of one side at a fixed set of offsets o_i from a moving reference point (a vehicle's
