@@ -200,6 +200,40 @@ TEST(SampledProfile, HermiteNodesExactAndC1) {
   EXPECT_EQ(SampledProfile{}.eval(0.0, &d), 0.0);
 }
 
+// The batch read (vectorised, branch-free) gives eval's bits: on nodes, between, outside.
+TEST(SampledProfile, EvalAtEqualsEvalBitForBit) {
+  RandomProfileSpec p;
+  p.seed = 21;
+  const SampledProfile a = synthesizeRandomProfile(p, 2.5, 42.5);
+  std::vector<double> off;
+  for (int i = -30; i <= 30; ++i) off.push_back(0.35 * i + (i % 3 == 0 ? 0.0 : 0.0013 * i));
+  off.push_back(0.0);
+  std::vector<double> z(off.size()), dz(off.size());
+  for (double pos = -20.0; pos < 65.0; pos += 0.0173) {
+    a.evalAt(pos, off.data(), off.size(), z.data(), dz.data());
+    for (std::size_t k = 0; k < off.size(); ++k) {
+      double d;
+      ASSERT_EQ(z[k], a.eval(pos + off[k], &d)) << pos << " " << off[k];
+      ASSERT_EQ(dz[k], d) << pos << " " << off[k];
+    }
+  }
+  for (std::size_t i = 0; i < a.z.size(); i += 7) {  // exactly on nodes
+    const double s = a.s0 + static_cast<double>(i) * a.ds;
+    const double zero = 0.0;
+    double zi, dzi;
+    a.evalAt(s, &zero, 1, &zi, &dzi);
+    ASSERT_EQ(zi, a.z[i]) << i;
+    ASSERT_EQ(dzi, a.dz[i]) << i;
+  }
+  const SampledProfile empty;
+  a.evalAt(3.0, off.data(), 0, z.data(), dz.data());
+  empty.evalAt(3.0, off.data(), off.size(), z.data(), dz.data());
+  for (std::size_t k = 0; k < off.size(); ++k) {
+    EXPECT_EQ(z[k], 0.0);
+    EXPECT_EQ(dz[k], 0.0);
+  }
+}
+
 TEST(SampledProfile, HermiteInterpolatesASmoothFunctionToFourthOrder) {
   // z = sin(k s) with exact slopes: Hermite error <= h^4 max|z''''| / 384.
   SampledProfile p;

@@ -81,13 +81,15 @@ double hermite(double s, double s0, double ds, double inv_ds, std::size_t n, con
     return 0.0;
   }
   const double inv = inv_ds > 0.0 ? inv_ds : 1.0 / ds;  // multiply, not divide, per call
-  const double u = (s - s0) * inv;
+  const double u = (s - s0) * inv;  // >= 0 here, so a cast to an integer is floor (exactly,
+                                     // and without a libm call on the SSE2 baseline)
   // Exactly on a node (as s0 + i ds): the node's own values, bit for bit.
-  const double r = std::floor(u + 0.5);
-  if (r <= static_cast<double>(n - 1)) {
+  const auto ir = static_cast<std::size_t>(u + 0.5);
+  const auto r = static_cast<double>(ir);
+  if (ir <= n - 1) {
     if (s0 + r * ds == s) {
       double zr, dzr;
-      node(static_cast<std::size_t>(r), zr, dzr);
+      node(ir, zr, dzr);
       if (dz_ds) *dz_ds = dzr;
       return zr;
     }
@@ -117,6 +119,66 @@ double SampledProfile::eval(double s, double* dz_ds) const {
   return hermite(
       s, s0, ds, inv_ds, n,
       [this](std::size_t i, double& zi, double& dzi) { zi = z[i], dzi = dz[i]; }, dz_ds);
+}
+
+namespace {
+
+/// SampledProfile::evalAt's loop: hermite() with its branches turned into selects (every lane
+/// computes both the node value and the interpolation at a clamped position and keeps the one
+/// eval would return), so that it vectorises (AVX2 gathers). Indices are int (n < 2^31:
+/// ProfileSynth's limit), whose conversion from double vectorises. Returns nonzero if some
+/// point lies on a node that is not i or i + 1 (only on a grid far from its origin, where u
+/// carries more rounding than half a cell): the caller then takes eval's own path.
+MAGLEV_TARGET_CLONES int hermiteBatch(double pos, const double* __restrict off, std::size_t count,
+                                      const double* __restrict Z, const double* __restrict D,
+                                      int last, double g0, double h, double inv, double s_end,
+                                      double* __restrict zo, double* __restrict dzo) {
+  int odd = 0;
+  for (std::size_t k = 0; k < count; ++k) {
+    const double s = pos + off[k];
+    const bool inside = (s >= g0) & (s <= s_end);  // & not &&: no branch
+    const double sc = inside ? s : g0;
+    const double u = (sc - g0) * inv;  // >= 0: the int conversion is floor
+    const int ir = static_cast<int>(u + 0.5);
+    const bool exact = (ir <= last) & (g0 + static_cast<double>(ir) * h == sc);
+    int i = static_cast<int>(u);
+    i = i > last - 1 ? last - 1 : i;
+    const double tu = u - static_cast<double>(i);
+    const double t = tu < 0.0 ? 0.0 : 1.0 < tu ? 1.0 : tu;  // std::clamp(tu, 0, 1)
+    const double t2 = t * t, t3 = t2 * t;
+    const double z0 = Z[i], z1 = Z[i + 1];
+    const double d0 = D[i], d1 = D[i + 1];
+    const double m0 = d0 * h, m1 = d1 * h;  // slopes per unit t
+    const double h00 = 2.0 * t3 - 3.0 * t2 + 1.0, h10 = t3 - 2.0 * t2 + t;
+    const double h01 = -2.0 * t3 + 3.0 * t2, h11 = t3 - t2;
+    const double d00 = 6.0 * t2 - 6.0 * t, d10 = 3.0 * t2 - 4.0 * t + 1.0;
+    const double d11 = 3.0 * t2 - 2.0 * t;
+    const double zh = h00 * z0 + h10 * m0 + h01 * z1 + h11 * m1;
+    const double dh = (d00 * (z0 - z1) + d10 * m0 + d11 * m1) * inv;  // d01 = -d00
+    const bool lower = ir == i;
+    odd |= static_cast<int>(inside & exact & !lower & (ir != i + 1));
+    const double ze = lower ? z0 : z1, de = lower ? d0 : d1;
+    zo[k] = inside ? (exact ? ze : zh) : 0.0;
+    dzo[k] = inside ? (exact ? de : dh) : 0.0;
+  }
+  return odd;
+}
+
+}  // namespace
+
+void SampledProfile::evalAt(double pos, const double* off, std::size_t count, double* z_out,
+                            double* dz_out) const {
+  const std::size_t n = dz.size() == z.size() ? z.size() : 0;
+  if (n < 2) {
+    for (std::size_t k = 0; k < count; ++k) z_out[k] = dz_out[k] = 0.0;
+    return;
+  }
+  const double inv = inv_ds > 0.0 ? inv_ds : 1.0 / ds;
+  const double s_end = s0 + static_cast<double>(n - 1) * ds;
+  if (hermiteBatch(pos, off, count, z.data(), dz.data(), static_cast<int>(n - 1), s0, ds, inv,
+                   s_end, z_out, dz_out)) {
+    for (std::size_t k = 0; k < count; ++k) z_out[k] = eval(pos + off[k], &dz_out[k]);
+  }
 }
 
 ProfileSynth::ProfileSynth(const RandomProfileSpec& spec, double s_begin, double s_end)

@@ -26,6 +26,10 @@ struct SampledProfile {
   /// s = s0 + i ds; 0 and slope 0 outside [s0, s0 + (n-1) ds] or with fewer than 2 nodes.
   /// O(1), no allocation.
   double eval(double s, double* dz_ds) const;
+  /// eval at s_k = pos + off[k], k < count, into z[k] and dz_ds[k]: the same bits, in a loop
+  /// without branches that the compiler vectorises (AVX2 gathers where the CPU has them).
+  void evalAt(double pos, const double* off, std::size_t count, double* z_out,
+              double* dz_out) const;
 };
 
 /// Parameters of a random profile; defaults are SPEC 6's.

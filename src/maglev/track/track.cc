@@ -217,8 +217,7 @@ void RailProbe::eval(double pos, double* z, double* dz_ds) const {
         const StreamedProfile& prof = *t.stream_[k];
         for (std::size_t i = 0; i < n; ++i) z[i] = prof.eval(pos + offset_[i], &dz_ds[i]);
       } else {
-        const SampledProfile& prof = *t.profile_[k];
-        for (std::size_t i = 0; i < n; ++i) z[i] = prof.eval(pos + offset_[i], &dz_ds[i]);
+        t.profile_[k]->evalAt(pos, offset_.data(), n, z, dz_ds);
       }
       break;
     }
