@@ -27,23 +27,6 @@ VerticalCurve::VerticalCurve(const CurveParams& p)
   h3_ = h2_ + grade_ * lt - lt * lt / (2.0 * radius_);
 }
 
-void VerticalCurve::eval(double s, double& h, double& dh, double& ddh) const {
-  if (!enabled_ || s < s0_) {
-    h = dh = ddh = 0.0;
-  } else if (s < s1_) {
-    const double u = s - s0_;
-    h = u * u / (2.0 * radius_), dh = u / radius_, ddh = 1.0 / radius_;
-  } else if (s < s2_) {
-    h = h1_ + grade_ * (s - s1_), dh = grade_, ddh = 0.0;
-  } else if (s < s3_) {
-    const double u = s - s2_;
-    h = h2_ + grade_ * u - u * u / (2.0 * radius_), dh = grade_ - u / radius_,
-    ddh = -1.0 / radius_;
-  } else {
-    h = h3_, dh = 0.0, ddh = 0.0;
-  }
-}
-
 void onsetWeight(double s, double length, double& w, double& dw) {
   if (s < 0.0) {
     w = dw = 0.0;
@@ -171,12 +154,6 @@ void Track::irregularity(int side, double s, double& z, double& dz_ds) const {
   }
   taper(s, r, dr);
   z = r, dz_ds = dr;
-}
-
-void Track::geometry(double s, double& z, double& dz_ds, double& d2z_ds2) const {
-  double h, dh, ddh;
-  curve_.eval(s, h, dh, ddh);
-  z = -h, dz_ds = -dh, d2z_ds2 = -ddh;
 }
 
 void Track::rail(int side, double s, double& z, double& dz_ds) const {

@@ -18,6 +18,7 @@ class VerticalCurve {
  public:
   explicit VerticalCurve(const CurveParams& p);
   /// Elevation h [m] (up positive), grade h' [-] and curvature h'' [1/m] at track position s.
+  /// Inline: called per coil and spring position at every distinct time of a vehicle run.
   void eval(double s, double& h, double& dh, double& ddh) const;
   bool enabled() const { return enabled_; }
   /// Constant grade of the middle section, L_t / R [-].
@@ -27,6 +28,23 @@ class VerticalCurve {
   bool enabled_;
   double s0_, s1_, s2_, s3_, radius_, grade_, h1_, h2_, h3_;
 };
+
+inline void VerticalCurve::eval(double s, double& h, double& dh, double& ddh) const {
+  if (!enabled_ || s < s0_) {
+    h = dh = ddh = 0.0;
+  } else if (s < s1_) {
+    const double u = s - s0_;
+    h = u * u / (2.0 * radius_), dh = u / radius_, ddh = 1.0 / radius_;
+  } else if (s < s2_) {
+    h = h1_ + grade_ * (s - s1_), dh = grade_, ddh = 0.0;
+  } else if (s < s3_) {
+    const double u = s - s2_;
+    h = h2_ + grade_ * u - u * u / (2.0 * radius_), dh = grade_ - u / radius_,
+    ddh = -1.0 / radius_;
+  } else {
+    h = h3_, dh = 0.0, ddh = 0.0;
+  }
+}
 
 /// Raised-cosine onset w(s) = (1 - cos(pi s / L))/2 on [0, L), 1 after, 0 before (SPEC 6).
 void onsetWeight(double s, double length, double& w, double& dw);
@@ -86,6 +104,12 @@ class Track {
   std::shared_ptr<const SampledProfile> profile_[2];
   std::optional<StreamedProfile> stream_[2];
 };
+
+inline void Track::geometry(double s, double& z, double& dz_ds, double& d2z_ds2) const {
+  double h, dh, ddh;
+  curve_.eval(s, h, dh, ddh);
+  z = -h, dz_ds = -dh, d2z_ds2 = -ddh;
+}
 
 /// The rail of one side at a fixed set of offsets o_i from a moving reference point (a vehicle's
 /// coil positions), evaluated together: z_i = rail(side, pos + o_i) up to rounding. The
