@@ -96,6 +96,28 @@ void BM_Rk4StepVehicleWithControllers(benchmark::State& st) {
 }
 BENCHMARK(BM_Rk4StepVehicleWithControllers);
 
+// One track sample of the vehicle on the random track (rails under its 20 coil positions, the
+// levelling), as a step takes twice: profile held whole, and streamed (what runs whose profile
+// exceeds Track::kWholeProfileNodes get), at the positions a 40 m/s run passes.
+void trackSample(benchmark::State& st, std::size_t whole_limit) {
+  const Scenario sc = loadScenario(paper("straight_random_pidsat"));
+  magnet::LevitationForce force(sc.force);
+  track::Track trk(sc.track, -50.0, 500.0, whole_limit);
+  plant::Vehicle plant(sc, force, trk);
+  plant::Vehicle::Sample smp;
+  long n = 0;
+  for (auto _ : st) {
+    plant.trackSample(static_cast<double>(n++ % 200000) * 0.5e-4, smp);
+    benchmark::DoNotOptimize(smp.rail.data());
+  }
+}
+void BM_TrackSampleVehicleRandomWhole(benchmark::State& st) {
+  trackSample(st, track::Track::kWholeProfileNodes);
+}
+void BM_TrackSampleVehicleRandomStreamed(benchmark::State& st) { trackSample(st, 0); }
+BENCHMARK(BM_TrackSampleVehicleRandomWhole);
+BENCHMARK(BM_TrackSampleVehicleRandomStreamed);
+
 // Whole runs. One untimed run first fills the per-process caches (the random profile's
 // synthesis, BM_RandomProfileSynthesis, and the beta1 design rule), as in `reproduce` and sweeps,
 // where they are paid once per distinct configuration.

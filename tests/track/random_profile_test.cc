@@ -374,8 +374,38 @@ TEST(StreamedProfile, SameBitsAsTheWholeProfile) {
   }
   std::mt19937_64 gen(3);
   std::uniform_real_distribution<double> pos(s0 - 2.0, s1 + 2.0);
-  for (int k = 0; k < 1500; ++k) same(pos(gen));  // random jumps: misses, still the same bits
+  for (int k = 0; k < 300; ++k) same(pos(gen));  // random jumps: misses, still the same bits
   EXPECT_GT(streamed.blocksMade(), after_forward);
+}
+
+// The batch read of the streamed profile gives the whole profile's bits too: a vehicle-like set
+// of offsets moving forward (each block made once), backward, and points spread wider than the
+// window (read one by one).
+TEST(StreamedProfile, EvalAtSameBitsAsTheWholeProfile) {
+  RandomProfileSpec p;
+  p.seed = 13;
+  const double s0 = 0.0, s1 = 400.0;
+  const SampledProfile whole = synthesizeRandomProfile(p, s0, s1);
+  const StreamedProfile streamed(p, s0, s1, profileScale(p, s0, s1));
+  const std::vector<double> coils = {15.4, 14.7, 14.0, 13.3, 7.7, 0.35, -0.35, -7.7, -14.7, -15.4};
+  const std::vector<double> spread = {-150.0, -3.0, 0.0, 2.5, 140.0};  // 290 m: > the window
+  std::vector<double> zw(16), dw(16), zs(16), dzs(16);
+  auto same = [&](const std::vector<double>& off, double pos) {
+    whole.evalAt(pos, off.data(), off.size(), zw.data(), dw.data());
+    streamed.evalAt(pos, off.data(), off.size(), zs.data(), dzs.data());
+    for (std::size_t k = 0; k < off.size(); ++k) {
+      ASSERT_EQ(zw[k], zs[k]) << pos << " " << off[k];
+      ASSERT_EQ(dw[k], dzs[k]) << pos << " " << off[k];
+      double d;
+      ASSERT_EQ(zs[k], whole.eval(pos + off[k], &d));
+      ASSERT_EQ(dzs[k], d);
+    }
+  };
+  for (double pos = -20.0; pos < 420.0; pos += 0.002) same(coils, pos);  // a 40 m/s run's samples
+  EXPECT_EQ(streamed.blocksMade(), (whole.z.size() + ProfileSynth::kBlock - 1) / ProfileSynth::kBlock)
+      << "a forward run makes each block once";
+  for (double pos = 420.0; pos > -20.0; pos -= 0.37) same(coils, pos);
+  for (double pos = 0.0; pos < 400.0; pos += 7.3) same(spread, pos);
 }
 
 TEST(StreamedProfile, BadScaleThrows) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstring>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -129,10 +130,14 @@ namespace {
 /// ProfileSynth's limit), whose conversion from double vectorises. Returns nonzero if some
 /// point lies on a node that is not i or i + 1 (only on a grid far from its origin, where u
 /// carries more rounding than half a cell): the caller then takes eval's own path.
+/// Z, D hold nodes base .. base + held - 1 (the whole profile: base 0, held n); the caller makes
+/// sure that they include nodes i and i + 1 of every point inside the profile (the loads of the
+/// points outside, whose values are discarded, are clamped into the held range).
 MAGLEV_TARGET_CLONES int hermiteBatch(double pos, const double* __restrict off, std::size_t count,
                                       const double* __restrict Z, const double* __restrict D,
-                                      int last, double g0, double h, double inv, double s_end,
-                                      double* __restrict zo, double* __restrict dzo) {
+                                      int base, int held, int last, double g0, double h,
+                                      double inv, double s_end, double* __restrict zo,
+                                      double* __restrict dzo) {
   int odd = 0;
   for (std::size_t k = 0; k < count; ++k) {
     const double s = pos + off[k];
@@ -146,8 +151,10 @@ MAGLEV_TARGET_CLONES int hermiteBatch(double pos, const double* __restrict off, 
     const double tu = u - static_cast<double>(i);
     const double t = tu < 0.0 ? 0.0 : 1.0 < tu ? 1.0 : tu;  // std::clamp(tu, 0, 1)
     const double t2 = t * t, t3 = t2 * t;
-    const double z0 = Z[i], z1 = Z[i + 1];
-    const double d0 = D[i], d1 = D[i + 1];
+    int li = i - base;
+    li = li < 0 ? 0 : li > held - 2 ? held - 2 : li;
+    const double z0 = Z[li], z1 = Z[li + 1];
+    const double d0 = D[li], d1 = D[li + 1];
     const double m0 = d0 * h, m1 = d1 * h;  // slopes per unit t
     const double h00 = 2.0 * t3 - 3.0 * t2 + 1.0, h10 = t3 - 2.0 * t2 + t;
     const double h01 = -2.0 * t3 + 3.0 * t2, h11 = t3 - t2;
@@ -175,8 +182,8 @@ void SampledProfile::evalAt(double pos, const double* off, std::size_t count, do
   }
   const double inv = inv_ds > 0.0 ? inv_ds : 1.0 / ds;
   const double s_end = s0 + static_cast<double>(n - 1) * ds;
-  if (hermiteBatch(pos, off, count, z.data(), dz.data(), static_cast<int>(n - 1), s0, ds, inv,
-                   s_end, z_out, dz_out)) {
+  if (hermiteBatch(pos, off, count, z.data(), dz.data(), 0, static_cast<int>(n),
+                   static_cast<int>(n - 1), s0, ds, inv, s_end, z_out, dz_out)) {
     for (std::size_t k = 0; k < count; ++k) z_out[k] = eval(pos + off[k], &dz_out[k]);
   }
 }
@@ -335,32 +342,86 @@ StreamedProfile::StreamedProfile(const RandomProfileSpec& spec, double s_begin, 
       ds_(spec.grid),
       inv_ds_(1.0 / spec.grid),
       scale_(scale),
-      z_(kSlots * ProfileSynth::kBlock),
-      dz_(kSlots * ProfileSynth::kBlock) {
+      z_(kWindowBlocks * ProfileSynth::kBlock),
+      dz_(kWindowBlocks * ProfileSynth::kBlock) {
   require(std::isfinite(scale) && scale > 0.0, "scale must be finite and > 0");
-  tag_.fill(static_cast<std::size_t>(-1));
 }
 
-void StreamedProfile::fetch(std::size_t j, double& z, double& dz) const {
-  const std::size_t b = j / ProfileSynth::kBlock, slot = b % kSlots;
-  double* zs = z_.data() + slot * ProfileSynth::kBlock;
-  double* ds = dz_.data() + slot * ProfileSynth::kBlock;
-  if (tag_[slot] != b) {
+void StreamedProfile::cover(std::size_t b_lo, std::size_t b_hi) const {
+  constexpr std::size_t K = kWindowBlocks, B = ProfileSynth::kBlock;
+  if (have_ && b_lo >= wb_ && b_hi < wb_ + K) return;
+  const std::size_t nw = b_lo;  // the new window starts at the lowest block asked for
+  std::size_t keep_lo = 0, keep_hi = 0;  // blocks of the old window that stay: [keep_lo, keep_hi)
+  if (have_) {
+    keep_lo = std::max(nw, wb_), keep_hi = std::min(nw + K, wb_ + K);
+    if (keep_lo < keep_hi) {  // move them to their new place (memmove: the ranges may overlap)
+      const std::size_t from = (keep_lo - wb_) * B, to = (keep_lo - nw) * B;
+      const std::size_t len = (keep_hi - keep_lo) * B;
+      std::memmove(z_.data() + to, z_.data() + from, len * sizeof(double));
+      std::memmove(dz_.data() + to, dz_.data() + from, len * sizeof(double));
+    } else {
+      keep_lo = keep_hi = 0;
+    }
+  }
+  for (std::size_t b = nw; b < nw + K && b < synth_.blocks(); ++b) {
+    if (b >= keep_lo && b < keep_hi) continue;
+    double* zs = z_.data() + (b - nw) * B;
+    double* ds = dz_.data() + (b - nw) * B;
     const std::size_t c = synth_.block(b, zs, ds);
     // The same multiplication synthesizeRandomProfile applies (x * 1 is x: unscaled is exact).
     for (std::size_t i = 0; i < c; ++i) zs[i] *= scale_;
     for (std::size_t i = 0; i < c; ++i) ds[i] *= scale_;
-    tag_[slot] = b;
     ++made_;
   }
-  const std::size_t i = j - b * ProfileSynth::kBlock;
-  z = zs[i], dz = ds[i];
+  wb_ = nw;
+  have_ = true;
+}
+
+void StreamedProfile::fetch(std::size_t j, double& z, double& dz) const {
+  const std::size_t b = j / ProfileSynth::kBlock;
+  cover(b, b);
+  const std::size_t i = j - wb_ * ProfileSynth::kBlock;
+  z = z_[i], dz = dz_[i];
 }
 
 double StreamedProfile::eval(double s, double* dz_ds) const {
   return hermite(
       s, s0_, ds_, inv_ds_, synth_.nodes(),
       [this](std::size_t j, double& zj, double& dzj) { fetch(j, zj, dzj); }, dz_ds);
+}
+
+void StreamedProfile::evalAt(double pos, const double* off, std::size_t count, double* z_out,
+                             double* dz_out) const {
+  const std::size_t n = synth_.nodes();
+  const int last = static_cast<int>(n - 1);
+  const double s_end = s0_ + static_cast<double>(n - 1) * ds_;
+  // The nodes the points inside the profile need (hermiteBatch's i and i + 1), as blocks.
+  int lo = last, hi = -1;
+  for (std::size_t k = 0; k < count; ++k) {
+    const double s = pos + off[k];
+    if (!(s >= s0_ && s <= s_end)) continue;
+    int i = static_cast<int>((s - s0_) * inv_ds_);
+    i = std::min(i, last - 1);
+    lo = std::min(lo, i), hi = std::max(hi, i + 1);
+  }
+  constexpr std::size_t B = ProfileSynth::kBlock;
+  if (hi >= 0) {
+    const std::size_t b_lo = static_cast<std::size_t>(lo) / B, b_hi = static_cast<std::size_t>(hi) / B;
+    if (b_hi - b_lo >= kWindowBlocks) {  // points spread wider than the window: one by one
+      for (std::size_t k = 0; k < count; ++k) z_out[k] = eval(pos + off[k], &dz_out[k]);
+      return;
+    }
+    cover(b_lo, b_hi);
+  } else if (!have_) {
+    cover(0, 0);  // nothing inside: any held range serves the discarded loads
+  }
+  const std::size_t base = wb_ * B;
+  const std::size_t held = std::min(kWindowBlocks * B, n - base);
+  if (held < 2 || hermiteBatch(pos, off, count, z_.data(), dz_.data(), static_cast<int>(base),
+                               static_cast<int>(held), last, s0_, ds_, inv_ds_, s_end, z_out,
+                               dz_out)) {
+    for (std::size_t k = 0; k < count; ++k) z_out[k] = eval(pos + off[k], &dz_out[k]);
+  }
 }
 
 double naturalRms(const RandomProfileSpec& spec) {

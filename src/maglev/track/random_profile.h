@@ -3,7 +3,6 @@
 /// superposition, held on a uniform grid with its exact slope and read by cubic Hermite
 /// interpolation.
 
-#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -90,28 +89,36 @@ double profileScale(const RandomProfileSpec& spec, double s_begin, double s_end,
                     unsigned threads = 1);
 
 /// The profile synthesizeRandomProfile(spec, s_begin, s_end) would return, read through the
-/// same interpolation (eval gives the same bits), but made block by block as it is read and
-/// held in a few blocks (kSlots x ProfileSynth::kBlock nodes, 128 KB) whatever the track's
-/// length: for long runs, whose whole profile (16 bytes per grid cell) would grow with the run.
-/// Blocks are cached direct-mapped by block number, so reads that move along the track, as a
-/// vehicle's coils do, make each block once. `scale` is profileScale's. Reads fill the cache:
-/// one thread per object (copies are independent).
+/// same interpolation (eval and evalAt give the same bits), but made block by block as it is
+/// read and held in a window of kWindowBlocks consecutive blocks (8,000 nodes, 128 KB) whatever
+/// the track's length: for long runs, whose whole profile (16 bytes per grid cell) would grow
+/// with the run. A read outside the window moves it to start at the lowest block asked for,
+/// keeping the blocks it still covers, so reads that move along the track, as a vehicle's coils
+/// do, make each block once (points spread over more than the window are read one by one,
+/// correctly but slower). `scale` is profileScale's. Reads fill the window: one thread per
+/// object (copies are independent).
 class StreamedProfile {
  public:
-  static constexpr std::size_t kSlots = 8;
+  static constexpr std::size_t kWindowBlocks = 8;
   StreamedProfile(const RandomProfileSpec& spec, double s_begin, double s_end, double scale);
   /// As SampledProfile::eval, bit for bit.
   double eval(double s, double* dz_ds) const;
+  /// As SampledProfile::evalAt, bit for bit.
+  void evalAt(double pos, const double* off, std::size_t count, double* z_out,
+              double* dz_out) const;
   std::size_t size() const { return synth_.nodes(); }
-  /// Blocks made so far (a cache miss each).
+  /// Blocks made so far.
   std::size_t blocksMade() const { return made_; }
 
  private:
+  /// Makes the window hold blocks b_lo..b_hi (b_hi - b_lo < kWindowBlocks).
+  void cover(std::size_t b_lo, std::size_t b_hi) const;
   void fetch(std::size_t j, double& z, double& dz) const;
   mutable ProfileSynth synth_;
   double s0_, ds_, inv_ds_, scale_;
-  mutable std::array<std::size_t, kSlots> tag_;
-  mutable std::vector<double> z_, dz_;  // kSlots x kBlock
+  mutable std::size_t wb_ = 0;    // first block of the window
+  mutable bool have_ = false;     // whether the window holds anything yet
+  mutable std::vector<double> z_, dz_;  // kWindowBlocks x kBlock nodes from block wb_
   mutable std::size_t made_ = 0;
 };
 

@@ -191,8 +191,7 @@ void RailProbe::eval(double pos, double* z, double* dz_ds) const {
     case Track::Kind::random: {
       const int k = t.independent_ ? side_ : 0;
       if (t.stream_[k]) {
-        const StreamedProfile& prof = *t.stream_[k];
-        for (std::size_t i = 0; i < n; ++i) z[i] = prof.eval(pos + offset_[i], &dz_ds[i]);
+        t.stream_[k]->evalAt(pos, offset_.data(), n, z, dz_ds);
       } else {
         t.profile_[k]->evalAt(pos, offset_.data(), n, z, dz_ds);
       }
