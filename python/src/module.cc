@@ -159,10 +159,7 @@ void translateErrors(std::exception_ptr p) {
     raiseConfigError(e.what(), e.file, e.line, e.key, e.message);
   } catch (const sim::ColumnError& e) {
     // "key 'output.columns': unknown column ..." -> a ConfigError on that key.
-    const std::string what = e.what();
-    const std::string prefix = "key 'output.columns': ";
-    const std::string message = what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what;
-    raiseConfigError(what, "", 0, "output.columns", message);
+    raiseConfigError(e.what(), "", 0, "output.columns", e.detail);
   }
 }
 

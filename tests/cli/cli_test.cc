@@ -255,7 +255,10 @@ TEST(CliBadInput, ExitTwoOneMessageNoOutput) {
       {"malformed TOML", "malformed.toml", "name = \"x\"\n[sim]\nduration = = 3\n",
        "malformed.toml", {"malformed.toml:3"}},
       {"unknown output column", "", "", sp + " --set output.columns=gapp",
-       {"output.columns", "gapp", "did you mean 'gap'"}},
+       {"--set: key 'output.columns'", "gapp", "did you mean 'gap'"}},
+      {"unknown output column in a file", "columns.toml",
+       "name = \"x\"\n[sim]\nplant = \"single_point\"\n\n[output]\ncolumns = [\"gap\", \"curent\"]\n",
+       "columns.toml", {"columns.toml:6: key 'output.columns'", "curent", "did you mean 'current'"}},
       {"control period not a multiple of dt", "", "", sp + " --set sim.control_period=0.00015",
        {"--set", "sim.control_period"}},
   };

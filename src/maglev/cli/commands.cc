@@ -85,7 +85,7 @@ int cmdRun(const RunArgs& a, const std::atomic<bool>* stop) {
     std::fprintf(stderr, "maglev run: %s\n", e.what());
     return kExitBadInput;
   } catch (const sim::ColumnError& e) {
-    std::fprintf(stderr, "maglev run: %s: %s\n", a.scenario.c_str(), e.what());
+    std::fprintf(stderr, "maglev run: %s\n", keyError(a.scenario, a.sets, "output.columns", e.detail).what());
     return kExitBadInput;
   }
   try {

@@ -122,8 +122,13 @@ int reproduceChecked(const ReproduceArgs& a, const std::atomic<bool>* stop) {
   std::vector<Scenario> scs(cases.size());
   try {
     for (std::size_t i = 0; i < cases.size(); ++i) {
-      scs[i] = loadScenario(dir + "/" + cases[i].file + ".toml", a.sets);
-      sim::resolveColumns(scs[i]);
+      const std::string file = dir + "/" + cases[i].file + ".toml";
+      scs[i] = loadScenario(file, a.sets);
+      try {
+        sim::resolveColumns(scs[i]);
+      } catch (const sim::ColumnError& e) {
+        throw keyError(file, a.sets, "output.columns", e.detail);
+      }
     }
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "maglev reproduce: %s\n", e.what());

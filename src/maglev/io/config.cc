@@ -711,6 +711,24 @@ Scenario loadScenario(const std::string& path, const std::vector<std::string>& o
   return parseScenario(text.str(), path, overrides);
 }
 
+ConfigError keyError(const std::string& path, const std::vector<std::string>& overrides,
+                     const std::string& key, const std::string& message) {
+  for (const std::string& o : overrides) {
+    const auto eq = o.find('=');
+    if (eq != std::string::npos && trim(std::string_view(o).substr(0, eq)) == key) {
+      return ConfigError("--set", 0, key, message);
+    }
+  }
+  int line = 0;
+  try {
+    const toml::table t = toml::parse_file(path);
+    if (const toml::node* n = t.at_path(key).node()) line = lineOf(*n);
+  } catch (const std::exception&) {
+    // The file loaded a moment ago; if it cannot be read again, report without a line.
+  }
+  return ConfigError(path, line, key, message);
+}
+
 void setValue(Scenario& s, const std::string& key, const toml::node& value, const std::string& file,
               int line) {
   std::vector<Param> params = bind(s);

@@ -24,6 +24,12 @@ struct ConfigError : std::runtime_error {
   std::string message;  ///< the message without the location prefix
 };
 
+/// A ConfigError on `key` of a scenario loaded by loadScenario(path, overrides), for a problem
+/// found after loading (such as an unknown output column): blamed on the last --set of the key
+/// if there is one, else on the key's line in the file (0 when the key is not in it).
+ConfigError keyError(const std::string& path, const std::vector<std::string>& overrides,
+                     const std::string& key, const std::string& message);
+
 /// Reads a TOML scenario file, applies `overrides` ("KEY=VALUE", in order), validates; throws
 /// ConfigError.
 Scenario loadScenario(const std::string& path, const std::vector<std::string>& overrides = {});

@@ -125,7 +125,7 @@ std::vector<std::string> resolveColumnsOf(const Scenario& sc) {
         const std::size_t d = io::editDistance(req, a);
         if (d < best_d) best_d = d, best = a;
       }
-      std::string msg = "key 'output.columns': unknown column '" + req + "'";
+      std::string msg = "unknown column '" + req + "'";
       if (best_d <= std::max<std::size_t>(2, req.size() / 3)) msg += "; did you mean '" + best + "'?";
       msg += " (valid: default, all, a glob such as 'gap_*', or a column listed in docs/formats.md)";
       throw ColumnError(msg);

@@ -18,7 +18,10 @@ namespace maglev::sim {
 
 /// A requested output column that does not exist (names the key and suggests a column).
 struct ColumnError : std::invalid_argument {
-  using std::invalid_argument::invalid_argument;
+  /// what() is "key 'output.columns': " + detail.
+  explicit ColumnError(const std::string& what_is_wrong)
+      : std::invalid_argument("key 'output.columns': " + what_is_wrong), detail(what_is_wrong) {}
+  std::string detail;  ///< the message without the key
 };
 
 struct RunOptions {
