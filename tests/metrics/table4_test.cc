@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cctype>
+
 #include <array>
 #include <stdexcept>
 #include <string>
@@ -104,6 +106,12 @@ TEST(Table4Paper, PaperNumbersEqualSpec8) {
     const auto& row = t["cases"][i];
     EXPECT_EQ(row.at("case").get<std::string>(), kSpec[i].case_name);
     EXPECT_EQ(row.at("controller").get<std::string>(), kSpec[i].controller);
+    // The row names its scenario file and run folder: "<case>_<controller in lower case>".
+    std::string ctrl = kSpec[i].controller;
+    for (char& ch : ctrl) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    const std::string file = std::string(kSpec[i].case_name) + "_" + ctrl;
+    EXPECT_EQ(row.at("run_dir").get<std::string>(), file);
+    EXPECT_EQ(row.at("scenario").get<std::string>(), file + ".toml");
     for (int k = 0; k < 6; ++k)
       EXPECT_EQ(row.at("paper").at(kKeys[k]).get<double>(), kSpec[i].v[k]) << i << " " << kKeys[k];
   }

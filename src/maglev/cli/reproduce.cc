@@ -234,7 +234,9 @@ int reproduceChecked(const ReproduceArgs& a, const std::atomic<bool>* stop) {
   for (const auto& r : results) reports.push_back(r.report);
   const auto table = buildTable4(reports);
   io::writeFileAtomic(a.out + "/table4.json", table.dump(2) + "\n");
-  const std::string md = table4Markdown(table, wall, jobs);
+  // The threads the runs actually used (no more than the cases).
+  const auto threads = std::min<unsigned>(jobs, static_cast<unsigned>(cases.size()));
+  const std::string md = table4Markdown(table, wall, threads);
   io::writeFileAtomic(a.out + "/table4.md", md);
   const int fig_rc = a.no_figures ? kExitOk : figuresAndReport(a, scs, table, wall, jobs, status, stop);
   if (!a.quiet) {

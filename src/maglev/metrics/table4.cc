@@ -54,6 +54,8 @@ json buildTable4(const std::vector<json>& reports) {
     const auto& m = reports[i].at("metrics");
     json row = {{"case", cases[i].case_name},
                 {"controller", cases[i].controller},
+                {"scenario", cases[i].file + ".toml"},
+                {"run_dir", cases[i].file},
                 {"W", m.at("W").is_null() ? json(nullptr) : m.at("W")},
                 {"W_rating", m.at("W_rating")},
                 {"W_front_end", m.value("W_front_end", json(nullptr))},
