@@ -130,7 +130,7 @@ TEST(Divergence, LibraryStopsWithStatusDivergedAndFiniteMetrics) {
     if (e["kind"] == "non_finite") {
       found = true;
       EXPECT_DOUBLE_EQ(e["start"].get<double>(), t_end);
-      EXPECT_TRUE(e["place"].is_string());
+      EXPECT_EQ(e["place"], "plant");
     }
   EXPECT_TRUE(found);
   // Every number of the report is finite, and no metric had to be nulled.

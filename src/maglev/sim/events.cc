@@ -63,7 +63,8 @@ nlohmann::json EventLog::toJson(const std::vector<std::string>& coil_names,
     counts[eventName(static_cast<EventKind>(k))] = counts_[k];
     window[eventName(static_cast<EventKind>(k))] = in_window_[k];
   }
-  auto placeName = [&](const Episode& e) {
+  auto placeName = [&](const Episode& e) -> std::string {
+    if (e.kind == EventKind::non_finite) return "plant";  // the whole state, not one coil
     const auto& names = placeIsUnit(e.kind) ? unit_names : coil_names;
     return e.place < static_cast<int>(names.size()) ? names[e.place] : std::to_string(e.place);
   };
