@@ -256,6 +256,8 @@ TEST(CliBadInput, ExitTwoOneMessageNoOutput) {
        "malformed.toml", {"malformed.toml:3"}},
       {"unknown output column", "", "", sp + " --set output.columns=gapp",
        {"--set: key 'output.columns'", "gapp", "did you mean 'gap'"}},
+      {"RobustPI column under PIDSAT", "", "", sp + " --set output.columns=b_hat*",
+       {"--set: key 'output.columns'", "b_hat*", "only with controller.type = \"robustpi\""}},
       {"unknown output column in a file", "columns.toml",
        "name = \"x\"\n[sim]\nplant = \"single_point\"\n\n[output]\ncolumns = [\"gap\", \"curent\"]\n",
        "columns.toml", {"columns.toml:6: key 'output.columns'", "curent", "did you mean 'current'"}},

@@ -126,7 +126,18 @@ std::vector<std::string> resolveColumnsOf(const Scenario& sc) {
         if (d < best_d) best_d = d, best = a;
       }
       std::string msg = "unknown column '" + req + "'";
-      if (best_d <= std::max<std::size_t>(2, req.size() / 3)) msg += "; did you mean '" + best + "'?";
+      bool controller_column = false;  // a RobustPI column asked for under another controller
+      if (!isRobust(sc)) {
+        for (const char* sig : kControllerSignals)
+          for (int u = 0; u < Plant::kUnits; ++u)
+            controller_column |= globMatch(req, sig + Plant::unitSuffix(u));
+      }
+      if (controller_column) {
+        msg += "; the b_hat, adaptive_gain and adaptive_share columns exist only with "
+               "controller.type = \"robustpi\"";
+      } else if (best_d <= std::max<std::size_t>(2, req.size() / 3)) {
+        msg += "; did you mean '" + best + "'?";
+      }
       msg += " (valid: default, all, a glob such as 'gap_*', or a column listed in docs/formats.md)";
       throw ColumnError(msg);
     }
