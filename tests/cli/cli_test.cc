@@ -4,76 +4,26 @@
 // and --version.
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cctype>
-#include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "support/test_support.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-/// A fresh directory under the system temp dir, removed at exit.
-class TempDir {
- public:
-  TempDir() {
-    static std::atomic<int> counter{0};
-    const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
-    path_ = fs::temp_directory_path() /
-            ("maglev_cli_test_" + std::to_string(stamp) + "_" + std::to_string(counter++));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  std::string write(const std::string& name, const std::string& text) const {
-    std::ofstream(path_ / name, std::ios::binary) << text;
-    return (path_ / name).string();
-  }
-  const fs::path& path() const { return path_; }
-  /// Names of the entries in the directory.
-  std::vector<std::string> entries() const {
-    std::vector<std::string> out;
-    for (const auto& e : fs::directory_iterator(path_)) out.push_back(e.path().filename().string());
-    std::sort(out.begin(), out.end());
-    return out;
-  }
-
- private:
-  fs::path path_;
-};
-
-std::string quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-struct CmdResult {
-  int status = -1;
-  std::string out, err;
-};
+using namespace maglev::test;
 
 /// Runs `maglev ARGS` with the working directory `cwd`; stdout and stderr are captured in files
 /// outside `cwd` so that `cwd` shows only what maglev itself creates.
@@ -81,16 +31,8 @@ CmdResult maglev(const std::string& args, const fs::path& cwd) {
   static TempDir capture;
   static std::atomic<int> n{0};
   const int k = n++;
-  const fs::path out = capture.path() / ("out" + std::to_string(k));
-  const fs::path err = capture.path() / ("err" + std::to_string(k));
-  const std::string cmd = "cd " + quote(cwd.string()) + " && " + quote(MAGLEV_BINARY) + " " + args +
-                          " >" + quote(out.string()) + " 2>" + quote(err.string());
-  const int raw = std::system(cmd.c_str());
-  CmdResult r;
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  r.out = slurp(out);
-  r.err = slurp(err);
-  return r;
+  return runCommand(maglevCommand(args), cwd, capture.path() / ("out" + std::to_string(k)),
+                    capture.path() / ("err" + std::to_string(k)));
 }
 
 std::vector<std::string> splitLines(const std::string& text) {

@@ -3,14 +3,9 @@
 // library call (runScenario), apart from the wall-time fields.
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
-#include <atomic>
-#include <chrono>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -20,52 +15,18 @@
 #include "maglev/io/config.h"
 #include "maglev/io/csv_reader.h"
 #include "maglev/sim/run.h"
+#include "support/test_support.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-class TempDir {
- public:
-  TempDir() {
-    static std::atomic<int> counter{0};
-    const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
-    path_ = fs::temp_directory_path() /
-            ("maglev_determinism_test_" + std::to_string(stamp) + "_" + std::to_string(counter++));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::string quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
+using namespace maglev::test;
 
 /// `maglev ARGS` in `cwd`; returns the exit status (stdout and stderr discarded into `cwd`/..).
 int maglev(const std::string& args, const fs::path& cwd) {
-  const std::string cmd = "cd " + quote(cwd.string()) + " && " + quote(MAGLEV_BINARY) + " " + args +
-                          " >/dev/null 2>" + quote((cwd / ".." / "stderr.txt").string());
-  const int raw = std::system(cmd.c_str());
-  return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  return runCommand(maglevCommand(args), cwd, "/dev/null", cwd / ".." / "stderr.txt").status;
 }
 
 std::string source(const std::string& rel) { return std::string(MAGLEV_SOURCE_DIR) + "/" + rel; }

@@ -5,11 +5,8 @@
 // figure and, opened in headless Chromium, every image loads.
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <atomic>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -17,75 +14,34 @@
 #include <fstream>
 #include <map>
 #include <set>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "maglev/report/report.h"
+#include "support/test_support.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-class PlotTempDir {
- public:
-  PlotTempDir() {
-    static std::atomic<int> counter{0};
-    const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
-    path_ = fs::temp_directory_path() / ("maglev_plot_test_" + std::to_string(getpid()) + "_" +
-                                         std::to_string(stamp) + "_" + std::to_string(counter++));
-    fs::create_directories(path_);
-  }
-  ~PlotTempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  PlotTempDir(const PlotTempDir&) = delete;
-  PlotTempDir& operator=(const PlotTempDir&) = delete;
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-std::string shellQuote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
-std::string readAll(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-struct Result {
-  int status = -1;
-  std::string out, err;
-};
+using namespace maglev::test;
+using PlotTempDir = TempDir;
+using Result = CmdResult;
 
 /// Runs a shell command in `cwd` (with `env` prefixed, e.g. "MAGLEV_PYTHON=x"), capturing output.
 Result shell(const std::string& command, const fs::path& cwd, const std::string& env = "") {
   const fs::path out = cwd / ".stdout", err = cwd / ".stderr";
-  const std::string cmd = "cd " + shellQuote(cwd.string()) + " && " + env + (env.empty() ? "" : " ") + command +
-                          " >" + shellQuote(out.string()) + " 2>" + shellQuote(err.string());
-  const int raw = std::system(cmd.c_str());
-  Result r;
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  r.out = readAll(out);
-  r.err = readAll(err);
+  Result r = runCommand(env + (env.empty() ? "" : " ") + command, cwd, out, err);
   std::error_code ec;
   fs::remove(out, ec), fs::remove(err, ec);
   return r;
 }
 
 Result maglevCmd(const std::string& args, const fs::path& cwd, const std::string& env = "") {
-  return shell(shellQuote(MAGLEV_BINARY) + " " + args, cwd, env);
+  return shell(maglevCommand(args), cwd, env);
 }
 
 std::string scenarioPath(const std::string& rel) { return std::string(MAGLEV_SOURCE_DIR) + "/" + rel; }
@@ -127,13 +83,13 @@ std::pair<int, int> expectedSize(const std::string& kind, bool single_point, boo
 /// the kinds found.
 std::set<std::string> checkFigures(const fs::path& dir, bool single_point, bool curve,
                                    bool curve_only_vcurve_sets = false) {
-  const json m = json::parse(readAll(dir / "manifest.json"));
+  const json m = json::parse(slurp(dir / "manifest.json"));
   std::set<std::string> kinds;
   for (const auto& f : m["figures"]) {
     const std::string file = f["file"].get<std::string>(), kind = f["kind"].get<std::string>();
     SCOPED_TRACE(file);
     kinds.insert(kind);
-    const std::string bytes = readAll(dir / file);
+    const std::string bytes = slurp(dir / file);
     std::uint32_t w = 0, h = 0;
     if (!pngSize(bytes, w, h)) {
       ADD_FAILURE() << "not a complete PNG";
@@ -174,7 +130,7 @@ TEST(Plot, VehicleRunsGiveEveryFigureValidAndNotBlank) {
   REQUIRE_MATPLOTLIB();
   const PlotTempDir tmp;
   for (const char* c : {"straight_sine_pidsat", "straight_sine_robustpi"}) {
-    const Result r = maglevCmd("run " + shellQuote(scenarioPath(std::string("scenarios/paper/") + c + ".toml")) +
+    const Result r = maglevCmd("run " + quote(scenarioPath(std::string("scenarios/paper/") + c + ".toml")) +
                                    " --out runs/" + c + " --quiet --set sim.duration=2.5",
                                tmp.path());
     ASSERT_EQ(r.status, 0) << r.err;
@@ -188,11 +144,11 @@ TEST(Plot, VehicleRunsGiveEveryFigureValidAndNotBlank) {
                                           "track", "adaptive", "spectrum"}));
   for (const auto& k : kinds) EXPECT_TRUE(fs::exists(figs / ("straight_sine_" + k + ".png"))) << k;
   // The spectrum drawn is the one metrics.json's W comes from.
-  const json spec = json::parse(readAll(figs / "data" / "plot_spec.json"));
+  const json spec = json::parse(slurp(figs / "data" / "plot_spec.json"));
   for (const auto& run : spec["jobs"][0]["runs"]) {
-    const json m = json::parse(readAll(fs::path(run["dir"].get<std::string>()).is_absolute()
-                                           ? fs::path(run["dir"].get<std::string>()) / "metrics.json"
-                                           : tmp.path() / run["dir"].get<std::string>() / "metrics.json"));
+    const json m = json::parse(slurp(fs::path(run["dir"].get<std::string>()).is_absolute()
+                                         ? fs::path(run["dir"].get<std::string>()) / "metrics.json"
+                                         : tmp.path() / run["dir"].get<std::string>() / "metrics.json"));
     const double w = m["metrics"]["W"].get<double>();
     EXPECT_NEAR(run["W_spectrum"].get<double>(), w, 1e-9 * w) << run["dir"];
   }
@@ -203,7 +159,7 @@ TEST(Plot, SpectrumOnAVerticalCurveIsTheRidePartThatWRates) {
   const PlotTempDir tmp;
   // The body centre enters the sag inside the window (x = 25..37.5 m): a step of the geometric
   // acceleration that W removes and W_raw keeps.
-  const Result run = maglevCmd("run " + shellQuote(scenarioPath("scenarios/paper/vcurve_sine_robustpi.toml")) +
+  const Result run = maglevCmd("run " + quote(scenarioPath("scenarios/paper/vcurve_sine_robustpi.toml")) +
                                    " --out vc --quiet --set sim.duration=2.5 --set track.curve.start=30",
                                tmp.path());
   ASSERT_EQ(run.status, 0) << run.err;
@@ -211,9 +167,9 @@ TEST(Plot, SpectrumOnAVerticalCurveIsTheRidePartThatWRates) {
   ASSERT_EQ(r.status, 0) << r.err;
   const auto kinds = checkFigures(tmp.path() / "figs", false, true);
   EXPECT_TRUE(kinds.count("track"));
-  const json m = json::parse(readAll(tmp.path() / "vc" / "metrics.json"))["metrics"];
+  const json m = json::parse(slurp(tmp.path() / "vc" / "metrics.json"))["metrics"];
   ASSERT_GT(std::abs(m["W"].get<double>() - m["W_raw"].get<double>()), 1e-3) << "the curve must matter here";
-  const json spec = json::parse(readAll(tmp.path() / "figs" / "data" / "plot_spec.json"));
+  const json spec = json::parse(slurp(tmp.path() / "figs" / "data" / "plot_spec.json"));
   const double w = m["W"].get<double>();
   EXPECT_NEAR(spec["jobs"][0]["runs"][0]["W_spectrum"].get<double>(), w, 1e-9 * w);
 }
@@ -221,7 +177,7 @@ TEST(Plot, SpectrumOnAVerticalCurveIsTheRidePartThatWRates) {
 TEST(Plot, SinglePointRunHasNoBodyFigure) {
   REQUIRE_MATPLOTLIB();
   const PlotTempDir tmp;
-  const Result run = maglevCmd("run " + shellQuote(scenarioPath("scenarios/single_point_robustpi_sine.toml")) +
+  const Result run = maglevCmd("run " + quote(scenarioPath("scenarios/single_point_robustpi_sine.toml")) +
                                    " --out sp --quiet --set sim.duration=2.5",
                                tmp.path());
   ASSERT_EQ(run.status, 0) << run.err;
@@ -252,14 +208,14 @@ TEST(Plot, SvgFormat) {
   const PlotTempDir tmp;
   const Result r = maglevCmd("plot --force-map --out m --format svg --quiet", tmp.path());
   ASSERT_EQ(r.status, 0) << r.err;
-  const std::string svg = readAll(tmp.path() / "m" / "model_eddy_factor.svg");
+  const std::string svg = slurp(tmp.path() / "m" / "model_eddy_factor.svg");
   EXPECT_NE(svg.find("<svg"), std::string::npos);
   EXPECT_NE(svg.find("eddy factor"), std::string::npos);  // text kept as text
 }
 
 TEST(Plot, MissingMatplotlibIsAClearErrorWithStatus1) {
   const PlotTempDir tmp;
-  const Result run = maglevCmd("run " + shellQuote(scenarioPath("scenarios/single_point_pid_sine.toml")) +
+  const Result run = maglevCmd("run " + quote(scenarioPath("scenarios/single_point_pid_sine.toml")) +
                                    " --out sp --quiet --set sim.duration=0.1 --set sim.metrics_from=0",
                                tmp.path());
   ASSERT_EQ(run.status, 0) << run.err;
@@ -267,7 +223,7 @@ TEST(Plot, MissingMatplotlibIsAClearErrorWithStatus1) {
   const fs::path fake = tmp.path() / "python-without-matplotlib";
   std::ofstream(fake) << "#!/bin/sh\necho \"ModuleNotFoundError: No module named 'matplotlib'\" >&2\nexit 1\n";
   fs::permissions(fake, fs::perms::owner_all);
-  Result r = maglevCmd("plot sp --out figs", tmp.path(), "MAGLEV_PYTHON=" + shellQuote(fake.string()));
+  Result r = maglevCmd("plot sp --out figs", tmp.path(), "MAGLEV_PYTHON=" + quote(fake.string()));
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("matplotlib"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("No module named 'matplotlib'"), std::string::npos) << r.err;
@@ -279,7 +235,7 @@ TEST(Plot, MissingMatplotlibIsAClearErrorWithStatus1) {
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("/nonexistent/python3: not found"), std::string::npos) << r.err;
   // The simulation itself never needs Python.
-  r = maglevCmd("run " + shellQuote(scenarioPath("scenarios/single_point_pid_sine.toml")) +
+  r = maglevCmd("run " + quote(scenarioPath("scenarios/single_point_pid_sine.toml")) +
                     " --out sp2 --quiet --set sim.duration=0.1 --set sim.metrics_from=0",
                 tmp.path(), "MAGLEV_PYTHON=/nonexistent/python3 PATH=/nonexistent");
   EXPECT_EQ(r.status, 0) << r.err;
@@ -357,9 +313,9 @@ TEST(Reproduce, WritesFiguresAndASelfContainedReport) {
   const fs::path rep = tmp.path() / "rep";
   const auto kinds = checkFigures(rep / "figures", false, true, true);
   EXPECT_EQ(kinds.size(), 11u);  // 8 run kinds + 3 model figures
-  const json manifest = json::parse(readAll(rep / "figures" / "manifest.json"));
+  const json manifest = json::parse(slurp(rep / "figures" / "manifest.json"));
   EXPECT_EQ(manifest["figures"].size(), 4u * 8u + 3u);
-  const std::string html = readAll(rep / "report.html");
+  const std::string html = slurp(rep / "report.html");
   ASSERT_FALSE(html.empty());
   // Self-contained: no external resources at all.
   for (const char* bad : {"src=\"http", "href=\"http", "<link", "@import", "url("})
@@ -372,7 +328,7 @@ TEST(Reproduce, WritesFiguresAndASelfContainedReport) {
     const auto at = html.find(tag);
     ASSERT_NE(at, std::string::npos) << file;
     const auto end = html.find('"', at + tag.size());
-    EXPECT_EQ(unbase64(html.substr(at + tag.size(), end - at - tag.size())), readAll(rep / "figures" / file))
+    EXPECT_EQ(unbase64(html.substr(at + tag.size(), end - at - tag.size())), slurp(rep / "figures" / file))
         << file;
     ++imgs;
   }
@@ -380,7 +336,7 @@ TEST(Reproduce, WritesFiguresAndASelfContainedReport) {
   for (std::size_t p = html.find("<img"); p != std::string::npos; p = html.find("<img", p + 1)) ++count;
   EXPECT_EQ(count, imgs);
   // Table 4 beside the paper's, the claims with verdicts, the parameters.
-  const json t4 = json::parse(readAll(rep / "table4.json"));
+  const json t4 = json::parse(slurp(rep / "table4.json"));
   for (const auto& c : t4["claims"]) EXPECT_NE(html.find(maglev::report::htmlEscape(c["name"].get<std::string>())),
                                                std::string::npos);
   EXPECT_NE(html.find("<span class=\"paper\">2.5337</span>"), std::string::npos) << "paper's max|e| front";
@@ -407,7 +363,7 @@ TEST(Reproduce, WithoutMatplotlibTheTableIsWrittenAndTheStatusIs1) {
   EXPECT_NE(nr.err.find("apt-get install python3-matplotlib"), std::string::npos) << nr.err;
   EXPECT_NE(nr.err.find("--no-figures"), std::string::npos) << nr.err;
   EXPECT_TRUE(fs::exists(tmp.path() / "rep2" / "table4.json"));
-  const std::string html = readAll(tmp.path() / "rep2" / "report.html");
+  const std::string html = slurp(tmp.path() / "rep2" / "report.html");
   EXPECT_NE(html.find("No figures"), std::string::npos);
 }
 
@@ -424,26 +380,26 @@ TEST(Reproduce, ReportOpensInHeadlessChromiumWithEveryImageLoaded) {
   const std::string flags =
       " --headless --no-sandbox --disable-gpu --disable-quic --no-first-run --disable-background-networking"
       " --disable-component-update --disable-sync --hide-scrollbars";
-  const std::string url = shellQuote("file://" + html.string());
+  const std::string url = quote("file://" + html.string());
   // A screenshot of the page top.
   fs::create_directories(tmp.path() / "profile1");
   const fs::path shot = tmp.path() / "shot.png";
-  Result s = shell("timeout 180 " + chromium + flags + " --user-data-dir=" + shellQuote((tmp.path() / "profile1").string()) +
-                       " --window-size=1200,2400 --screenshot=" + shellQuote(shot.string()) + " " + url,
+  Result s = shell("timeout 180 " + chromium + flags + " --user-data-dir=" + quote((tmp.path() / "profile1").string()) +
+                       " --window-size=1200,2400 --screenshot=" + quote(shot.string()) + " " + url,
                    tmp.path());
   ASSERT_EQ(s.status, 0) << s.err;
   std::uint32_t w = 0, h = 0;
-  ASSERT_TRUE(pngSize(readAll(shot), w, h)) << "no screenshot";
+  ASSERT_TRUE(pngSize(slurp(shot), w, h)) << "no screenshot";
   EXPECT_EQ(w, 1200u);
   EXPECT_EQ(h, 2400u);
   EXPECT_GT(fs::file_size(shot), 50000u) << "a blank page";
   // The DOM after load: the page's own script marks every image whose naturalWidth is 0.
   fs::create_directories(tmp.path() / "profile2");
-  s = shell("timeout 180 " + chromium + flags + " --user-data-dir=" + shellQuote((tmp.path() / "profile2").string()) +
+  s = shell("timeout 180 " + chromium + flags + " --user-data-dir=" + quote((tmp.path() / "profile2").string()) +
                 " --dump-dom " + url,
             tmp.path());
   ASSERT_EQ(s.status, 0) << s.err;
-  const json manifest = json::parse(readAll(tmp.path() / "rep" / "figures" / "manifest.json"));
+  const json manifest = json::parse(slurp(tmp.path() / "rep" / "figures" / "manifest.json"));
   EXPECT_NE(s.out.find("data-checked=\"yes\""), std::string::npos) << "the load handler did not run";
   EXPECT_NE(s.out.find("data-images=\"" + std::to_string(manifest["figures"].size()) + "\""), std::string::npos)
       << s.out.substr(0, 2000);

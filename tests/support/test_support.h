@@ -1,0 +1,117 @@
+// Helpers shared by the unit tests: temporary directories, whole-file reads and running shell
+// commands (the `maglev` binary in particular) with their output captured. Header-only; include
+// as "support/test_support.h".
+
+#pragma once
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <ios>
+#include <source_location>
+#include <sstream>
+#include <string>
+#include <system_error>
+#include <vector>
+
+namespace maglev::test {
+
+/// A fresh directory under the system temp dir, removed (with everything in it) by the destructor.
+/// Its name is a prefix, the process id, a time stamp and a counter, so that concurrent test
+/// processes never share one.
+class TempDir {
+ public:
+  /// Named after the source file that creates it: maglev_<file stem>_<pid>_<stamp>_<n>, e.g.
+  /// maglev_cli_test_... for tests/cli/cli_test.cc.
+  explicit TempDir(std::source_location where = std::source_location::current())
+      : TempDir("maglev_" + std::filesystem::path(where.file_name()).stem().string() + "_") {}
+  /// Named `prefix`<pid>_<stamp>_<n>.
+  explicit TempDir(const std::string& prefix) {
+    static std::atomic<int> counter{0};
+    const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
+    path_ = std::filesystem::temp_directory_path() /
+            (prefix + std::to_string(::getpid()) + "_" + std::to_string(stamp) + "_" +
+             std::to_string(counter++));
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+
+  const std::filesystem::path& path() const { return path_; }
+
+  /// Writes `text` to `name` inside the directory; returns the full path.
+  std::string write(const std::string& name, const std::string& text) const {
+    const std::filesystem::path file = path_ / name;
+    std::ofstream(file, std::ios::binary) << text;
+    return file.string();
+  }
+
+  /// Names of the entries in the directory, sorted.
+  std::vector<std::string> entries() const {
+    std::vector<std::string> out;
+    for (const auto& e : std::filesystem::directory_iterator(path_)) {
+      out.push_back(e.path().filename().string());
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+
+ private:
+  std::filesystem::path path_;
+};
+
+/// `s` single-quoted for the POSIX shell (an embedded ' becomes '\'').
+inline std::string quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+/// The whole content of the file `p` (empty if it cannot be read).
+inline std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// Exit status (-1 if the command did not exit normally) and captured stdout and stderr.
+struct CmdResult {
+  int status = -1;
+  std::string out, err;
+};
+
+/// Runs the shell command line `command` in the working directory `cwd` with stdout redirected to
+/// the file `out` and stderr to the file `err`; returns the exit status and the two files' text.
+/// The files are left in place.
+inline CmdResult runCommand(const std::string& command, const std::filesystem::path& cwd,
+                            const std::filesystem::path& out, const std::filesystem::path& err) {
+  const std::string cmd = "cd " + quote(cwd.string()) + " && " + command + " >" +
+                          quote(out.string()) + " 2>" + quote(err.string());
+  const int raw = std::system(cmd.c_str());
+  CmdResult r;
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+#ifdef MAGLEV_BINARY
+/// The shell command line `maglev ARGS`: the binary under test (MAGLEV_BINARY), quoted, then
+/// `args` as given (already quoted by the caller where needed).
+inline std::string maglevCommand(const std::string& args) {
+  return quote(MAGLEV_BINARY) + " " + args;
+}
+#endif
+
+}  // namespace maglev::test
