@@ -33,7 +33,8 @@ std::optional<toml::table> toToml(py::handle value);
 py::array_t<double> toNumpy(std::vector<double>&& v);
 
 /// The track a run of `sc` builds (the same sampled range, hence the same random profile).
-track::Track runTrack(const Scenario& sc);
+track::Track runTrack(const Scenario& sc,
+                      std::size_t whole_limit = track::Track::kWholeProfileNodes);
 
 /// Registers the model functions (force law, Sperling index, track profiles) on `m`.
 void bindModels(py::module_& m);

@@ -55,17 +55,17 @@ const char* modelName(magnet::ForceModel m) {
 }
 
 template <class Plant>
-track::Track runTrackOf(const Scenario& sc) {
+track::Track runTrackOf(const Scenario& sc, std::size_t whole_limit) {
   const double v = sc.track.speed, t0 = sc.track.start_time;
   return track::Track(sc.track, v * (0.0 - t0) - Plant::reach(sc),
-                      v * (sc.sim.duration - t0) + Plant::reach(sc));
+                      v * (sc.sim.duration - t0) + Plant::reach(sc), whole_limit);
 }
 
 }  // namespace
 
-track::Track runTrack(const Scenario& sc) {
-  return sc.sim.plant == "vehicle" ? runTrackOf<plant::Vehicle>(sc)
-                                   : runTrackOf<plant::SinglePoint>(sc);
+track::Track runTrack(const Scenario& sc, std::size_t whole_limit) {
+  return sc.sim.plant == "vehicle" ? runTrackOf<plant::Vehicle>(sc, whole_limit)
+                                   : runTrackOf<plant::SinglePoint>(sc, whole_limit);
 }
 
 void bindModels(py::module_& m) {
@@ -242,7 +242,9 @@ Every method takes scalars or NumPy arrays (broadcast) and returns the same shap
         if (side_index < 0) throw py::value_error("side: '" + side + "' is not 'left' or 'right'");
         if (part != "rail" && part != "irregularity" && part != "geometry")
           throw py::value_error("part: '" + part + "' is not one of 'rail', 'irregularity', 'geometry'");
-        const track::Track trk = runTrack(sc);
+        // The whole profile even for a long track: queries come in any order (a streamed
+        // profile would make a block per miss); the values are the same either way.
+        const track::Track trk = runTrack(sc, std::numeric_limits<std::size_t>::max());
         py::array_t<double> z(s.request().shape), dz(s.request().shape);
         const double* in = s.data();
         double* zo = z.mutable_data();

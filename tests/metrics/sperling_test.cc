@@ -290,6 +290,8 @@ TEST(Sperling, BandPathEqualsTheWholeDft) {
   const double w = sperlingIndex(x, kFs);
   EXPECT_NEAR(w, expectedW(0.3, f), 1e-9);
   EXPECT_NEAR(w, sperlingIndex(x, kFs, 0.5, 40.0, none), 1e-12 * w);
+  // The method overload (maglev sperling, Python) takes the same path: the same bits.
+  EXPECT_EQ(sperlingIndex(x, kFs, SperlingMethod::single_fft), w);
 }
 
 }  // namespace

@@ -405,7 +405,13 @@ TEST(StreamedProfile, EvalAtSameBitsAsTheWholeProfile) {
   EXPECT_EQ(streamed.blocksMade(), (whole.z.size() + ProfileSynth::kBlock - 1) / ProfileSynth::kBlock)
       << "a forward run makes each block once";
   for (double pos = 420.0; pos > -20.0; pos -= 0.37) same(coils, pos);
+  // Points spread over more than the 8-block window widen it, keeping what it holds: moving
+  // forward makes each block about once (a few twice: the lowest point inside the profile jumps
+  // back 147 m when pos - 150 enters it), not once per read.
+  const std::size_t before = streamed.blocksMade();
   for (double pos = 0.0; pos < 400.0; pos += 7.3) same(spread, pos);
+  const std::size_t blocks = (whole.z.size() + ProfileSynth::kBlock - 1) / ProfileSynth::kBlock;
+  EXPECT_LE(streamed.blocksMade() - before, blocks + blocks / 4);
 }
 
 TEST(StreamedProfile, BadScaleThrows) {

@@ -62,7 +62,7 @@ int figuresAndReport(const ReproduceArgs& a, const std::vector<Scenario>& scs, c
   in.overrides = a.sets;
   in.figures_dir = fig_dir;
   in.wall_seconds = wall;
-  in.jobs = jobs;
+  in.jobs = std::min<unsigned>(jobs, static_cast<unsigned>(paperCases().size()));  // that ran
   int rc = kExitOk;
   try {
     const report::Renderer renderer = report::findRenderer();
@@ -245,7 +245,7 @@ int reproduceChecked(const ReproduceArgs& a, const std::atomic<bool>* stop) {
                              : fig_rc == kExitOk ? ", " + a.out + "/report.html, " + a.out + "/figures/"
                                                  : ", " + a.out + "/report.html (without figures)";
     std::printf("\nwrote %s/table4.json, %s/table4.md%s and one folder per case (%.2f s wall, %u jobs)\n",
-                a.out.c_str(), a.out.c_str(), more.c_str(), wall, jobs);
+                a.out.c_str(), a.out.c_str(), more.c_str(), wall, threads);
   }
   if (fig_rc != kExitOk) return fig_rc;  // 1 (figures failed) and 4 come before 3 and 5
   if (diverged) return kExitDiverged;

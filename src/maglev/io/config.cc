@@ -713,9 +713,9 @@ Scenario loadScenario(const std::string& path, const std::vector<std::string>& o
 
 ConfigError keyError(const std::string& path, const std::vector<std::string>& overrides,
                      const std::string& key, const std::string& message) {
-  for (const std::string& o : overrides) {
-    const auto eq = o.find('=');
-    if (eq != std::string::npos && trim(std::string_view(o).substr(0, eq)) == key) {
+  for (auto it = overrides.rbegin(); it != overrides.rend(); ++it) {  // the last --set wins
+    const auto eq = it->find('=');
+    if (eq != std::string::npos && trim(std::string_view(*it).substr(0, eq)) == key) {
       return ConfigError("--set", 0, key, message);
     }
   }

@@ -108,8 +108,8 @@ std::vector<std::complex<double>> bluesteinHalf(const std::vector<double>& x, st
 
 /// exp(sign i pi d^2 / n) for an integer lag d, from d^2 mod 2n in integers (accurate for any d).
 std::complex<double> chirpOf(std::int64_t d, std::uint64_t two_n, double n, double sign) {
-  const auto a = static_cast<std::uint64_t>(d < 0 ? -d : d);
-  const auto r = a * a % two_n;
+  const auto a = static_cast<std::uint64_t>(d < 0 ? -d : d) % two_n;  // d^2 mod 2n needs d mod 2n
+  const auto r = a * a % two_n;  // a < 2n <= 2^32 for any record (checked by dftBand): no overflow
   const double angle = sign * std::numbers::pi * static_cast<double>(r) / n;
   return {std::cos(angle), std::sin(angle)};
 }
@@ -121,6 +121,7 @@ std::vector<std::complex<double>> dftBand(std::span<const double> x, double mean
   using C = std::complex<double>;
   const std::size_t n = x.size();
   if (n < 2) throw std::invalid_argument("dftBand: need at least 2 samples");
+  if (n > (std::size_t{1} << 31)) throw std::invalid_argument("dftBand: more than 2^31 samples");
   if (count == 0) return {};
   if (k0 + count - 1 > n / 2) {
     throw std::invalid_argument("dftBand: bins " + std::to_string(k0) + ".." +
@@ -273,6 +274,9 @@ double sperlingIndex(std::span<const double> accel, double fs, SperlingMethod me
   checkInput(accel, fs, "sperlingIndex");
   checkBand(f_min, f_max);
   if (method == SperlingMethod::single_fft) {
+    // Long records through the band path, as in every caller (metrics.json, `maglev sperling`,
+    // Python), so that they all give the same bits.
+    if (accel.size() > kSperlingBandAbove) return sperlingIndex(accel, fs, f_min, f_max);
     return 3.57 * std::pow(weightedSum(amplitudeSpectrum(accel, fs), f_min, f_max), 0.1);
   }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstring>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -180,6 +181,10 @@ void SampledProfile::evalAt(double pos, const double* off, std::size_t count, do
     for (std::size_t k = 0; k < count; ++k) z_out[k] = dz_out[k] = 0.0;
     return;
   }
+  if (n > static_cast<std::size_t>(std::numeric_limits<int>::max())) {  // hand-made, huge
+    for (std::size_t k = 0; k < count; ++k) z_out[k] = eval(pos + off[k], &dz_out[k]);
+    return;
+  }
   const double inv = inv_ds > 0.0 ? inv_ds : 1.0 / ds;
   const double s_end = s0 + static_cast<double>(n - 1) * ds;
   if (hermiteBatch(pos, off, count, z.data(), dz.data(), 0, static_cast<int>(n),
@@ -317,19 +322,22 @@ double profileScale(const RandomProfileSpec& spec, double s_begin, double s_end,
   // Blocks b = t, t + nt, ... on thread t; the maximum is exact whatever the order.
   auto work = [&](std::size_t t, ProfileSynth& sy) {
     std::vector<double> z(ProfileSynth::kBlock), dz(ProfileSynth::kBlock);
+    double mx = 0.0;  // a local, not zmax[t]: no stores into a line other threads write
     for (std::size_t b = t; b < nblk; b += nt) {
       const std::size_t c = sy.block(b, z.data(), dz.data());
-      for (std::size_t j = 0; j < c; ++j) zmax[t] = std::max(zmax[t], std::abs(z[j]));
+      for (std::size_t j = 0; j < c; ++j) mx = std::max(mx, std::abs(z[j]));
     }
+    zmax[t] = mx;
   };
   if (nt == 1 || nblk < 2 * nt) {
     for (std::size_t t = 0; t < nt; ++t) work(t, synth);
   } else {
     std::vector<ProfileSynth> copies(nt - 1, synth);
-    std::vector<std::thread> pool;
-    for (std::size_t t = 1; t < nt; ++t) pool.emplace_back(work, t, std::ref(copies[t - 1]));
-    work(0, synth);
-    for (auto& th : pool) th.join();
+    {
+      std::vector<std::jthread> pool;  // joined when the block ends, also if emplace throws
+      for (std::size_t t = 1; t < nt; ++t) pool.emplace_back(work, t, std::ref(copies[t - 1]));
+      work(0, synth);
+    }
   }
   const double m = *std::max_element(zmax.begin(), zmax.end());
   return m > 0.0 ? spec.peak / m : 1.0;
@@ -348,12 +356,13 @@ StreamedProfile::StreamedProfile(const RandomProfileSpec& spec, double s_begin, 
 }
 
 void StreamedProfile::cover(std::size_t b_lo, std::size_t b_hi) const {
-  constexpr std::size_t K = kWindowBlocks, B = ProfileSynth::kBlock;
-  if (have_ && b_lo >= wb_ && b_hi < wb_ + K) return;
+  const std::size_t K = window_;
+  constexpr std::size_t B = ProfileSynth::kBlock;
+  if (have_ && b_lo >= wb_ && b_hi < wb_ + valid_) return;
   const std::size_t nw = b_lo;  // the new window starts at the lowest block asked for
   std::size_t keep_lo = 0, keep_hi = 0;  // blocks of the old window that stay: [keep_lo, keep_hi)
   if (have_) {
-    keep_lo = std::max(nw, wb_), keep_hi = std::min(nw + K, wb_ + K);
+    keep_lo = std::max(nw, wb_), keep_hi = std::min(nw + K, wb_ + valid_);
     if (keep_lo < keep_hi) {  // move them to their new place (memmove: the ranges may overlap)
       const std::size_t from = (keep_lo - wb_) * B, to = (keep_lo - nw) * B;
       const std::size_t len = (keep_hi - keep_lo) * B;
@@ -374,6 +383,7 @@ void StreamedProfile::cover(std::size_t b_lo, std::size_t b_hi) const {
     ++made_;
   }
   wb_ = nw;
+  valid_ = K;
   have_ = true;
 }
 
@@ -407,16 +417,17 @@ void StreamedProfile::evalAt(double pos, const double* off, std::size_t count, d
   constexpr std::size_t B = ProfileSynth::kBlock;
   if (hi >= 0) {
     const std::size_t b_lo = static_cast<std::size_t>(lo) / B, b_hi = static_cast<std::size_t>(hi) / B;
-    if (b_hi - b_lo >= kWindowBlocks) {  // points spread wider than the window: one by one
-      for (std::size_t k = 0; k < count; ++k) z_out[k] = eval(pos + off[k], &dz_out[k]);
-      return;
+    if (b_hi - b_lo >= window_) {  // points spread wider than the window: widen it, keeping
+      window_ = b_hi - b_lo + 2;   // the blocks it holds (they stay at their places)
+      z_.resize(window_ * B);
+      dz_.resize(window_ * B);
     }
     cover(b_lo, b_hi);
   } else if (!have_) {
     cover(0, 0);  // nothing inside: any held range serves the discarded loads
   }
   const std::size_t base = wb_ * B;
-  const std::size_t held = std::min(kWindowBlocks * B, n - base);
+  const std::size_t held = std::min(window_ * B, n - base);
   if (held < 2 || hermiteBatch(pos, off, count, z_.data(), dz_.data(), static_cast<int>(base),
                                static_cast<int>(held), last, s0_, ds_, inv_ds_, s_end, z_out,
                                dz_out)) {

@@ -90,13 +90,13 @@ double profileScale(const RandomProfileSpec& spec, double s_begin, double s_end,
 
 /// The profile synthesizeRandomProfile(spec, s_begin, s_end) would return, read through the
 /// same interpolation (eval and evalAt give the same bits), but made block by block as it is
-/// read and held in a window of kWindowBlocks consecutive blocks (8,000 nodes, 128 KB) whatever
-/// the track's length: for long runs, whose whole profile (16 bytes per grid cell) would grow
-/// with the run. A read outside the window moves it to start at the lowest block asked for,
-/// keeping the blocks it still covers, so reads that move along the track, as a vehicle's coils
-/// do, make each block once (points spread over more than the window are read one by one,
-/// correctly but slower). `scale` is profileScale's. Reads fill the window: one thread per
-/// object (copies are independent).
+/// read and held in a window of consecutive blocks (at least kWindowBlocks: 8,000 nodes, 128 KB;
+/// evalAt widens it to the span of the points it is asked for) whatever the track's length: for
+/// long runs, whose whole profile (16 bytes per grid cell) would grow with the run. A read
+/// outside the window moves it to start at the lowest block asked for, keeping the blocks it
+/// still covers, so reads that move along the track, as a vehicle's coils do, make each block
+/// once; reads in random order are correct but slow (a block made per miss). `scale` is
+/// profileScale's. Reads fill the window: one thread per object (copies are independent).
 class StreamedProfile {
  public:
   static constexpr std::size_t kWindowBlocks = 8;
@@ -111,14 +111,16 @@ class StreamedProfile {
   std::size_t blocksMade() const { return made_; }
 
  private:
-  /// Makes the window hold blocks b_lo..b_hi (b_hi - b_lo < kWindowBlocks).
+  /// Makes the window hold blocks b_lo..b_hi (b_hi - b_lo < window_).
   void cover(std::size_t b_lo, std::size_t b_hi) const;
   void fetch(std::size_t j, double& z, double& dz) const;
   mutable ProfileSynth synth_;
   double s0_, ds_, inv_ds_, scale_;
+  mutable std::size_t window_ = kWindowBlocks;  // blocks the window holds
   mutable std::size_t wb_ = 0;    // first block of the window
+  mutable std::size_t valid_ = 0;  // blocks held from wb_ (window_ after the first cover)
   mutable bool have_ = false;     // whether the window holds anything yet
-  mutable std::vector<double> z_, dz_;  // kWindowBlocks x kBlock nodes from block wb_
+  mutable std::vector<double> z_, dz_;  // window_ x kBlock nodes from block wb_
   mutable std::size_t made_ = 0;
 };
 

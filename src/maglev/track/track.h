@@ -50,6 +50,8 @@ inline void VerticalCurve::eval(double s, double& h, double& dh, double& ddh) co
 void onsetWeight(double s, double length, double& w, double& dw);
 
 /// The rail under a coil, in the z-down frame: z_r(s) = -h(s) + w(s) * irregularity(s).
+/// Not to be shared between threads: with a streamed random profile its const reads fill the
+/// profile's window (a copy is independent; whole profiles are shared read-only between Tracks).
 class Track {
  public:
   /// Random profiles of at most this many grid nodes (1 cm: 10.5 km) are synthesised whole and
