@@ -46,11 +46,13 @@ void rhs(benchmark::State& st, const std::string& file) {
   typename Plant::Currents cur;
   cur.fill(plant.feedforwardCurrent());
   typename Plant::Workspace ws;
-  double t = 2.0;
+  long n = 0;
   for (auto _ : st) {
+    // Times 2..10 s over and over: the coils stay on the sampled track (positions past its end
+    // read a zero profile, which would make the track part look free).
+    const double t = 2.0 + static_cast<double>(n++ % 80000) * 1e-4;
     plant.kinematics(t, x, ws);
     plant.dynamics(t, x, cur, ws, dx, false);
-    t += 1e-4;
     benchmark::DoNotOptimize(dx);
   }
 }
@@ -85,7 +87,7 @@ void BM_Rk4StepVehicleWithControllers(benchmark::State& st) {
   };
   long n = 0;
   for (auto _ : st) {
-    const double t = static_cast<double>(n++) * 1e-4;
+    const double t = static_cast<double>(n++ % 100000) * 1e-4;  // 0..10 s: on the track
     plant.kinematics(x, track.at(plant, t), ws);
     plant.senseFrom(t, ws, meas);
     for (int u = 0; u < plant::Vehicle::kUnits; ++u) cur[u] = ctrls[u].update(meas[u]);
