@@ -47,10 +47,11 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
 }
 
 /// DIR/figures/ (one overlay set per case, PIDSAT beside RobustPI, and the model figures) and
-/// DIR/report.html. Returns kExitOk, kExitError (figures could not be drawn: the page is still
-/// written, with a note) or kExitInterrupted (no page).
+/// DIR/report.html (`jobs` bounds the drawing processes; `threads` ran the cases). Returns
+/// kExitOk, kExitError (figures could not be drawn: the page is still written, with a note) or
+/// kExitInterrupted (no page).
 int figuresAndReport(const ReproduceArgs& a, const std::vector<Scenario>& scs, const nlohmann::json& table,
-                     double wall, unsigned jobs, report::StatusLine& status,
+                     double wall, unsigned jobs, unsigned threads, report::StatusLine& status,
                      const std::atomic<bool>* stop) {
   const auto& cases = paperCases();
   const std::string fig_dir = a.out + "/figures";
@@ -62,7 +63,7 @@ int figuresAndReport(const ReproduceArgs& a, const std::vector<Scenario>& scs, c
   in.overrides = a.sets;
   in.figures_dir = fig_dir;
   in.wall_seconds = wall;
-  in.jobs = std::min<unsigned>(jobs, static_cast<unsigned>(paperCases().size()));  // that ran
+  in.jobs = threads;
   int rc = kExitOk;
   try {
     const report::Renderer renderer = report::findRenderer();
@@ -175,9 +176,9 @@ int reproduceChecked(const ReproduceArgs& a, const std::atomic<bool>* stop) {
       state[i] = 2;
     }
   };
+  const auto threads = std::min<unsigned>(jobs, static_cast<unsigned>(cases.size()));  // that run
   std::vector<std::thread> pool;
-  for (unsigned k = 0; k < std::min<unsigned>(jobs, static_cast<unsigned>(cases.size())); ++k)
-    pool.emplace_back(worker);
+  for (unsigned k = 0; k < threads; ++k) pool.emplace_back(worker);
   std::mutex done_mu;
   std::condition_variable done_cv;
   bool all_done = false;
@@ -234,11 +235,9 @@ int reproduceChecked(const ReproduceArgs& a, const std::atomic<bool>* stop) {
   for (const auto& r : results) reports.push_back(r.report);
   const auto table = buildTable4(reports);
   io::writeFileAtomic(a.out + "/table4.json", table.dump(2) + "\n");
-  // The threads the runs actually used (no more than the cases).
-  const auto threads = std::min<unsigned>(jobs, static_cast<unsigned>(cases.size()));
   const std::string md = table4Markdown(table, wall, threads);
   io::writeFileAtomic(a.out + "/table4.md", md);
-  const int fig_rc = a.no_figures ? kExitOk : figuresAndReport(a, scs, table, wall, jobs, status, stop);
+  const int fig_rc = a.no_figures ? kExitOk : figuresAndReport(a, scs, table, wall, jobs, threads, status, stop);
   if (!a.quiet) {
     std::cout << md;
     const std::string more = a.no_figures ? ""

@@ -65,6 +65,14 @@ std::size_t smoothLength(std::size_t n) {
   return best;
 }
 
+/// exp(sign i pi d^2 / n) for an integer lag d, from d^2 mod 2n in integers (accurate for any d).
+std::complex<double> chirpOf(std::int64_t d, std::uint64_t two_n, double n, double sign) {
+  const auto a = static_cast<std::uint64_t>(d < 0 ? -d : d) % two_n;  // d^2 mod 2n needs d mod 2n
+  const auto r = a * a % two_n;  // a < 2n <= 2^32 for any record (checked by dftBand): no overflow
+  const double angle = sign * std::numbers::pi * static_cast<double>(r) / n;
+  return {std::cos(angle), std::sin(angle)};
+}
+
 /// Bins 0..n/2 of the forward DFT X_k = sum_j x_j exp(-2 pi i j k / n) by Bluestein's chirp-z
 /// algorithm (Bluestein 1970; Rabiner, Schafer, Rader 1969): with w_j = exp(-i pi j^2 / n),
 /// X_k = w_k sum_j (x_j w_j) conj(w_{k-j}), a convolution done with FFTs of a length m with
@@ -78,10 +86,8 @@ std::size_t smoothLength(std::size_t n) {
 std::vector<std::complex<double>> bluesteinHalf(const std::vector<double>& x, std::size_t m) {
   const std::size_t n = x.size(), half = n / 2;
   const auto two_n = 2 * static_cast<std::uint64_t>(n);
-  auto chirp = [&](std::size_t j) {
-    const auto r = static_cast<std::uint64_t>(j) * static_cast<std::uint64_t>(j) % two_n;
-    const double angle = -std::numbers::pi * static_cast<double>(r) / static_cast<double>(n);
-    return std::complex<double>(std::cos(angle), std::sin(angle));
+  auto chirp = [&](std::size_t j) {  // w_j = exp(-i pi j^2 / n)
+    return chirpOf(static_cast<std::int64_t>(j), two_n, static_cast<double>(n), -1.0);
   };
   Eigen::FFT<double> fft;
   std::vector<std::complex<double>> buf(m), spec_b, spec_a;
@@ -104,14 +110,6 @@ std::vector<std::complex<double>> bluesteinHalf(const std::vector<double>& x, st
   std::vector<std::complex<double>> X(half + 1);
   for (std::size_t k = 0; k <= half; ++k) X[k] = chirp(k) * buf[k];
   return X;
-}
-
-/// exp(sign i pi d^2 / n) for an integer lag d, from d^2 mod 2n in integers (accurate for any d).
-std::complex<double> chirpOf(std::int64_t d, std::uint64_t two_n, double n, double sign) {
-  const auto a = static_cast<std::uint64_t>(d < 0 ? -d : d) % two_n;  // d^2 mod 2n needs d mod 2n
-  const auto r = a * a % two_n;  // a < 2n <= 2^32 for any record (checked by dftBand): no overflow
-  const double angle = sign * std::numbers::pi * static_cast<double>(r) / n;
-  return {std::cos(angle), std::sin(angle)};
 }
 
 }  // namespace
@@ -184,6 +182,12 @@ std::vector<std::complex<double>> realDftHalf(const std::vector<double>& x) {
 
 namespace {
 
+/// A_i of bin i of an n-sample record: |X_i| * gain, half that at the Nyquist bin (even n).
+double binAmplitude(std::complex<double> X, std::size_t i, std::size_t n, double gain) {
+  const bool nyquist = (n % 2 == 0) && (i == n / 2);
+  return std::abs(X) * (nyquist ? 0.5 * gain : gain);
+}
+
 /// One-sided amplitude spectrum of `buf` (already mean-removed / windowed), each |X_i| scaled by
 /// `gain` (2/N, or 2/N/coherent_gain); the Nyquist bin gets half of that.
 Spectrum spectrumOf(const std::vector<double>& buf, double fs, double gain) {
@@ -195,9 +199,8 @@ Spectrum spectrumOf(const std::vector<double>& buf, double fs, double gain) {
   sp.amplitude.resize(half);
   const double df = fs / static_cast<double>(n);
   for (std::size_t i = 1; i <= half; ++i) {
-    const bool nyquist = (n % 2 == 0) && (i == half);
     sp.freq[i - 1] = static_cast<double>(i) * df;
-    sp.amplitude[i - 1] = std::abs(X[i]) * (nyquist ? 0.5 * gain : gain);
+    sp.amplitude[i - 1] = binAmplitude(X[i], i, n, gain);
   }
   return sp;
 }
@@ -259,14 +262,12 @@ double sperlingIndex(std::span<const double> accel, double fs, double f_min, dou
   if (lo > half || hi < lo) return 0.0;  // no bin in the band: W = 3.57 * 0^(1/10)
   const std::vector<std::complex<double>> X = dftBand(accel, meanOf(accel), lo, hi - lo + 1);
   const double gain = 2.0 / static_cast<double>(n);
-  double sum = 0.0;
+  Spectrum band;  // the band's bins only, as spectrumOf would give them
   for (std::size_t i = lo; i <= hi; ++i) {
-    const bool nyquist = (n % 2 == 0) && (i == half);
-    const double a = std::abs(X[i - lo]) * (nyquist ? 0.5 * gain : gain);
-    const double f = freq(i);
-    sum += a * a * a / f * sperlingWeightVertical(f);
+    band.freq.push_back(freq(i));
+    band.amplitude.push_back(binAmplitude(X[i - lo], i, n, gain));
   }
-  return 3.57 * std::pow(sum, 0.1);
+  return 3.57 * std::pow(weightedSum(band, f_min, f_max), 0.1);
 }
 
 double sperlingIndex(std::span<const double> accel, double fs, SperlingMethod method,

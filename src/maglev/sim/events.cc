@@ -15,8 +15,11 @@ const char* eventName(EventKind k) {
   }
 }
 
-bool placeIsUnit(EventKind k) {
-  return k == EventKind::current_upper_limit || k == EventKind::current_lower_limit;
+PlaceKind placeKind(EventKind k) {
+  if (k == EventKind::current_upper_limit || k == EventKind::current_lower_limit) {
+    return PlaceKind::unit;
+  }
+  return k == EventKind::non_finite ? PlaceKind::plant : PlaceKind::coil;
 }
 
 EventLog::EventLog(int places, double dt, double window_start)
@@ -64,8 +67,9 @@ nlohmann::json EventLog::toJson(const std::vector<std::string>& coil_names,
     window[eventName(static_cast<EventKind>(k))] = in_window_[k];
   }
   auto placeName = [&](const Episode& e) -> std::string {
-    if (e.kind == EventKind::non_finite) return "plant";  // the whole state, not one coil
-    const auto& names = placeIsUnit(e.kind) ? unit_names : coil_names;
+    const PlaceKind kind = placeKind(e.kind);
+    if (kind == PlaceKind::plant) return "plant";
+    const auto& names = kind == PlaceKind::unit ? unit_names : coil_names;
     return e.place < static_cast<int>(names.size()) ? names[e.place] : std::to_string(e.place);
   };
   nlohmann::json eps = nlohmann::json::array();

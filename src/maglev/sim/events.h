@@ -84,7 +84,9 @@ class EventLog {
   int open_ = 0;
 };
 
-/// True for kinds whose place is a control unit (current limits), false for coil kinds.
-bool placeIsUnit(EventKind k);
+/// What an episode's place numbers: a coil, a control unit (current limits), or the whole
+/// plant (non_finite, whose place number is 0 and means nothing).
+enum class PlaceKind { coil, unit, plant };
+PlaceKind placeKind(EventKind k);
 
 }  // namespace maglev::sim

@@ -73,6 +73,20 @@ double germanLowPsd(double Omega, double A_v, double Omega_c, double Omega_r) {
 
 namespace {
 
+/// The cubic Hermite value z and slope dz at t in [0, 1] between nodes (z0, d0) and (z1, d1) of
+/// a grid of step h (inv = 1/h): the one formula both the scalar and the batch reads use.
+[[gnu::always_inline]] inline void hermiteAt(double t, double z0, double d0, double z1, double d1,
+                                             double h, double inv, double& z, double& dz) {
+  const double t2 = t * t, t3 = t2 * t;
+  const double m0 = d0 * h, m1 = d1 * h;  // slopes per unit t
+  const double h00 = 2.0 * t3 - 3.0 * t2 + 1.0, h10 = t3 - 2.0 * t2 + t;
+  const double h01 = -2.0 * t3 + 3.0 * t2, h11 = t3 - t2;
+  const double d00 = 6.0 * t2 - 6.0 * t, d10 = 3.0 * t2 - 4.0 * t + 1.0;
+  const double d11 = 3.0 * t2 - 2.0 * t;
+  dz = (d00 * (z0 - z1) + d10 * m0 + d11 * m1) * inv;  // d01 = -d00
+  z = h00 * z0 + h10 * m0 + h01 * z1 + h11 * m1;
+}
+
 /// Cubic Hermite interpolation (SampledProfile::eval's contract) on the grid s0 + i ds with n
 /// nodes, read through node(i, z_i, dz_i): the one definition both profile kinds use.
 template <class Node>
@@ -99,19 +113,13 @@ double hermite(double s, double s0, double ds, double inv_ds, std::size_t n, con
   std::size_t i = static_cast<std::size_t>(u);
   if (i > n - 2) i = n - 2;
   const double t = std::clamp(u - static_cast<double>(i), 0.0, 1.0);
-  const double t2 = t * t, t3 = t2 * t;
   double z0, z1, d0, d1;
   node(i, z0, d0);
   node(i + 1, z1, d1);
-  const double m0 = d0 * ds, m1 = d1 * ds;  // slopes per unit t
-  const double h00 = 2.0 * t3 - 3.0 * t2 + 1.0, h10 = t3 - 2.0 * t2 + t;
-  const double h01 = -2.0 * t3 + 3.0 * t2, h11 = t3 - t2;
-  if (dz_ds) {
-    const double d00 = 6.0 * t2 - 6.0 * t, d10 = 3.0 * t2 - 4.0 * t + 1.0;
-    const double d11 = 3.0 * t2 - 2.0 * t;
-    *dz_ds = (d00 * (z0 - z1) + d10 * m0 + d11 * m1) * inv;  // d01 = -d00
-  }
-  return h00 * z0 + h10 * m0 + h01 * z1 + h11 * m1;
+  double z, dz;
+  hermiteAt(t, z0, d0, z1, d1, ds, inv, z, dz);
+  if (dz_ds) *dz_ds = dz;
+  return z;
 }
 
 }  // namespace
@@ -151,18 +159,12 @@ MAGLEV_TARGET_CLONES int hermiteBatch(double pos, const double* __restrict off, 
     i = i > last - 1 ? last - 1 : i;
     const double tu = u - static_cast<double>(i);
     const double t = tu < 0.0 ? 0.0 : 1.0 < tu ? 1.0 : tu;  // std::clamp(tu, 0, 1)
-    const double t2 = t * t, t3 = t2 * t;
     int li = i - base;
     li = li < 0 ? 0 : li > held - 2 ? held - 2 : li;
     const double z0 = Z[li], z1 = Z[li + 1];
     const double d0 = D[li], d1 = D[li + 1];
-    const double m0 = d0 * h, m1 = d1 * h;  // slopes per unit t
-    const double h00 = 2.0 * t3 - 3.0 * t2 + 1.0, h10 = t3 - 2.0 * t2 + t;
-    const double h01 = -2.0 * t3 + 3.0 * t2, h11 = t3 - t2;
-    const double d00 = 6.0 * t2 - 6.0 * t, d10 = 3.0 * t2 - 4.0 * t + 1.0;
-    const double d11 = 3.0 * t2 - 2.0 * t;
-    const double zh = h00 * z0 + h10 * m0 + h01 * z1 + h11 * m1;
-    const double dh = (d00 * (z0 - z1) + d10 * m0 + d11 * m1) * inv;  // d01 = -d00
+    double zh, dh;
+    hermiteAt(t, z0, d0, z1, d1, h, inv, zh, dh);
     const bool lower = ir == i;
     odd |= static_cast<int>(inside & exact & !lower & (ir != i + 1));
     const double ze = lower ? z0 : z1, de = lower ? d0 : d1;
@@ -193,15 +195,18 @@ void SampledProfile::evalAt(double pos, const double* off, std::size_t count, do
   }
 }
 
-ProfileSynth::ProfileSynth(const RandomProfileSpec& spec, double s_begin, double s_end)
-    : s_begin_(s_begin), grid_(spec.grid) {
+std::size_t ProfileSynth::nodesFor(const RandomProfileSpec& spec, double s_begin, double s_end) {
   checkSpec(spec);
   require(std::isfinite(s_begin) && std::isfinite(s_end) && s_end >= s_begin,
           "need finite s_begin <= s_end, got " + std::to_string(s_begin) + ", " +
               std::to_string(s_end));
   const double cells = std::ceil((s_end - s_begin) / spec.grid);
   require(cells < 2.0e9, "too many grid points (" + std::to_string(cells) + ")");
-  n_ = std::max<std::size_t>(2, static_cast<std::size_t>(cells) + 1);
+  return std::max<std::size_t>(2, static_cast<std::size_t>(cells) + 1);
+}
+
+ProfileSynth::ProfileSynth(const RandomProfileSpec& spec, double s_begin, double s_end)
+    : s_begin_(s_begin), grid_(spec.grid), n_(nodesFor(spec, s_begin, s_end)) {
   double dOmega = 0.0;
   Bands bands = makeBands(spec, dOmega);
   omega_ = std::move(bands.omega);
@@ -244,6 +249,8 @@ MAGLEV_TARGET_CLONES std::size_t ProfileSynth::block(std::size_t b, double* z, d
   for (std::size_t j = 0; j < count; j += kNodes) {
     const std::size_t m = std::min(kNodes, count - j);
     double acc_z[kNodes][kLanes] = {}, acc_d[kNodes][kLanes] = {};
+    // The full pass and the tail are written out: with the pass as one template lambda GCC did
+    // not keep the accumulators in registers (synthesis 23 -> 59 ms).
     if (m == kNodes) {
       for (Lanes& B : lanes_) {
         for (std::size_t l = 0; l < kLanes; ++l) {
@@ -287,6 +294,15 @@ MAGLEV_TARGET_CLONES std::size_t ProfileSynth::block(std::size_t b, double* z, d
   return count;
 }
 
+/// peak / max|z| (SPEC 6), 1 when unscaled (peak <= 0) or every node is 0.
+double scaleFor(double peak, double zmax) { return peak > 0.0 && zmax > 0.0 ? peak / zmax : 1.0; }
+
+/// z and dz of `count` nodes times `scale` (x * 1 is x: the unscaled case is exact).
+void applyScale(double scale, double* z, double* dz, std::size_t count) {
+  for (std::size_t i = 0; i < count; ++i) z[i] *= scale;
+  for (std::size_t i = 0; i < count; ++i) dz[i] *= scale;
+}
+
 SampledProfile synthesizeRandomProfile(const RandomProfileSpec& spec, double s_begin,
                                        double s_end) {
   ProfileSynth synth(spec, s_begin, s_end);
@@ -300,15 +316,9 @@ SampledProfile synthesizeRandomProfile(const RandomProfileSpec& spec, double s_b
   for (std::size_t b = 0; b < synth.blocks(); ++b)
     synth.block(b, out.z.data() + b * ProfileSynth::kBlock, out.dz.data() + b * ProfileSynth::kBlock);
 
-  if (spec.peak > 0.0) {
-    double zmax = 0.0;
-    for (double v : out.z) zmax = std::max(zmax, std::abs(v));
-    if (zmax > 0.0) {
-      const double scale = spec.peak / zmax;
-      for (double& v : out.z) v *= scale;
-      for (double& v : out.dz) v *= scale;
-    }
-  }
+  double zmax = 0.0;
+  for (double v : out.z) zmax = std::max(zmax, std::abs(v));
+  applyScale(scaleFor(spec.peak, zmax), out.z.data(), out.dz.data(), n);
   return out;
 }
 
@@ -339,8 +349,7 @@ double profileScale(const RandomProfileSpec& spec, double s_begin, double s_end,
       work(0, synth);
     }
   }
-  const double m = *std::max_element(zmax.begin(), zmax.end());
-  return m > 0.0 ? spec.peak / m : 1.0;
+  return scaleFor(spec.peak, *std::max_element(zmax.begin(), zmax.end()));
 }
 
 StreamedProfile::StreamedProfile(const RandomProfileSpec& spec, double s_begin, double s_end,
@@ -376,10 +385,7 @@ void StreamedProfile::cover(std::size_t b_lo, std::size_t b_hi) const {
     if (b >= keep_lo && b < keep_hi) continue;
     double* zs = z_.data() + (b - nw) * B;
     double* ds = dz_.data() + (b - nw) * B;
-    const std::size_t c = synth_.block(b, zs, ds);
-    // The same multiplication synthesizeRandomProfile applies (x * 1 is x: unscaled is exact).
-    for (std::size_t i = 0; i < c; ++i) zs[i] *= scale_;
-    for (std::size_t i = 0; i < c; ++i) ds[i] *= scale_;
+    applyScale(scale_, zs, ds, synth_.block(b, zs, ds));  // as synthesizeRandomProfile does
     ++made_;
   }
   wb_ = nw;

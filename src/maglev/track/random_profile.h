@@ -64,6 +64,8 @@ class ProfileSynth {
   static constexpr std::size_t kBlock = 1000;
   /// Throws std::invalid_argument for a bad spec or range (as synthesizeRandomProfile).
   ProfileSynth(const RandomProfileSpec& spec, double s_begin, double s_end);
+  /// The node count n of (spec, s_begin, s_end), without making the bands; same checks.
+  static std::size_t nodesFor(const RandomProfileSpec& spec, double s_begin, double s_end);
   std::size_t nodes() const { return n_; }
   std::size_t blocks() const { return (n_ + kBlock - 1) / kBlock; }
   /// Unscaled z and dz/ds of block b's nodes into z[0..count), dz[0..count); returns count.

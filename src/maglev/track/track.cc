@@ -118,7 +118,7 @@ Track::Track(const TrackParams& p, double s_min, double s_max, std::size_t whole
     const double hi = std::max(lo + 2.0 * ir.grid, s_max + ir.grid);
     // Short tracks: the whole profile, shared by the runs of a process; long ones: streamed
     // (the same values), in memory that does not grow with the run.
-    const bool whole = ProfileSynth(spec, lo, hi).nodes() <= whole_limit;
+    const bool whole = ProfileSynth::nodesFor(spec, lo, hi) <= whole_limit;
     auto make = [&](int side) {
       if (whole) {
         profile_[side] = cachedProfile(spec, lo, hi);
