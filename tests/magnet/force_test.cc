@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <vector>
+#include <memory>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -289,6 +291,50 @@ TEST(ForceLawBatch, EqualsCoilByCoilBitForBit) {
       }
     }
   }
+}
+
+
+// Any batch length (the lanes' tail, more than one block of 64) and batches holding a NaN or an
+// infinite gap or current: every coil still gets force() and its flags (a NaN force for a NaN
+// input), whichever path the batch takes.
+TEST(ForceLawBatch, AnyLengthAndNonFiniteInputsEqualCoilByCoil) {
+  ForceParams p;
+  const LevitationForce f(p);
+  std::uint64_t state = 7;
+  auto uniform = [&state](double lo, double hi) {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return lo + (hi - lo) * static_cast<double>(state >> 11) * 0x1.0p-53;
+  };
+  const double bad[] = {std::numeric_limits<double>::quiet_NaN(),
+                        std::numeric_limits<double>::infinity(),
+                        -std::numeric_limits<double>::infinity()};
+  int slow_cases = 0;
+  for (int n = 1; n <= 140; ++n) {
+    for (int variant = 0; variant < 7; ++variant) {
+      std::vector<double> gap(n), cur(n), phi(n, 1.0), out(n);
+      for (int i = 0; i < n; ++i) gap[i] = uniform(0.006, 0.02), cur[i] = uniform(0.0, 40.0);
+      const int at = (n * 5 + variant) % n;
+      if (variant >= 1 && variant <= 3) gap[at] = bad[variant - 1];
+      if (variant >= 4 && variant <= 6) cur[at] = bad[variant - 4];
+      // Flag arrays (std::vector<bool> has no data()).
+      std::unique_ptr<bool[]> deep(new bool[n]), off(new bool[n]);
+      f.forces(gap.data(), cur.data(), phi.data(), out.data(), n, deep.get(), off.get());
+      for (int i = 0; i < n; ++i) {
+        ForceFlags fl;
+        const double ref = f.force(gap[i], cur[i], phi[i], &fl);
+        if (std::isnan(ref)) {
+          ASSERT_TRUE(std::isnan(out[i])) << "n " << n << " variant " << variant << " coil " << i;
+        } else {
+          ASSERT_EQ(out[i], ref) << "n " << n << " variant " << variant << " coil " << i;
+        }
+        ASSERT_EQ(deep[i], fl.deep_saturation) << "n " << n << " variant " << variant << " coil " << i;
+        ASSERT_EQ(off[i], fl.out_of_fit) << "n " << n << " variant " << variant << " coil " << i;
+        slow_cases += fl.deep_saturation;
+      }
+    }
+  }
+  // +inf currents reach the envelope: the per-coil path was exercised.
+  EXPECT_GT(slow_cases, 0);
 }
 
 }  // namespace

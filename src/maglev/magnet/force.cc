@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <deque>
 #include <mutex>
 #include <utility>
@@ -83,6 +84,40 @@ void LevitationForce::buildPeakTable() {
 
 namespace {
 
+/// Smallest gap and largest current of m coils, and whether any value is NaN or infinite
+/// (then the extremes are not to be used). Reduced in independent lanes: a serial min/max chain
+/// over the coils cost more than the rational law itself. Same extremes as a serial scan when
+/// no value is NaN (min and max do not depend on the order then).
+#if defined(__GNUC__) && !defined(__clang__)
+MAGLEV_TARGET_CLONES bool extremes(const double* g, const double* c, int m, double& g_lo,
+                                   double& c_hi) {
+  typedef double V __attribute__((vector_size(32)));  // GCC vector extension: 4 lanes
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  V lo = {kInf, kInf, kInf, kInf}, hi = -lo, chk = {0.0, 0.0, 0.0, 0.0};
+  int i = 0;
+  for (; i + 4 <= m; i += 4) {
+    V gv, cv;
+    std::memcpy(&gv, g + i, sizeof gv);
+    std::memcpy(&cv, c + i, sizeof cv);
+    lo = gv < lo ? gv : lo;
+    hi = cv > hi ? cv : hi;
+    chk += gv * 0.0 + cv * 0.0;  // 0 unless some value is NaN or infinite
+  }
+  double l = kInf, h = -kInf, k = 0.0;
+  for (int j = 0; j < 4; ++j) l = lo[j] < l ? lo[j] : l, h = hi[j] > h ? hi[j] : h, k += chk[j];
+  for (; i < m; ++i) l = g[i] < l ? g[i] : l, h = c[i] > h ? c[i] : h, k += g[i] * 0.0 + c[i] * 0.0;
+  g_lo = l, c_hi = h;
+  return !(k == 0.0);
+}
+#else
+bool extremes(const double* g, const double* c, int m, double& g_lo, double& c_hi) {
+  double l = std::numeric_limits<double>::infinity(), h = -l, k = 0.0;
+  for (int i = 0; i < m; ++i) l = g[i] < l ? g[i] : l, h = c[i] > h ? c[i] : h, k += g[i] * 0.0 + c[i] * 0.0;
+  g_lo = l, c_hi = h;
+  return !(k == 0.0);
+}
+#endif
+
 /// The saturated law over arrays: d = gap already floored at the minimum gap, c = current
 /// already limited to the envelope. The same functions as the one-coil law, so every clone
 /// gives its bits.
@@ -110,28 +145,29 @@ void LevitationForce::forces(const double* gap, const double* current, const dou
   double d[kBlock], c[kBlock];
   for (int b = 0; b < n; b += kBlock) {
     const int m = n - b < kBlock ? n - b : kBlock;
-    double g_lo = gap[b], c_hi = current[b];
-    for (int i = 0; i < m; ++i) {
-      d[i] = minGap(gap[b + i]);
-      g_lo = gap[b + i] < g_lo ? gap[b + i] : g_lo;
-      c_hi = current[b + i] > c_hi ? current[b + i] : c_hi;
-    }
+    const double* gb = gap + b;
+    const double* cb = current + b;
+    for (int i = 0; i < m; ++i) d[i] = minGap(gb[i]);
     // I_peak rises with the gap (checked when the table is built): when even the smallest
     // gap's peak is above every current, no coil reaches the envelope and the table lookups
-    // are skipped (the same values: min(I, I_peak) = I).
-    if (peak_monotone_ && c_hi < peakCurrent(minGap(g_lo))) {
-      for (int i = 0; i < m; ++i) c[i] = current[b + i];
+    // are skipped (the same values: min(I, I_peak) = I). A NaN or infinite gap or current sends
+    // the block to the per-coil path.
+    double g_lo, c_hi;
+    const bool any_nan = extremes(gb, cb, m, g_lo, c_hi);
+    const double* cur_in = c;
+    if (!any_nan && peak_monotone_ && c_hi < peakCurrent(minGap(g_lo))) {
+      cur_in = cb;  // no coil is limited: the currents as given
       if (deep) {
         for (int i = 0; i < m; ++i) deep[b + i] = false;
       }
     } else {
       for (int i = 0; i < m; ++i) {
-        const double peak = peakCurrent(d[i]), cur = current[b + i];
-        c[i] = cur < peak ? cur : peak;
+        const double peak = peakCurrent(d[i]), cur = cb[i];
+        c[i] = cur > peak ? peak : cur;  // as force(): a NaN current stays NaN
         if (deep) deep[b + i] = cur > peak;
       }
     }
-    saturatedBatch(p_.data(), k_, d, c, phi + b, out + b, m);
+    saturatedBatch(p_.data(), k_, d, cur_in, phi + b, out + b, m);
     if (deep) {
       for (int i = 0; i < m; ++i) {
         const double g = gap[b + i], cur = current[b + i];
