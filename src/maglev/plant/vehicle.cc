@@ -75,7 +75,7 @@ Vehicle::State Vehicle::initialState() const {
   return x;
 }
 
-void Vehicle::levelingCorrection(double t, std::array<double, kSprings>& d,
+MAGLEV_TARGET_CLONES void Vehicle::levelingCorrection(double t, std::array<double, kSprings>& d,
                                  std::array<double, kSprings>& rate) const {
   if (!level_ || !track_.curve().enabled()) {
     d.fill(0.0);

@@ -169,6 +169,12 @@ RailProbe::RailProbe(const Track& trk, std::span<const double> offsets, int side
     sin_o_[i] = std::sin(track_.wavenumber_ * offset_[i]);
     cos_o_[i] = std::cos(track_.wavenumber_ * offset_[i]);
   }
+  constexpr std::size_t kVector = 8;  // doubles in the widest vector the batch read is built for
+  const std::size_t m = (offset_.size() + kVector - 1) / kVector * kVector;
+  if (!offset_.empty() && m > offset_.size() && m <= kMaxPadded) {
+    padded_ = offset_;
+    padded_.resize(m, offset_.back());
+  }
 }
 
 void RailProbe::eval(double pos, double* z, double* dz_ds) const {
@@ -190,10 +196,21 @@ void RailProbe::eval(double pos, double* z, double* dz_ds) const {
     }
     case Track::Kind::random: {
       const int k = t.independent_ ? side_ : 0;
+      // The batch read runs over padded_ points (a whole number of vectors: the last offset
+      // repeated), so no point takes the scalar remainder loop; the padding is dropped.
+      const std::size_t m = padded_.size();
+      double zb[kMaxPadded], db[kMaxPadded];
+      const bool pad = m > n;
+      const double* off = pad ? padded_.data() : offset_.data();
+      double* zo = pad ? zb : z;
+      double* dzo = pad ? db : dz_ds;
       if (t.stream_[k]) {
-        t.stream_[k]->evalAt(pos, offset_.data(), n, z, dz_ds);
+        t.stream_[k]->evalAt(pos, off, pad ? m : n, zo, dzo);
       } else {
-        t.profile_[k]->evalAt(pos, offset_.data(), n, z, dz_ds);
+        t.profile_[k]->evalAt(pos, off, pad ? m : n, zo, dzo);
+      }
+      if (pad) {
+        for (std::size_t i = 0; i < n; ++i) z[i] = zb[i], dz_ds[i] = db[i];
       }
       break;
     }

@@ -126,9 +126,11 @@ class RailProbe {
   std::size_t size() const { return offset_.size(); }
 
  private:
+  static constexpr std::size_t kMaxPadded = 64;
   const Track& track_;
   int side_;
   std::vector<double> offset_, sin_o_, cos_o_;
+  std::vector<double> padded_;  ///< offsets padded to a multiple of 8 (empty: not padded)
 };
 
 }  // namespace maglev::track
