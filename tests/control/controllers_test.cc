@@ -14,6 +14,7 @@
 #include "maglev/control/robust_pi.h"
 #include "maglev/io/config.h"
 #include "maglev/io/scenario.h"
+#include "maglev/plant/vehicle.h"
 
 namespace maglev::control {
 namespace {
@@ -207,6 +208,65 @@ TEST(ControllerDesign, Beta1MaximisesTheClosedLoopDamping) {
   // beta1 is unstable.
   const auto low = scanBeta1(sc, 1.0, 1.0, 1);
   EXPECT_GT(low[0].max_real, 0.0);
+}
+
+
+// The vehicle's mirror: an involution that swaps left and right modules and units and turns
+// the body's roll over.
+TEST(ControllerDesign, VehicleMirrorIsAnInvolution) {
+  using plant::Vehicle;
+  for (int i = 0; i < Vehicle::kStates; ++i) {
+    double s1 = 0.0, s2 = 0.0;
+    const int j = Vehicle::mirrorState(i, s1);
+    ASSERT_GE(j, 0);
+    ASSERT_LT(j, Vehicle::kStates);
+    EXPECT_EQ(Vehicle::mirrorState(j, s2), i) << i;
+    EXPECT_EQ(s1 * s2, 1.0) << i;
+    EXPECT_EQ(j % Vehicle::kDof == i % Vehicle::kDof, (i % Vehicle::kDof) < 3) << i;
+  }
+  double s = 0.0;
+  EXPECT_EQ(Vehicle::mirrorState(Vehicle::kBodyRoll, s), Vehicle::kBodyRoll);
+  EXPECT_EQ(s, -1.0);
+  EXPECT_EQ(Vehicle::mirrorState(Vehicle::moduleZ(Vehicle::module(2, 0)), s),
+            Vehicle::moduleZ(Vehicle::module(2, 1)));
+  EXPECT_EQ(s, 1.0);
+  EXPECT_EQ(Vehicle::mirrorState(Vehicle::kDof + Vehicle::modulePitch(Vehicle::module(4, 1)), s),
+            Vehicle::kDof + Vehicle::modulePitch(Vehicle::module(4, 0)));
+  for (int u = 0; u < Vehicle::kUnits; ++u) {
+    const int v = Vehicle::mirrorUnit(u);
+    EXPECT_EQ(Vehicle::mirrorUnit(v), u);
+    // The same unit (front / rear) of the same bogie, other side.
+    EXPECT_EQ(Vehicle::unitFirstCoil(v) / 4 / 2, Vehicle::unitFirstCoil(u) / 4 / 2) << u;
+    EXPECT_NE(Vehicle::unitFirstCoil(v) / 4 % 2, Vehicle::unitFirstCoil(u) / 4 % 2) << u;
+    EXPECT_EQ(v % 2, u % 2) << u;
+  }
+}
+
+// The design of the paper's vehicle splits its eigenproblem into the mirror-symmetric and
+// antisymmetric halves; the poles and the mode selection are those of the whole matrix.
+TEST(ControllerDesign, MirrorSplitGivesTheWholeMatrixPoles) {
+  const Scenario sc = loadScenario(std::string(MAGLEV_SOURCE_DIR) + "/scenarios/paper/straight_sine_robustpi.toml");
+  ASSERT_TRUE(mirrorSymmetric(sc));
+  const auto split = scanBeta1(sc, 10.0, 600.0, 119, EigenSplit::automatic);
+  const auto full = scanBeta1(sc, 10.0, 600.0, 119, EigenSplit::full);
+  ASSERT_EQ(split.size(), full.size());
+  std::size_t best_split = 0, best_full = 0;
+  double worst = 0.0;
+  for (std::size_t k = 0; k < full.size(); ++k) {
+    EXPECT_NEAR(split[k].min_damping, full[k].min_damping, 1e-9) << full[k].beta1;
+    EXPECT_NEAR(split[k].max_real, full[k].max_real, 1e-9 * std::max(1.0, std::abs(full[k].max_real)))
+        << full[k].beta1;
+    worst = std::max(worst, std::abs(split[k].min_damping - full[k].min_damping));
+    if (split[k].min_damping > split[best_split].min_damping) best_split = k;
+    if (full[k].min_damping > full[best_full].min_damping) best_full = k;
+  }
+  EXPECT_EQ(best_split, best_full);
+  EXPECT_LT(worst, 1e-9);  // 3.3e-13 when written
+  EXPECT_EQ(designBeta1(sc), 139.0);  // the shipped cases' design, before and after the split
+  // The single point has no mirror: always the whole matrix.
+  const Scenario sp =
+      loadScenario(std::string(MAGLEV_SOURCE_DIR) + "/scenarios/single_point_robustpi_sine.toml");
+  EXPECT_FALSE(mirrorSymmetric(sp));
 }
 
 }  // namespace

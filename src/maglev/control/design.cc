@@ -1,6 +1,7 @@
 #include "maglev/control/design.h"
 
 #include <cmath>
+#include <complex>
 #include <limits>
 #include <map>
 #include <mutex>
@@ -24,7 +25,64 @@ struct Linearization {
   Eigen::VectorXd i0;
   Eigen::VectorXd magnet_weight;  ///< squared scale on the magnets' own coordinates, else 0
   Eigen::VectorXd plant_weight;   ///< squared scale on every plant coordinate (displacements)
+  /// Orthonormal bases of the closed loop's mirror-symmetric and antisymmetric subspaces (each
+  /// column one coordinate or a left-right pair), when the linear model is symmetric; else empty.
+  Eigen::MatrixXd sym, anti;
 };
+
+/// Largest |X(r, c) - s_r s_c X(P r, P c)| relative to X's largest entry, with P and s the
+/// mirror of rows and columns (image index and sign).
+double mirrorAsymmetry(const Eigen::MatrixXd& x, const std::vector<int>& pr, const std::vector<double>& sr,
+                       const std::vector<int>& pc, const std::vector<double>& sc) {
+  const double scale = std::max(x.cwiseAbs().maxCoeff(), 1e-300);
+  double worst = 0.0;
+  for (int r = 0; r < x.rows(); ++r)
+    for (int c = 0; c < x.cols(); ++c)
+      worst = std::max(worst, std::abs(x(r, c) - sr[r] * sc[c] * x(pr[r], pc[c])) / scale);
+  return worst;
+}
+
+/// Fills lin.sym / lin.anti from the plant's mirror when A, B, Ce and Cd commute with it (to
+/// 1e-9 of their largest entries: the finite differences of a symmetric vehicle agree to ~1e-13).
+template <class Plant>
+void mirrorBases(Linearization& lin) {
+  if constexpr (requires { Plant::mirrorUnit(0); }) {
+    constexpr int n = Plant::kStates, nu = Plant::kUnits;
+    std::vector<int> ps(n), pu(nu);
+    std::vector<double> ss(n), su(nu, 1.0);
+    for (int i = 0; i < n; ++i) ps[i] = Plant::mirrorState(i, ss[i]);
+    for (int u = 0; u < nu; ++u) pu[u] = Plant::mirrorUnit(u);
+    constexpr double kTol = 1e-9;
+    if (mirrorAsymmetry(lin.a, ps, ss, ps, ss) > kTol || mirrorAsymmetry(lin.b, ps, ss, pu, su) > kTol ||
+        mirrorAsymmetry(lin.ce, pu, su, ps, ss) > kTol || mirrorAsymmetry(lin.cd, pu, su, ps, ss) > kTol)
+      return;
+    // The closed loop's coordinates: the plant's states, then one integrator per unit.
+    std::vector<int> p(n + nu);
+    std::vector<double> sg(n + nu);
+    for (int i = 0; i < n; ++i) p[i] = ps[i], sg[i] = ss[i];
+    for (int u = 0; u < nu; ++u) p[n + u] = n + pu[u], sg[n + u] = 1.0;
+    std::vector<Eigen::VectorXd> plus, minus;
+    const double h = std::sqrt(0.5);
+    for (int i = 0; i < n + nu; ++i) {
+      const int j = p[i];
+      if (j < i) continue;  // the pair was taken at its first index
+      Eigen::VectorXd e = Eigen::VectorXd::Zero(n + nu);
+      if (j == i) {  // its own image: symmetric (sign +1) or antisymmetric (sign -1)
+        e(i) = 1.0;
+        (sg[i] > 0.0 ? plus : minus).push_back(e);
+        continue;
+      }
+      e(i) = h, e(j) = sg[i] * h;
+      plus.push_back(e);
+      e(j) = -sg[i] * h;
+      minus.push_back(e);
+    }
+    lin.sym.resize(n + nu, static_cast<int>(plus.size()));
+    lin.anti.resize(n + nu, static_cast<int>(minus.size()));
+    for (std::size_t k = 0; k < plus.size(); ++k) lin.sym.col(static_cast<int>(k)) = plus[k];
+    for (std::size_t k = 0; k < minus.size(); ++k) lin.anti.col(static_cast<int>(k)) = minus[k];
+  }
+}
 
 template <class Plant>
 Linearization linearize(const Scenario& flat) {
@@ -71,10 +129,12 @@ Linearization linearize(const Scenario& flat) {
     plant.derivative(t, x0, im, dm, nullptr);
     for (int r = 0; r < n; ++r) lin.b(r, u) = (dp[r] - dm[r]) / (2 * h);
   }
+  mirrorBases<Plant>(lin);
   return lin;
 }
 
-DesignPoint evaluate(const Linearization& lin, const RobustPiParams& p, double beta1) {
+DesignPoint evaluate(const Linearization& lin, const RobustPiParams& p, double beta1,
+                     EigenSplit split) {
   const int n = static_cast<int>(lin.a.rows()), nu = static_cast<int>(lin.b.cols());
   // dI = dI/du * du, du = kp (beta1 e + e' + theta xi), xi' = beta1 e + e'.
   Eigen::MatrixXd k_omega = beta1 * lin.ce + lin.cd;  // omega = k_omega x
@@ -84,21 +144,34 @@ DesignPoint evaluate(const Linearization& lin, const RobustPiParams& p, double b
   m.topRightCorner(n, nu) = p.kp * p.integral_ratio * bu;
   m.bottomLeftCorner(nu, n) = k_omega;
   m.bottomRightCorner(nu, nu).setZero();
-  Eigen::EigenSolver<Eigen::MatrixXd> es(m, true);
   DesignPoint d{beta1, std::numeric_limits<double>::infinity(),
                 -std::numeric_limits<double>::infinity()};
-  const auto& vecs = es.eigenvectors();
-  for (int i = 0; i < es.eigenvalues().size(); ++i) {
-    const auto ev = es.eigenvalues()(i);
-    const double mag = std::abs(ev);
-    d.max_real = std::max(d.max_real, ev.real());
-    if (mag < 1e-9) continue;
-    // Levitation poles only: modes that live mostly in the magnets' own coordinates. The car
-    // body's modes on its air springs keep their passive damping whatever beta1 is.
-    const Eigen::VectorXd e2 = vecs.col(i).cwiseAbs2();
-    const double share = e2.dot(lin.magnet_weight) / std::max(e2.dot(lin.plant_weight), 1e-300);
-    if (share < 0.5) continue;
-    d.min_damping = std::min(d.min_damping, -ev.real() / mag);
+  // The poles and (eigenvectors in the closed loop's own coordinates) their modes.
+  auto take = [&](const Eigen::VectorXcd& values, const Eigen::MatrixXcd& vecs) {
+    for (int i = 0; i < values.size(); ++i) {
+      const auto ev = values(i);
+      const double mag = std::abs(ev);
+      d.max_real = std::max(d.max_real, ev.real());
+      if (mag < 1e-9) continue;
+      // Levitation poles only: modes that live mostly in the magnets' own coordinates. The car
+      // body's modes on its air springs keep their passive damping whatever beta1 is.
+      const Eigen::VectorXd e2 = vecs.col(i).cwiseAbs2();
+      const double share = e2.dot(lin.magnet_weight) / std::max(e2.dot(lin.plant_weight), 1e-300);
+      if (share < 0.5) continue;
+      d.min_damping = std::min(d.min_damping, -ev.real() / mag);
+    }
+  };
+  if (split == EigenSplit::automatic && lin.sym.size() > 0) {
+    // The mirror commutes with the closed loop, so its symmetric and antisymmetric subspaces
+    // are invariant: two half-size eigenproblems give every pole and mode.
+    for (const Eigen::MatrixXd* q : {&lin.sym, &lin.anti}) {
+      const Eigen::MatrixXd block = q->transpose() * m * *q;
+      Eigen::EigenSolver<Eigen::MatrixXd> es(block, true);
+      take(es.eigenvalues(), q->cast<std::complex<double>>() * es.eigenvectors());
+    }
+  } else {
+    Eigen::EigenSolver<Eigen::MatrixXd> es(m, true);
+    take(es.eigenvalues(), es.eigenvectors());
   }
   if (d.max_real >= 0.0) d.min_damping = std::min(d.min_damping, -1.0);  // unstable: reject
   return d;
@@ -114,15 +187,18 @@ Linearization linearizeScenario(const Scenario& sc) {
 
 }  // namespace
 
-std::vector<DesignPoint> scanBeta1(const Scenario& sc, double lo, double hi, int steps) {
+std::vector<DesignPoint> scanBeta1(const Scenario& sc, double lo, double hi, int steps,
+                                   EigenSplit split) {
   const Linearization lin = linearizeScenario(sc);
   std::vector<DesignPoint> out;
   for (int i = 0; i < steps; ++i) {
     const double b = lo + (hi - lo) * i / std::max(steps - 1, 1);
-    out.push_back(evaluate(lin, sc.controller.robustpi, b));
+    out.push_back(evaluate(lin, sc.controller.robustpi, b, split));
   }
   return out;
 }
+
+bool mirrorSymmetric(const Scenario& sc) { return linearizeScenario(sc).sym.size() > 0; }
 
 double designBeta1(const Scenario& sc) {
   // The rule depends on the plant, force law, speed and gains, not on the track input or the
@@ -152,13 +228,13 @@ double designBeta1Uncached(const Scenario& sc) {
   const auto& p = sc.controller.robustpi;
   double best = 0.0, best_z = -std::numeric_limits<double>::infinity();
   for (double b = 10.0; b <= 600.0; b += 5.0) {
-    const auto d = evaluate(lin, p, b);
+    const auto d = evaluate(lin, p, b, EigenSplit::automatic);
     if (d.min_damping > best_z) best_z = d.min_damping, best = b;
   }
   // Refine to 1 1/s around the coarse optimum.
   const double c = best;
   for (double b = std::max(1.0, c - 5.0); b <= c + 5.0; b += 1.0) {
-    const auto d = evaluate(lin, p, b);
+    const auto d = evaluate(lin, p, b, EigenSplit::automatic);
     if (d.min_damping > best_z) best_z = d.min_damping, best = b;
   }
   return best;

@@ -17,9 +17,18 @@ struct DesignPoint {
   double max_real;      ///< largest Re(p) [1/s] (> 0: unstable)
 };
 
+/// How the closed loop's eigenproblem is solved: `automatic` splits it into the mirror-symmetric
+/// and antisymmetric halves when the linearised vehicle is left-right symmetric (about a quarter
+/// of the work; the same poles to round-off), `full` always solves the whole matrix.
+enum class EigenSplit { automatic, full };
+
 /// Scans beta1 over [lo, hi] in `steps` points and returns the closed-loop figures.
 std::vector<DesignPoint> scanBeta1(const Scenario& sc, double lo = 10.0, double hi = 600.0,
-                                   int steps = 119);
+                                   int steps = 119, EigenSplit split = EigenSplit::automatic);
+
+/// True when the scenario's linearised plant is left-right mirror symmetric (the vehicle with
+/// the same parameters on both sides), so that `automatic` splits the eigenproblem.
+bool mirrorSymmetric(const Scenario& sc);
 
 /// The design rule's beta1 for this scenario: argmax of min_damping over the default scan,
 /// refined to 1 1/s.

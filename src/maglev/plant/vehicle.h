@@ -43,6 +43,19 @@ class Vehicle {
     if (q >= 3 + kModules) return coil_x_[0];
     return 1.0;
   }
+  /// The left-right mirror image of state coordinate i (a position or its rate): the same
+  /// coordinate of the module on the other side (module m = 2 j + side: m ^ 1); the body's
+  /// bounce and pitch are their own images, its roll changes sign (`sign` = -1).
+  static constexpr int mirrorState(int i, double& sign) {
+    const int q = i % kDof, rate = i - q;
+    sign = q == kBodyRoll ? -1.0 : 1.0;
+    if (q < 3) return i;
+    const int m = q < 3 + kModules ? q - 3 : q - 3 - kModules;
+    return rate + (q - m) + (m ^ 1);
+  }
+  /// The mirror image of control unit u = 2 m + k (k = 0 front, 1 rear): the same unit of the
+  /// other side's module.
+  static constexpr int mirrorUnit(int u) { return u ^ 2; }
   /// Metrics units: front and rear unit of the left module of bogie 1.
   static constexpr int kFrontUnit = 0, kRearUnit = 1;
   static constexpr const char* kSperlingSignal = "body_accel_center";
