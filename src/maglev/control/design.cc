@@ -1,11 +1,11 @@
 #include "maglev/control/design.h"
 
 #include <cmath>
-#include <complex>
 #include <limits>
 #include <map>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include <Eigen/Dense>
 
@@ -25,9 +25,32 @@ struct Linearization {
   Eigen::VectorXd i0;
   Eigen::VectorXd magnet_weight;  ///< squared scale on the magnets' own coordinates, else 0
   Eigen::VectorXd plant_weight;   ///< squared scale on every plant coordinate (displacements)
-  /// Orthonormal bases of the closed loop's mirror-symmetric and antisymmetric subspaces (each
-  /// column one coordinate or a left-right pair), when the linear model is symmetric; else empty.
-  Eigen::MatrixXd sym, anti;
+  /// The closed loop's mirror-symmetric and antisymmetric subspaces when the linear model is
+  /// left-right symmetric (else empty): each an orthonormal basis of sparse columns.
+  struct Half {
+    /// Column k: ci[k] e_i[k] + cj[k] e_j[k] (j[k] = -1: the single coordinate i[k]).
+    std::vector<int> i, j;
+    std::vector<double> ci, cj;
+    /// magnet_weight and plant_weight seen from the columns: sum over the column of c^2 w.
+    Eigen::VectorXd magnet_weight, plant_weight;
+    /// Q^T m Q for this half's basis Q.
+    Eigen::MatrixXd project(const Eigen::MatrixXd& m) const {
+      const int k = static_cast<int>(i.size());
+      Eigen::MatrixXd out(k, k);
+      for (int b = 0; b < k; ++b)
+        for (int a = 0; a < k; ++a) {
+          double v = ci[a] * ci[b] * m(i[a], i[b]);
+          if (j[b] >= 0) v += ci[a] * cj[b] * m(i[a], j[b]);
+          if (j[a] >= 0) {
+            v += cj[a] * ci[b] * m(j[a], i[b]);
+            if (j[b] >= 0) v += cj[a] * cj[b] * m(j[a], j[b]);
+          }
+          out(a, b) = v;
+        }
+      return out;
+    }
+  };
+  std::vector<Half> halves;
 };
 
 /// Largest |X(r, c) - s_r s_c X(P r, P c)| relative to X's largest entry, with P and s the
@@ -61,26 +84,33 @@ void mirrorBases(Linearization& lin) {
     std::vector<double> sg(n + nu);
     for (int i = 0; i < n; ++i) p[i] = ps[i], sg[i] = ss[i];
     for (int u = 0; u < nu; ++u) p[n + u] = n + pu[u], sg[n + u] = 1.0;
-    std::vector<Eigen::VectorXd> plus, minus;
+    Linearization::Half plus, minus;
+    auto add = [&](Linearization::Half& half, int i, double ci, int j, double cj) {
+      half.i.push_back(i), half.ci.push_back(ci), half.j.push_back(j), half.cj.push_back(cj);
+    };
     const double h = std::sqrt(0.5);
     for (int i = 0; i < n + nu; ++i) {
       const int j = p[i];
       if (j < i) continue;  // the pair was taken at its first index
-      Eigen::VectorXd e = Eigen::VectorXd::Zero(n + nu);
       if (j == i) {  // its own image: symmetric (sign +1) or antisymmetric (sign -1)
-        e(i) = 1.0;
-        (sg[i] > 0.0 ? plus : minus).push_back(e);
+        add(sg[i] > 0.0 ? plus : minus, i, 1.0, -1, 0.0);
         continue;
       }
-      e(i) = h, e(j) = sg[i] * h;
-      plus.push_back(e);
-      e(j) = -sg[i] * h;
-      minus.push_back(e);
+      add(plus, i, h, j, sg[i] * h);
+      add(minus, i, h, j, -sg[i] * h);
     }
-    lin.sym.resize(n + nu, static_cast<int>(plus.size()));
-    lin.anti.resize(n + nu, static_cast<int>(minus.size()));
-    for (std::size_t k = 0; k < plus.size(); ++k) lin.sym.col(static_cast<int>(k)) = plus[k];
-    for (std::size_t k = 0; k < minus.size(); ++k) lin.anti.col(static_cast<int>(k)) = minus[k];
+    for (auto* half : {&plus, &minus}) {
+      const int k = static_cast<int>(half->i.size());
+      half->magnet_weight = Eigen::VectorXd::Zero(k);
+      half->plant_weight = Eigen::VectorXd::Zero(k);
+      for (int c = 0; c < k; ++c) {
+        const int i = half->i[c], j = half->j[c];
+        const double a = half->ci[c] * half->ci[c], b = half->cj[c] * half->cj[c];
+        half->magnet_weight(c) = a * lin.magnet_weight(i) + (j >= 0 ? b * lin.magnet_weight(j) : 0.0);
+        half->plant_weight(c) = a * lin.plant_weight(i) + (j >= 0 ? b * lin.plant_weight(j) : 0.0);
+      }
+    }
+    lin.halves = {std::move(plus), std::move(minus)};
   }
 }
 
@@ -146,8 +176,9 @@ DesignPoint evaluate(const Linearization& lin, const RobustPiParams& p, double b
   m.bottomRightCorner(nu, nu).setZero();
   DesignPoint d{beta1, std::numeric_limits<double>::infinity(),
                 -std::numeric_limits<double>::infinity()};
-  // The poles and (eigenvectors in the closed loop's own coordinates) their modes.
-  auto take = [&](const Eigen::VectorXcd& values, const Eigen::MatrixXcd& vecs) {
+  // The poles and their modes (eigenvectors, with the weights of their coordinates).
+  auto take = [&](const Eigen::VectorXcd& values, const Eigen::MatrixXcd& vecs,
+                  const Eigen::VectorXd& magnet_weight, const Eigen::VectorXd& plant_weight) {
     for (int i = 0; i < values.size(); ++i) {
       const auto ev = values(i);
       const double mag = std::abs(ev);
@@ -156,22 +187,23 @@ DesignPoint evaluate(const Linearization& lin, const RobustPiParams& p, double b
       // Levitation poles only: modes that live mostly in the magnets' own coordinates. The car
       // body's modes on its air springs keep their passive damping whatever beta1 is.
       const Eigen::VectorXd e2 = vecs.col(i).cwiseAbs2();
-      const double share = e2.dot(lin.magnet_weight) / std::max(e2.dot(lin.plant_weight), 1e-300);
+      const double share = e2.dot(magnet_weight) / std::max(e2.dot(plant_weight), 1e-300);
       if (share < 0.5) continue;
       d.min_damping = std::min(d.min_damping, -ev.real() / mag);
     }
   };
-  if (split == EigenSplit::automatic && lin.sym.size() > 0) {
+  if (split == EigenSplit::automatic && !lin.halves.empty()) {
     // The mirror commutes with the closed loop, so its symmetric and antisymmetric subspaces
-    // are invariant: two half-size eigenproblems give every pole and mode.
-    for (const Eigen::MatrixXd* q : {&lin.sym, &lin.anti}) {
-      const Eigen::MatrixXd block = q->transpose() * m * *q;
-      Eigen::EigenSolver<Eigen::MatrixXd> es(block, true);
-      take(es.eigenvalues(), q->cast<std::complex<double>>() * es.eigenvectors());
+    // are invariant: two half-size eigenproblems give every pole, and each mode's eigenvector in
+    // the half's columns (a column's squared entry is shared equally by a pair's coordinates,
+    // which is what the columns' weights account for).
+    for (const auto& half : lin.halves) {
+      Eigen::EigenSolver<Eigen::MatrixXd> es(half.project(m), true);
+      take(es.eigenvalues(), es.eigenvectors(), half.magnet_weight, half.plant_weight);
     }
   } else {
     Eigen::EigenSolver<Eigen::MatrixXd> es(m, true);
-    take(es.eigenvalues(), es.eigenvectors());
+    take(es.eigenvalues(), es.eigenvectors(), lin.magnet_weight, lin.plant_weight);
   }
   if (d.max_real >= 0.0) d.min_damping = std::min(d.min_damping, -1.0);  // unstable: reject
   return d;
@@ -198,7 +230,7 @@ std::vector<DesignPoint> scanBeta1(const Scenario& sc, double lo, double hi, int
   return out;
 }
 
-bool mirrorSymmetric(const Scenario& sc) { return linearizeScenario(sc).sym.size() > 0; }
+bool mirrorSymmetric(const Scenario& sc) { return !linearizeScenario(sc).halves.empty(); }
 
 double designBeta1(const Scenario& sc) {
   // The rule depends on the plant, force law, speed and gains, not on the track input or the
