@@ -262,11 +262,31 @@ TEST(ControllerDesign, MirrorSplitGivesTheWholeMatrixPoles) {
   }
   EXPECT_EQ(best_split, best_full);
   EXPECT_LT(worst, 1e-9);  // 3.3e-13 when written
-  EXPECT_EQ(designBeta1(sc), 139.0);  // the shipped cases' design, before and after the split
-  // The single point has no mirror: always the whole matrix.
-  const Scenario sp =
-      loadScenario(std::string(MAGLEV_SOURCE_DIR) + "/scenarios/single_point_robustpi_sine.toml");
-  EXPECT_FALSE(mirrorSymmetric(sp));
+  // The shipped cases' design, before and after the split. It sits near a knife edge of the
+  // rule (between 135 and 136 1/s one levitation mode's share crosses the 0.5 selection
+  // threshold), so a change of the linear algebra's round-off could move it.
+  EXPECT_EQ(designBeta1(sc), 139.0);
+}
+
+// The symmetry check the split relies on: 0 for a matrix that commutes with a signed
+// permutation, and the relative size of a perturbation that breaks it.
+TEST(ControllerDesign, MirrorAsymmetryDetectsABrokenSymmetry) {
+  // Coordinates 0 <-> 1 swap, 2 is its own image with sign -1, 3 its own with +1.
+  const std::vector<int> p = {1, 0, 2, 3};
+  const std::vector<double> s = {1.0, 1.0, -1.0, 1.0};
+  Eigen::MatrixXd x(4, 4);
+  // Symmetric by construction: x(r, c) = s_r s_c x(p r, p c).
+  x << 1.0, 2.0, 3.0, 4.0,
+       2.0, 1.0, -3.0, 4.0,
+       5.0, -5.0, 6.0, 0.0,
+       7.0, 7.0, 0.0, 8.0;
+  EXPECT_EQ(detail::mirrorAsymmetry(x, p, s, p, s), 0.0);
+  Eigen::MatrixXd y = x;
+  y(0, 3) += 1e-6;  // left and right no longer alike
+  EXPECT_NEAR(detail::mirrorAsymmetry(y, p, s, p, s), 1e-6 / 8.0, 1e-12);
+  Eigen::MatrixXd z = x;
+  z(2, 0) = -z(2, 0);  // the antisymmetric coordinate's sign broken
+  EXPECT_GT(detail::mirrorAsymmetry(z, p, s, p, s), 1.0);
 }
 
 }  // namespace

@@ -29,8 +29,14 @@ class TempDir {
  public:
   /// Named after the source file that creates it: maglev_<file stem>_<pid>_<stamp>_<n>, e.g.
   /// maglev_cli_test_... for tests/cli/cli_test.cc.
+  /// (Compilers without std::source_location, such as clang 14 with libstdc++ 12, get the prefix
+  /// maglev_test_.)
+#if defined(__cpp_lib_source_location)
   explicit TempDir(std::source_location where = std::source_location::current())
       : TempDir("maglev_" + std::filesystem::path(where.file_name()).stem().string() + "_") {}
+#else
+  TempDir() : TempDir(std::string("maglev_test_")) {}
+#endif
   /// Named `prefix`<pid>_<stamp>_<n>.
   explicit TempDir(const std::string& prefix) {
     static std::atomic<int> counter{0};

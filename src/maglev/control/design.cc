@@ -17,7 +17,26 @@
 
 namespace maglev::control {
 
+namespace detail {
+
+/// Largest |X(r, c) - s_r s_c X(P r, P c)| relative to X's largest entry, with P and s the
+/// mirror of rows and columns (image index and sign).
+double mirrorAsymmetry(const Eigen::MatrixXd& x, const std::vector<int>& pr, const std::vector<double>& sr,
+                       const std::vector<int>& pc, const std::vector<double>& sc) {
+  const double scale = std::max(x.cwiseAbs().maxCoeff(), 1e-300);
+  double worst = 0.0;
+  for (int r = 0; r < x.rows(); ++r)
+    for (int c = 0; c < x.cols(); ++c)
+      worst = std::max(worst, std::abs(x(r, c) - sr[r] * sc[c] * x(pr[r], pc[c])) / scale);
+  return worst;
+}
+
+}  // namespace detail
+
 namespace {
+
+using detail::mirrorAsymmetry;
+
 
 /// Linear model x' = A x + B dI, e = Ce x, e' = Cd x about the levitated rest state.
 struct Linearization {
@@ -37,15 +56,15 @@ struct Linearization {
     Eigen::MatrixXd project(const Eigen::MatrixXd& m) const {
       const int k = static_cast<int>(i.size());
       Eigen::MatrixXd out(k, k);
-      for (int b = 0; b < k; ++b)
-        for (int a = 0; a < k; ++a) {
-          double v = ci[a] * ci[b] * m(i[a], i[b]);
-          if (j[b] >= 0) v += ci[a] * cj[b] * m(i[a], j[b]);
-          if (j[a] >= 0) {
-            v += cj[a] * ci[b] * m(j[a], i[b]);
-            if (j[b] >= 0) v += cj[a] * cj[b] * m(j[a], j[b]);
+      for (int cc = 0; cc < k; ++cc)
+        for (int rr = 0; rr < k; ++rr) {
+          double v = ci[rr] * ci[cc] * m(i[rr], i[cc]);
+          if (j[cc] >= 0) v += ci[rr] * cj[cc] * m(i[rr], j[cc]);
+          if (j[rr] >= 0) {
+            v += cj[rr] * ci[cc] * m(j[rr], i[cc]);
+            if (j[cc] >= 0) v += cj[rr] * cj[cc] * m(j[rr], j[cc]);
           }
-          out(a, b) = v;
+          out(rr, cc) = v;
         }
       return out;
     }
@@ -53,23 +72,14 @@ struct Linearization {
   std::vector<Half> halves;
 };
 
-/// Largest |X(r, c) - s_r s_c X(P r, P c)| relative to X's largest entry, with P and s the
-/// mirror of rows and columns (image index and sign).
-double mirrorAsymmetry(const Eigen::MatrixXd& x, const std::vector<int>& pr, const std::vector<double>& sr,
-                       const std::vector<int>& pc, const std::vector<double>& sc) {
-  const double scale = std::max(x.cwiseAbs().maxCoeff(), 1e-300);
-  double worst = 0.0;
-  for (int r = 0; r < x.rows(); ++r)
-    for (int c = 0; c < x.cols(); ++c)
-      worst = std::max(worst, std::abs(x(r, c) - sr[r] * sc[c] * x(pr[r], pc[c])) / scale);
-  return worst;
-}
-
-/// Fills lin.sym / lin.anti from the plant's mirror when A, B, Ce and Cd commute with it (to
+/// Fills lin.halves from the plant's mirror when A, B, Ce and Cd commute with it (to
 /// 1e-9 of their largest entries: the finite differences of a symmetric vehicle agree to ~1e-13).
 template <class Plant>
 void mirrorBases(Linearization& lin) {
-  if constexpr (requires { Plant::mirrorUnit(0); }) {
+  if constexpr (requires(double sign) {
+                  Plant::mirrorUnit(0);
+                  Plant::mirrorState(0, sign);
+                }) {
     constexpr int n = Plant::kStates, nu = Plant::kUnits;
     std::vector<int> ps(n), pu(nu);
     std::vector<double> ss(n), su(nu, 1.0);
@@ -79,6 +89,11 @@ void mirrorBases(Linearization& lin) {
     if (mirrorAsymmetry(lin.a, ps, ss, ps, ss) > kTol || mirrorAsymmetry(lin.b, ps, ss, pu, su) > kTol ||
         mirrorAsymmetry(lin.ce, pu, su, ps, ss) > kTol || mirrorAsymmetry(lin.cd, pu, su, ps, ss) > kTol)
       return;
+    // The static currents and the modes' weights enter the closed loop too.
+    for (int u = 0; u < nu; ++u)
+      if (lin.i0(u) != lin.i0(pu[u])) return;
+    for (int i = 0; i < n; ++i)
+      if (lin.magnet_weight(i) != lin.magnet_weight(ps[i]) || lin.plant_weight(i) != lin.plant_weight(ps[i])) return;
     // The closed loop's coordinates: the plant's states, then one integrator per unit.
     std::vector<int> p(n + nu);
     std::vector<double> sg(n + nu);

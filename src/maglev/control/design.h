@@ -6,6 +6,8 @@
 
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "maglev/io/scenario.h"
 
 namespace maglev::control {
@@ -35,5 +37,13 @@ bool mirrorSymmetric(const Scenario& sc);
 double designBeta1(const Scenario& sc);
 /// The same without the per-process cache.
 double designBeta1Uncached(const Scenario& sc);
+
+namespace detail {
+/// Largest |X(r, c) - s_r s_c X(P r, P c)| relative to X's largest entry, with (pr, sr) and
+/// (pc, sc) the mirror images and signs of X's rows and columns: 0 for a mirror-symmetric X.
+double mirrorAsymmetry(const Eigen::MatrixXd& x, const std::vector<int>& pr,
+                       const std::vector<double>& sr, const std::vector<int>& pc,
+                       const std::vector<double>& sc);
+}  // namespace detail
 
 }  // namespace maglev::control

@@ -100,8 +100,8 @@ class LevitationForce {
   /// Forces [N] of `n` coils at once: out[i] = force(gap[i], current[i], phi[i]), the same
   /// values bit for bit, written as branch-free loops (the envelope's table lookup is the only
   /// indexed load) so the compiler can vectorise them; on x86-64 with GCC the rational law is
-  /// compiled for AVX2 too and chosen at run time (no FMA contraction, so the same bits). With `deep` and `out_of_fit` (both or
-  /// neither), also the flags of force().
+  /// compiled for AVX-512 and AVX2 too and chosen at run time (no FMA contraction, so the same
+  /// bits). With `deep` and `out_of_fit` (both or neither), also the flags of force().
   void forces(const double* gap, const double* current, const double* phi, double* out, int n,
                bool* deep = nullptr, bool* out_of_fit = nullptr) const;
 

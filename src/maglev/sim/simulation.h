@@ -121,8 +121,9 @@ LoopInfo simulate(const Scenario& sc, const Plant& plant, std::array<Ctrl, Plant
     // usual case: the marks would change nothing).
     bool any_on = false;
     for (int c = 0; c < Plant::kCoils; ++c)
-      any_on |= (ws.contact[c] != plant::Contact::none) | ws.deep_saturation[c] | ws.out_of_fit[c];
-    for (int u = 0; u < Plant::kUnits; ++u) any_on |= (current[u] >= current_max) | (current[u] <= 0.0);
+      any_on |= (static_cast<int>(ws.contact[c]) | ws.deep_saturation[c] | ws.out_of_fit[c]) != 0;
+    for (int u = 0; u < Plant::kUnits; ++u)
+      any_on |= (static_cast<int>(current[u] >= current_max) | static_cast<int>(current[u] <= 0.0)) != 0;
     if (any_on || events.openEpisodes() > 0) {
       for (int c = 0; c < Plant::kCoils; ++c) {
         events.mark(EventKind::skid_contact, c, ws.contact[c] == plant::Contact::skid, t);
