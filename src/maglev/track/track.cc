@@ -1,5 +1,7 @@
 #include "maglev/track/track.h"
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <deque>
 #include <exception>
@@ -89,7 +91,17 @@ std::shared_ptr<const SampledProfile> cachedProfile(const RandomProfileSpec& spe
 /// A streamed profile's scale: one synthesis pass over the whole track, on all cores.
 double cachedScale(const RandomProfileSpec& spec, double lo, double hi) {
   return cached<double>(spec, lo, hi, [&] {
-    return profileScale(spec, lo, hi, std::max(1u, std::thread::hardware_concurrency()));
+    // The pass uses the cores, shared among the passes running at once (sweep and reproduce
+    // workers building different long tracks), so that k passes start hw threads between them,
+    // not k x hw. The scale does not depend on the number of threads (the same bits).
+    static std::atomic<unsigned> running{0};
+    const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+    const unsigned now = running.fetch_add(1) + 1;
+    struct Leave {
+      std::atomic<unsigned>& n;
+      ~Leave() { n.fetch_sub(1); }
+    } leave{running};
+    return profileScale(spec, lo, hi, std::max(1u, hw / now));
   });
 }
 
