@@ -178,9 +178,7 @@ template <class Plant>
 double feedforwardOf(const Scenario& sc) {
   // The static current does not depend on the track: a flat one (a long random track would
   // cost its synthesis, or the streamed profile's scaling pass, for nothing).
-  Scenario flat = sc;
-  flat.track.irregularity.type = "none";
-  flat.track.curve.type = "none";
+  const Scenario flat = withFlatTrack(sc);
   const magnet::LevitationForce force(flat.force);
   const track::Track trk(flat.track, -1.0, 1.0);
   const Plant plant(flat, force, trk);

@@ -37,7 +37,6 @@ namespace {
 
 using detail::mirrorAsymmetry;
 
-
 /// Linear model x' = A x + B dI, e = Ce x, e' = Cd x about the levitated rest state.
 struct Linearization {
   Eigen::MatrixXd a, b, ce, cd;
@@ -225,9 +224,7 @@ DesignPoint evaluate(const Linearization& lin, const RobustPiParams& p, double b
 }
 
 Linearization linearizeScenario(const Scenario& sc) {
-  Scenario flat = sc;
-  flat.track.irregularity.type = "none";
-  flat.track.curve.type = "none";
+  const Scenario flat = withFlatTrack(sc);
   if (sc.sim.plant == "vehicle") return linearize<plant::Vehicle>(flat);
   return linearize<plant::SinglePoint>(flat);
 }

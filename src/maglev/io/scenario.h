@@ -153,4 +153,12 @@ struct Scenario {
   OutputParams output;
 };
 
+/// The same scenario on a level, smooth track (no irregularity, no vertical curve): what the
+/// static quantities (the feedforward current, the design rule's linearisation) are computed on.
+inline Scenario withFlatTrack(Scenario sc) {
+  sc.track.irregularity.type = "none";
+  sc.track.curve.type = "none";
+  return sc;
+}
+
 }  // namespace maglev

@@ -88,6 +88,15 @@ namespace {
 /// (then the extremes are not to be used). Reduced in independent lanes: a serial min/max chain
 /// over the coils cost more than the rational law itself. Same extremes as a serial scan when
 /// no value is NaN (min and max do not depend on the order then).
+/// The scalar part of extremes(): folds coils [i, m) into the running smallest gap l, largest
+/// current h and check sum k, and gives the result.
+inline bool extremesTail(const double* g, const double* c, int i, int m, double l, double h,
+                         double k, double& g_lo, double& c_hi) {
+  for (; i < m; ++i) l = g[i] < l ? g[i] : l, h = c[i] > h ? c[i] : h, k += g[i] * 0.0 + c[i] * 0.0;
+  g_lo = l, c_hi = h;
+  return !(k == 0.0);  // 0 unless some value is NaN or infinite
+}
+
 #if defined(__GNUC__) && !defined(__clang__)
 MAGLEV_TARGET_CLONES bool extremes(const double* g, const double* c, int m, double& g_lo,
                                    double& c_hi) {
@@ -105,16 +114,12 @@ MAGLEV_TARGET_CLONES bool extremes(const double* g, const double* c, int m, doub
   }
   double l = kInf, h = -kInf, k = 0.0;
   for (int j = 0; j < 4; ++j) l = lo[j] < l ? lo[j] : l, h = hi[j] > h ? hi[j] : h, k += chk[j];
-  for (; i < m; ++i) l = g[i] < l ? g[i] : l, h = c[i] > h ? c[i] : h, k += g[i] * 0.0 + c[i] * 0.0;
-  g_lo = l, c_hi = h;
-  return !(k == 0.0);
+  return extremesTail(g, c, i, m, l, h, k, g_lo, c_hi);
 }
 #else
 bool extremes(const double* g, const double* c, int m, double& g_lo, double& c_hi) {
-  double l = std::numeric_limits<double>::infinity(), h = -l, k = 0.0;
-  for (int i = 0; i < m; ++i) l = g[i] < l ? g[i] : l, h = c[i] > h ? c[i] : h, k += g[i] * 0.0 + c[i] * 0.0;
-  g_lo = l, c_hi = h;
-  return !(k == 0.0);
+  const double inf = std::numeric_limits<double>::infinity();
+  return extremesTail(g, c, 0, m, inf, -inf, 0.0, g_lo, c_hi);
 }
 #endif
 
@@ -153,9 +158,9 @@ void LevitationForce::forces(const double* gap, const double* current, const dou
     // are skipped (the same values: min(I, I_peak) = I). A NaN or infinite gap or current sends
     // the block to the per-coil path.
     double g_lo, c_hi;
-    const bool any_nan = extremes(gb, cb, m, g_lo, c_hi);
+    const bool non_finite = extremes(gb, cb, m, g_lo, c_hi);
     const double* cur_in = c;
-    if (!any_nan && peak_monotone_ && c_hi < peakCurrent(minGap(g_lo))) {
+    if (!non_finite && peak_monotone_ && c_hi < peakCurrent(minGap(g_lo))) {
       cur_in = cb;  // no coil is limited: the currents as given
       if (deep) {
         for (int i = 0; i < m; ++i) deep[b + i] = false;
