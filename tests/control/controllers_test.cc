@@ -148,6 +148,8 @@ TEST(ControllerRobustPi, AdaptationStepByHandFromNonZeroEstimate) {
   c.reset();
   EXPECT_EQ(c.bHat(), 2.0);
   EXPECT_EQ(c.integral(), 0.0);
+  EXPECT_EQ(c.telemetry().adaptive_share, 0.0);  // computed on access: from the cleared s, u
+  EXPECT_EQ(c.telemetry().adaptive_gain, 0.0);
 }
 
 TEST(ControllerRobustPi, ClampsAndFreezesIntegralAndEstimate) {

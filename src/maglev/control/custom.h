@@ -51,8 +51,8 @@ class UnitController {
     return std::visit([&](auto& c) { return c.update(m); }, c_);
   }
   /// The built-in controller's telemetry, or the user law's (adaptive fields 0).
-  const Telemetry& telemetry() const {
-    return std::visit([](const auto& c) -> const Telemetry& { return c.telemetry(); }, c_);
+  Telemetry telemetry() const {
+    return std::visit([](const auto& c) -> Telemetry { return c.telemetry(); }, c_);
   }
   /// RobustPi's b_hat; 0 on a user law (and for PidSat, which has none).
   double bHat() const {

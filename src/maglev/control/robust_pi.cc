@@ -13,6 +13,7 @@ void RobustPi::reset() {
   integral_ = 0.0;
   b_hat_ = p_.b_hat0;
   tel_ = Telemetry{};
+  s_ = u_ = 0.0;
 }
 
 double RobustPi::update(const Measurement& m) {
@@ -36,7 +37,7 @@ double RobustPi::update(const Measurement& m) {
   tel_.at_limit = clamped;
   tel_.b_hat = b_hat_;
   tel_.adaptive_gain = dkp;
-  tel_.adaptive_share = u != 0.0 ? std::abs(dkp * s) / std::abs(u) : 0.0;
+  s_ = s, u_ = u;
   return tel_.current;
 }
 

@@ -8,6 +8,8 @@
 /// Integral and b_hat are advanced by forward Euler over the control period, and frozen while the
 /// current is at a limit (anti-windup).
 
+#include <cmath>
+
 #include "maglev/control/controller.h"
 #include "maglev/io/scenario.h"
 
@@ -22,7 +24,13 @@ class RobustPi {
   void reset();
   /// One control sample: returns the current to hold until the next sample [A].
   double update(const Measurement& m);
-  const Telemetry& telemetry() const { return tel_; }
+  /// The last update's telemetry. Its adaptive_share, a division that only recorded rows and
+  /// the final metrics read, is computed here rather than in every update (the same value).
+  Telemetry telemetry() const {
+    Telemetry t = tel_;
+    t.adaptive_share = u_ != 0.0 ? std::abs(tel_.adaptive_gain * s_) / std::abs(u_) : 0.0;
+    return t;
+  }
   double integral() const { return integral_; }
   double bHat() const { return b_hat_; }
 
@@ -30,6 +38,7 @@ class RobustPi {
   RobustPiParams p_;
   double beta1_, u_max_, target_, period_;
   double integral_ = 0.0, b_hat_ = 0.0;
+  double s_ = 0.0, u_ = 0.0;  ///< the last update's s and u (for telemetry().adaptive_share)
   Telemetry tel_;
 };
 

@@ -137,7 +137,7 @@ MAGLEV_TARGET_CLONES void saturatedBatch(const double* p, double k, const double
 
 }  // namespace
 
-void LevitationForce::forces(const double* gap, const double* current, const double* phi,
+MAGLEV_TARGET_CLONES void LevitationForce::forces(const double* gap, const double* current, const double* phi,
                              double* out, int n, bool* deep, bool* out_of_fit) const {
   if (model_ == ForceModel::classic) {
     for (int i = 0; i < n; ++i) out[i] = classicForce(minGap(gap[i]), current[i]);

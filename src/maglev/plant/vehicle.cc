@@ -139,7 +139,7 @@ MAGLEV_TARGET_CLONES void Vehicle::addSpringGeometry(const State& x, std::array<
   for (int i = 0; i < kSprings; ++i) defl[i] += d[i], rate[i] += r[i];
 }
 
-void Vehicle::trackSample(double t, Sample& smp) const {
+MAGLEV_TARGET_CLONES void Vehicle::trackSample(double t, Sample& smp) const {
   smp.t = t;
   const double pos = track_.position(t), v = track_.speed();
   constexpr int kPositions = kBogies * kCoilsPerModule;

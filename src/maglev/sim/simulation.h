@@ -19,6 +19,7 @@
 #include "maglev/io/scenario.h"
 #include "maglev/metrics/run_metrics.h"
 #include "maglev/plant/common.h"
+#include "maglev/sim/checks.h"
 #include "maglev/sim/events.h"
 
 namespace maglev::sim {
@@ -98,8 +99,7 @@ LoopInfo simulate(const Scenario& sc, const Plant& plant, std::array<Ctrl, Plant
     // Divergence (docs/reliability.md): the state is checked before the controllers see it, so
     // that their reported final values are those of the last good step; then the derivative and
     // the currents. The stop is at this step; its row is not recorded.
-    bool diverged = false;
-    for (int i = 0; i < Plant::kStates; ++i) diverged |= !(std::abs(x[i]) <= kDivergenceBound);
+    bool diverged = detail::beyond<Plant::kStates>(x.data(), kDivergenceBound);
     if (!diverged) {
       plant.kinematics(x, track.at(plant, t), ws);
       if (n % ctrl_stride == 0) {
@@ -107,8 +107,8 @@ LoopInfo simulate(const Scenario& sc, const Plant& plant, std::array<Ctrl, Plant
         for (int u = 0; u < Plant::kUnits; ++u) current[u] = ctrls[u].update(meas[u]);
       }
       plant.dynamics(t, x, current, ws, dx, true);
-      for (int i = 0; i < Plant::kStates; ++i) diverged |= !(std::abs(dx[i]) <= kDivergenceBound);
-      for (int u = 0; u < Plant::kUnits; ++u) diverged |= !(std::abs(current[u]) <= kDivergenceBound);
+      diverged = detail::beyond<Plant::kStates>(dx.data(), kDivergenceBound) ||
+                 detail::beyond<Plant::kUnits>(current.data(), kDivergenceBound);
     }
     if (diverged) {
       info.steps_done = n;
@@ -119,11 +119,9 @@ LoopInfo simulate(const Scenario& sc, const Plant& plant, std::array<Ctrl, Plant
 
     // Events, at step boundaries only; skipped when nothing is on and no episode is open (the
     // usual case: the marks would change nothing).
-    bool any_on = false;
-    for (int c = 0; c < Plant::kCoils; ++c)
-      any_on |= (static_cast<int>(ws.contact[c]) | ws.deep_saturation[c] | ws.out_of_fit[c]) != 0;
-    for (int u = 0; u < Plant::kUnits; ++u)
-      any_on |= (static_cast<int>(current[u] >= current_max) | static_cast<int>(current[u] <= 0.0)) != 0;
+    const bool any_on = detail::eventOn<Plant::kCoils, Plant::kUnits>(
+        ws.contact.data(), ws.deep_saturation.data(), ws.out_of_fit.data(), current.data(),
+        current_max);
     if (any_on || events.openEpisodes() > 0) {
       for (int c = 0; c < Plant::kCoils; ++c) {
         events.mark(EventKind::skid_contact, c, ws.contact[c] == plant::Contact::skid, t);

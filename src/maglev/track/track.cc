@@ -1,5 +1,7 @@
 #include "maglev/track/track.h"
 
+#include "maglev/simd.h"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -189,7 +191,7 @@ RailProbe::RailProbe(const Track& trk, std::span<const double> offsets, int side
   }
 }
 
-void RailProbe::eval(double pos, double* z, double* dz_ds) const {
+MAGLEV_TARGET_CLONES void RailProbe::eval(double pos, double* z, double* dz_ds) const {
   const std::size_t n = offset_.size();
   const Track& t = track_;
   switch (t.kind_) {

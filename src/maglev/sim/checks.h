@@ -1,0 +1,50 @@
+#pragma once
+/// The per-step checks of the simulation loop over plain arrays, out of line so that they are
+/// compiled for the CPU's vector width (MAGLEV_TARGET_CLONES): `simulate` is a template
+/// instantiated in the baseline's SSE2, where the same loops ran one or two values at a time.
+
+#include <cmath>
+
+#include "maglev/plant/common.h"
+
+namespace maglev::sim::detail {
+
+/// True when some |v[i]| > bound or v[i] is not finite (NaN included), i < n.
+bool anyBeyond(const double* v, int n, double bound);
+
+/// True when some coil is in contact (contact[i] != 0), deeply saturated or outside the fit, or
+/// some unit's current is at a limit (current >= current_max or <= 0): the events' "anything
+/// on" test.
+bool anyEventOn(const plant::Contact* contact, const bool* deep, const bool* out_of_fit, int coils,
+                const double* current, int units, double current_max);
+
+/// anyBeyond for an array of compile-time size N: inline for a few values (the single point,
+/// where the out-of-line call costs more than the loop), the vectorised clone for the vehicle.
+template <int N>
+bool beyond(const double* v, double bound) {
+  if constexpr (N > 8) {
+    return anyBeyond(v, N, bound);
+  } else {
+    bool bad = false;
+    for (int i = 0; i < N; ++i) bad |= !(std::abs(v[i]) <= bound);
+    return bad;
+  }
+}
+
+/// anyEventOn for compile-time sizes, inline for a few coils (as beyond()).
+template <int Coils, int Units>
+bool eventOn(const plant::Contact* contact, const bool* deep, const bool* out_of_fit,
+             const double* current, double current_max) {
+  if constexpr (Coils > 8) {
+    return anyEventOn(contact, deep, out_of_fit, Coils, current, Units, current_max);
+  } else {
+    bool on = false;
+    for (int c = 0; c < Coils; ++c)
+      on |= (static_cast<int>(contact[c]) | deep[c] | out_of_fit[c]) != 0;
+    for (int u = 0; u < Units; ++u)
+      on |= (static_cast<int>(current[u] >= current_max) | static_cast<int>(current[u] <= 0.0)) != 0;
+    return on;
+  }
+}
+
+}  // namespace maglev::sim::detail
