@@ -10,6 +10,7 @@
 #include <numbers>
 #include <utility>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 namespace maglev::metrics {
@@ -209,6 +210,25 @@ TEST(RealDft, MatchesTheDefiningSumForEveryKindOfLength) {
     }
     EXPECT_LT(worst, 1e-12 * scale * std::log2(static_cast<double>(n) + 1.0) + 1e-15) << "n = " << n;
   }
+}
+
+// Bluestein's chirp, conjugate chirp spectrum and FFT twiddles are kept per thread and length
+// (at most 4 lengths): a transform from a kept plan, from a plan rebuilt after eviction and from
+// another thread's plan are the same bits.
+TEST(RealDft, KeptBluesteinPlansGiveTheSameBits) {
+  auto record = [](std::size_t n) {
+    std::vector<double> x(n);
+    for (std::size_t i = 0; i < n; ++i) x[i] = std::sin(0.37 * static_cast<double>(i * i % 1013));
+    return x;
+  };
+  const std::vector<double> x = record(4001);  // prime: Bluestein
+  const auto first = realDftHalf(x);
+  EXPECT_EQ(realDftHalf(x), first);  // the kept plan
+  for (const std::size_t n : {1009u, 2003u, 6007u, 8009u, 10007u}) (void)realDftHalf(record(n));
+  EXPECT_EQ(realDftHalf(x), first);  // rebuilt: 4001 was evicted by five other lengths
+  std::vector<std::complex<double>> other;
+  std::thread([&] { other = realDftHalf(x); }).join();
+  EXPECT_EQ(other, first);
 }
 
 // A one-hour record at 1 kHz has 3,600,001 samples, a prime: the mixed-radix FFT alone would

@@ -174,9 +174,11 @@ MAGLEV_TARGET_CLONES void LevitationForce::forces(const double* gap, const doubl
     }
     saturatedBatch(p_.data(), k_, d, cur_in, phi + b, out + b, m);
     if (deep) {
+      // | not ||: no branches, so the loop vectorises (the same flags).
+      const double g_min = gap_min_, g_max = gap_max_, c_max = current_max_;
       for (int i = 0; i < m; ++i) {
         const double g = gap[b + i], cur = current[b + i];
-        out_of_fit[b + i] = g < gap_min_ || g > gap_max_ || cur < 0.0 || cur > current_max_;
+        out_of_fit[b + i] = (g < g_min) | (g > g_max) | (cur < 0.0) | (cur > c_max);
       }
     }
   }

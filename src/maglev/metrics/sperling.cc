@@ -5,6 +5,7 @@
 #include <complex>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -73,42 +74,82 @@ std::complex<double> chirpOf(std::int64_t d, std::uint64_t two_n, double n, doub
   return {std::cos(angle), std::sin(angle)};
 }
 
+/// What Bluestein's transform of an n-sample record needs besides the record: the chirp w_j
+/// (j < n), the spectrum of the conjugate chirp at the convolution's lags, and the FFT object
+/// with its twiddles for length m (forward and inverse). All depend on n only, so the records of
+/// a run (its three body signals and the raw one share the window's length) and the runs of a
+/// thread with the same window share one plan.
+struct ChirpPlan {
+  std::size_t n = 0, m = 0;
+  std::vector<std::complex<double>> w;       ///< w_j = exp(-i pi j^2 / n), j < n
+  std::vector<std::complex<double>> spec_b;  ///< FFT of conj(w) at lags 0..n/2, -(n-1)..-1
+  Eigen::FFT<double> fft;                    ///< keeps its plans (twiddles) for length m
+};
+
+std::unique_ptr<ChirpPlan> makeChirpPlan(std::size_t n, std::size_t m) {
+  auto p = std::make_unique<ChirpPlan>();
+  p->n = n, p->m = m;
+  const std::size_t half = n / 2;
+  const auto two_n = 2 * static_cast<std::uint64_t>(n);
+  p->w.resize(n);
+  for (std::size_t j = 0; j < n; ++j)
+    p->w[j] = chirpOf(static_cast<std::int64_t>(j), two_n, static_cast<double>(n), -1.0);
+  std::vector<std::complex<double>> buf(m);
+  // conj(w) at lags 0..n/2 and -(n-1)..-1 (stored at m - lag).
+  buf[0] = std::conj(p->w[0]);
+  for (std::size_t j = 1; j < n; ++j) {
+    const std::complex<double> c = std::conj(p->w[j]);
+    if (j <= half) buf[j] = c;
+    buf[m - j] = c;
+  }
+  p->fft.fwd(p->spec_b, buf);
+  return p;
+}
+
+/// Plans of convolution length m <= kMaxCachedLength (about 20 MB each at that length, with
+/// the twiddles) are kept per thread, at most kMaxCachedPlans, the last used first (the FFT
+/// object is not shared between threads); longer records build theirs per call.
+constexpr std::size_t kMaxCachedLength = std::size_t{1} << 18;
+constexpr std::size_t kMaxCachedPlans = 4;
+
+ChirpPlan& cachedChirpPlan(std::size_t n, std::size_t m) {
+  thread_local std::vector<std::unique_ptr<ChirpPlan>> plans;  // most recently used first
+  for (std::size_t i = 0; i < plans.size(); ++i)
+    if (plans[i]->n == n && plans[i]->m == m) {
+      std::rotate(plans.begin(), plans.begin() + static_cast<std::ptrdiff_t>(i),
+                  plans.begin() + static_cast<std::ptrdiff_t>(i) + 1);
+      return *plans.front();
+    }
+  plans.insert(plans.begin(), makeChirpPlan(n, m));
+  if (plans.size() > kMaxCachedPlans) plans.pop_back();
+  return *plans.front();
+}
+
 /// Bins 0..n/2 of the forward DFT X_k = sum_j x_j exp(-2 pi i j k / n) by Bluestein's chirp-z
 /// algorithm (Bluestein 1970; Rabiner, Schafer, Rader 1969): with w_j = exp(-i pi j^2 / n),
 /// X_k = w_k sum_j (x_j w_j) conj(w_{k-j}), a convolution done with FFTs of a length m with
 /// prime factors 2, 3, 5 only. O(m log m) for any n, where a mixed-radix FFT of a length with a
 /// large prime factor p costs O(n p) (a record of 3,600,001 samples, prime, would take hours).
 /// Only bins k <= n/2 are wanted, so the circular convolution needs m >= n + n/2 + 1, not
-/// 2n - 1 (the lags k - j span [-(n-1), n/2]). Memory: four arrays of m complex numbers at the
-/// peak (input, two spectra, Eigen's twiddles), ~100 bytes per sample; the chirp is recomputed
-/// rather than stored, its angle from j^2 mod 2n in integers so that it stays accurate.
+/// 2n - 1 (the lags k - j span [-(n-1), n/2]). The chirp's angle is taken from j^2 mod 2n in
+/// integers so that it stays accurate; the chirp and the conjugate chirp's spectrum come from
+/// the plan (cachedChirpPlan), so a call costs two FFTs of length m. Memory: the plan (the
+/// chirp, one spectrum, the twiddles), and two arrays of m complex numbers.
 /// `m` = smoothLength(n + n/2 + 1).
 std::vector<std::complex<double>> bluesteinHalf(const std::vector<double>& x, std::size_t m) {
   const std::size_t n = x.size(), half = n / 2;
-  const auto two_n = 2 * static_cast<std::uint64_t>(n);
-  auto chirp = [&](std::size_t j) {  // w_j = exp(-i pi j^2 / n)
-    return chirpOf(static_cast<std::int64_t>(j), two_n, static_cast<double>(n), -1.0);
-  };
-  Eigen::FFT<double> fft;
-  std::vector<std::complex<double>> buf(m), spec_b, spec_a;
-  // conj(w) at lags 0..n/2 and -(n-1)..-1 (stored at m - lag).
-  buf[0] = std::conj(chirp(0));
-  for (std::size_t j = 1; j < n; ++j) {
-    const std::complex<double> c = std::conj(chirp(j));
-    if (j <= half) buf[j] = c;
-    buf[m - j] = c;
-  }
-  fft.fwd(spec_b, buf);
-  std::fill(buf.begin(), buf.end(), std::complex<double>(0.0, 0.0));
-  for (std::size_t j = 0; j < n; ++j) buf[j] = x[j] * chirp(j);
-  fft.fwd(spec_a, buf);
-  std::vector<std::complex<double>>().swap(buf);
-  for (std::size_t i = 0; i < m; ++i) spec_a[i] *= spec_b[i];
-  std::vector<std::complex<double>>().swap(spec_b);
-  fft.inv(buf, spec_a);  // Eigen scales the inverse by 1/m
+  std::unique_ptr<ChirpPlan> own;  // a plan too long to keep
+  if (m > kMaxCachedLength) own = makeChirpPlan(n, m);
+  ChirpPlan& plan = own ? *own : cachedChirpPlan(n, m);
+  const std::vector<std::complex<double>>& w = plan.w;
+  std::vector<std::complex<double>> buf(m), spec_a;
+  for (std::size_t j = 0; j < n; ++j) buf[j] = x[j] * w[j];
+  plan.fft.fwd(spec_a, buf);
+  for (std::size_t i = 0; i < m; ++i) spec_a[i] *= plan.spec_b[i];
+  plan.fft.inv(buf, spec_a);  // Eigen scales the inverse by 1/m
   std::vector<std::complex<double>>().swap(spec_a);
   std::vector<std::complex<double>> X(half + 1);
-  for (std::size_t k = 0; k <= half; ++k) X[k] = chirp(k) * buf[k];
+  for (std::size_t k = 0; k <= half; ++k) X[k] = w[k] * buf[k];
   return X;
 }
 

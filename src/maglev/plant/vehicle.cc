@@ -196,22 +196,29 @@ MAGLEV_TARGET_CLONES void Vehicle::dynamics(double /*t*/, const State& x, const 
   std::array<double, kSprings> defl = ws.level, rate = ws.level_rate;
   addSpringGeometry(x, defl, rate);
 
+  // The spring forces and their moments first (independent per spring: vectorised), then the
+  // sums in the order of the equations (the same bits as one loop).
+  double fz[kSprings], fy[kSprings], fx[kSprings], fs[kSprings];
+  for (int s = 0; s < kSprings; ++s) {
+    const int m = s / kSpringsPerModule, i = s % kSpringsPerModule;
+    const double fsp = preload_ + k_z_ * defl[s] + c_z_ * rate[s];  // compression positive
+    fz[s] = fsp;
+    fy[s] = lateral(m % 2) * fsp;
+    fx[s] = (bogie_x_[m / 2] + spring_x_[i]) * fsp;
+    fs[s] = spring_x_[i] * fsp;
+  }
   double body_f = m_c_ * g_, body_roll = 0.0, body_pitch = 0.0;
   std::array<double, kModules> mod_f, mod_m;
   for (int m = 0; m < kModules; ++m) {
-    const int j = m / 2, side = m % 2;
-    const double y = lateral(side);
     mod_f[m] = m_m_ * g_;
     mod_m[m] = 0.0;
     for (int i = 0; i < kSpringsPerModule; ++i) {
       const int s = kSpringsPerModule * m + i;
-      const double f = preload_ + k_z_ * defl[s] + c_z_ * rate[s];  // compression positive
-      const double xb = bogie_x_[j] + spring_x_[i];
-      body_f -= f;                   // eq. (21)
-      body_roll -= y * f;            // eq. (24)
-      body_pitch += xb * f;          // eq. (25)
-      mod_f[m] += f;                 // eq. (26)
-      mod_m[m] -= spring_x_[i] * f;  // eq. (27)
+      body_f -= fz[s];      // eq. (21)
+      body_roll -= fy[s];   // eq. (24)
+      body_pitch += fx[s];  // eq. (25)
+      mod_f[m] += fz[s];    // eq. (26)
+      mod_m[m] -= fs[s];    // eq. (27)
     }
   }
   std::array<double, kCoils> coil_current;
