@@ -44,12 +44,15 @@ void checkBand(double f_min, double f_max) {
   }
 }
 
-/// Sum of the prime factors of n, with multiplicity (kissfft's mixed-radix cost per sample).
-double primeFactorSum(std::size_t n) {
+/// kissfft's cost per sample of a complex FFT of length n: the sum of n's prime factors with
+/// multiplicity, a factor above 5 (a generic butterfly, O(p) per sample) counted twice, as
+/// measured against the radix-2/3/4/5 butterflies (docs/performance.md).
+double fftCostPerSample(std::size_t n) {
   double sum = 0.0;
+  auto add = [&](std::size_t p) { sum += static_cast<double>(p > 5 ? 2 * p : p); };
   for (std::size_t p = 2; p * p <= n; ++p)
-    while (n % p == 0) sum += static_cast<double>(p), n /= p;
-  if (n > 1) sum += static_cast<double>(n);
+    while (n % p == 0) add(p), n /= p;
+  if (n > 1) add(n);
   return sum;
 }
 
@@ -92,8 +95,16 @@ std::unique_ptr<ChirpPlan> makeChirpPlan(std::size_t n, std::size_t m) {
   const std::size_t half = n / 2;
   const auto two_n = 2 * static_cast<std::uint64_t>(n);
   p->w.resize(n);
-  for (std::size_t j = 0; j < n; ++j)
-    p->w[j] = chirpOf(static_cast<std::int64_t>(j), two_n, static_cast<double>(n), -1.0);
+  // chirpOf's angle from j^2 mod 2n, the residue advanced by (j+1)^2 - j^2 = 2j + 1 instead of
+  // a multiplication and a 64-bit division per sample (the same residues, the same values).
+  std::uint64_t r = 0;
+  const double nd = static_cast<double>(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    const double angle = -std::numbers::pi * static_cast<double>(r) / nd;
+    p->w[j] = {std::cos(angle), std::sin(angle)};
+    r += 2 * static_cast<std::uint64_t>(j) + 1;  // < 4n: one subtraction brings it below 2n
+    if (r >= two_n) r -= two_n;
+  }
   std::vector<std::complex<double>> buf(m);
   // conj(w) at lags 0..n/2 and -(n-1)..-1 (stored at m - lag).
   buf[0] = std::conj(p->w[0]);
@@ -210,9 +221,11 @@ std::vector<std::complex<double>> dftBand(std::span<const double> x, double mean
 std::vector<std::complex<double>> realDftHalf(const std::vector<double>& x) {
   const std::size_t n = x.size();
   const std::size_t m = n > 1 ? smoothLength(n + n / 2 + 1) : 1;
-  // kissfft's cost ~ n * (sum of n's prime factors); Bluestein's ~ 3 FFTs of length m.
-  const double direct = static_cast<double>(n) * primeFactorSum(n);
-  const double chirp = 8.0 * static_cast<double>(m) * std::log2(static_cast<double>(m));
+  // Which is cheaper: kissfft's real transform (a complex FFT of n/2 for even n) or Bluestein's
+  // two FFTs of length m from a kept plan (the plan's first use costs about ten times more).
+  const std::size_t half_len = n % 2 == 0 ? n / 2 : n;
+  const double direct = static_cast<double>(half_len) * fftCostPerSample(half_len);
+  const double chirp = static_cast<double>(m) * fftCostPerSample(m) + 4.0 * static_cast<double>(n);
   if (n > 2 && direct > chirp) return bluesteinHalf(x, m);
   Eigen::FFT<double> fft;
   fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);
