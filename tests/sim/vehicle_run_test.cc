@@ -156,6 +156,55 @@ TEST(VehicleRun, ColumnGlobSelectsTheModulesGaps) {
   }
 }
 
+// Every unit's window statistics (kept in per-unit arrays and updated in lanes) against the
+// run's own time series with every step recorded: the largest and RMS gap error, the peak and
+// RMS current, and the time at either current limit: started at 6 mm, under the 10 mm target,
+// the units first switch their currents off, then hold them at I_max (lowered to 90 A).
+TEST(VehicleRun, UnitMetricsEqualTheirTimeSeries) {
+  const Scenario sc = loadScenario(
+      scenarioPath("straight_random_robustpi"),
+      {"sim.duration=0.4", "sim.metrics_from=0.0", "output.every=1e-4",
+       "controller.current_max=90", "sim.initial_gap=0.006",
+       "output.columns=gap_*_front,gap_*_rear,current_*"});
+  RunOptions opt;
+  opt.keep_series = true;
+  const RunResult r = runScenario(sc, opt);
+  ASSERT_EQ(r.status, RunStatus::ok);
+  const auto& units = r.report["metrics"]["units"];
+  ASSERT_EQ(units.size(), 20u);
+  double limited = 0.0;
+  long long off_steps = 0;
+  for (const auto& [name, u] : units.items()) {
+    auto col = [&](const std::string& c) -> const std::vector<double>& {
+      const auto it = std::find(r.columns.begin(), r.columns.end(), c);
+      EXPECT_NE(it, r.columns.end()) << c;
+      return r.series[static_cast<std::size_t>(it - r.columns.begin())];
+    };
+    const auto& gap = col("gap_" + name);
+    const auto& cur = col("current_" + name);
+    ASSERT_EQ(gap.size(), 4001u);
+    double e_max = 0.0, e_sq = 0.0, i_max = 0.0, i_sq = 0.0;
+    long long at_limit = 0;
+    for (std::size_t n = 0; n < gap.size(); ++n) {
+      const double e = gap[n] - sc.sim.target_gap, i = cur[n];
+      e_max = std::max(e_max, std::abs(e)), e_sq += e * e;
+      i_max = std::max(i_max, std::abs(i)), i_sq += i * i;
+      at_limit += (i >= sc.controller.current_max || i <= 0.0) ? 1 : 0;
+      off_steps += i <= 0.0 ? 1 : 0;
+    }
+    const double rows = static_cast<double>(gap.size());
+    EXPECT_NEAR(u["max_e_mm"].get<double>(), e_max * 1e3, 1e-12) << name;
+    EXPECT_NEAR(u["e_rms_mm"].get<double>(), std::sqrt(e_sq / rows) * 1e3, 1e-12) << name;
+    EXPECT_EQ(u["peak_current"].get<double>(), i_max) << name;
+    EXPECT_NEAR(u["rms_current"].get<double>(), std::sqrt(i_sq / rows), 1e-9) << name;
+    EXPECT_NEAR(u["time_at_limit"].get<double>(), static_cast<double>(at_limit) * sc.sim.dt,
+                1e-12) << name;
+    limited += u["time_at_limit"].get<double>();
+  }
+  EXPECT_GT(limited, 0.0);  // the statistics of the limits were exercised, both of them
+  EXPECT_GT(off_steps, 0);
+}
+
 TEST(VehicleRun, DefaultAndAllColumns) {
   Scenario sc = shortScenario("straight_sine_robustpi");
   const auto all = availableColumns(sc);

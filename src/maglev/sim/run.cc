@@ -234,7 +234,7 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   const auto units = plant.unitNames();
   json unit_json = json::object();
   for (int u = 0; u < Plant::kUnits; ++u) {
-    const auto& us = acc.units[u];
+    const metrics::UnitStats us = acc.unit(u);
     const double steps = static_cast<double>(std::max<long long>(acc.steps, 1));
     unit_json[units[u]] = {{"max_e_mm", us.error.max_abs * 1e3},
                            {"e_rms_mm", us.error.rms() * 1e3},
@@ -246,8 +246,8 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   json m = json::object();
   m["window"] = {{"from", sc.sim.metrics_from}, {"to", info.t_end}, {"steps", acc.steps},
                  {"rows", acc.body[0].size()}};
-  const auto& fr = acc.units[Plant::kFrontUnit];
-  const auto& rr = acc.units[Plant::kRearUnit];
+  const metrics::UnitStats fr = acc.unit(Plant::kFrontUnit);
+  const metrics::UnitStats rr = acc.unit(Plant::kRearUnit);
   m["front_unit"] = units[Plant::kFrontUnit];
   m["rear_unit"] = units[Plant::kRearUnit];
   m["max_e_front_mm"] = fr.error.max_abs * 1e3;

@@ -36,7 +36,19 @@ inline constexpr double kDivergenceBound = 1e30;
 /// Everything accumulated over the metrics window.
 template <int NUnits>
 struct WindowAccumulator {
-  std::array<metrics::UnitStats, NUnits> units{};
+  // Per unit, as metrics::Stat accumulates them, in arrays so that the step's update
+  // vectorises: the largest |e| and the sum of e^2 of the gap error, the same of the current,
+  // and the steps at a current limit. Every unit gets one value per window step (`steps`).
+  std::array<double, NUnits> err_max{}, err_sq{}, cur_max{}, cur_sq{};
+  std::array<long long, NUnits> at_limit{};
+  /// Unit u's statistics over the window.
+  metrics::UnitStats unit(int u) const {
+    metrics::UnitStats s;
+    s.error.max_abs = err_max[u], s.error.sum_sq = err_sq[u], s.error.n = steps;
+    s.current.max_abs = cur_max[u], s.current.sum_sq = cur_sq[u], s.current.n = steps;
+    s.steps_at_limit = at_limit[u];
+    return s;
+  }
   metrics::Stat magnet_accel, magnet_accel_raw;
   // Row-rate accelerations for the Sperling index (curve-subtracted and raw).
   std::array<std::vector<double>, 3> body, body_raw;
@@ -142,14 +154,18 @@ LoopInfo simulate(const Scenario& sc, const Plant& plant, std::array<Ctrl, Plant
       if (acc.t_first < 0.0) acc.t_first = t;
       acc.t_last = t;
       ++acc.steps;
-      for (int u = 0; u < Plant::kUnits; ++u) {
+      for (int u = 0; u < Plant::kUnits; ++u) {  // metrics::Stat::add, unit by unit
         const int c0 = Plant::unitFirstCoil(u);
         double gap = 0.0;
         for (int k = 0; k < Plant::kCoilsPerUnit; ++k) gap += ws.gap[c0 + k];
         gap /= Plant::kCoilsPerUnit;
-        acc.units[u].error.add(gap - target);
-        acc.units[u].current.add(current[u]);
-        if (current[u] >= current_max || current[u] <= 0.0) ++acc.units[u].steps_at_limit;
+        const double e = gap - target, i = current[u];
+        const double ae = std::abs(e), ai = std::abs(i);
+        acc.err_max[u] = ae > acc.err_max[u] ? ae : acc.err_max[u];
+        acc.err_sq[u] += e * e;
+        acc.cur_max[u] = ai > acc.cur_max[u] ? ai : acc.cur_max[u];
+        acc.cur_sq[u] += i * i;
+        acc.at_limit[u] += static_cast<long long>((i >= current_max) | (i <= 0.0));
       }
       acc.magnet_accel.add(ms.magnet_accel - ms.magnet_accel_geo);
       acc.magnet_accel_raw.add(ms.magnet_accel);
