@@ -200,37 +200,69 @@ TEST(SampledProfile, HermiteNodesExactAndC1) {
   EXPECT_EQ(SampledProfile{}.eval(0.0, &d), 0.0);
 }
 
-// The batch read (vectorised, branch-free) gives eval's bits: on nodes, between, outside.
+// The batch read (vectorised, branch-free) gives eval's bits: on nodes, between, outside; from
+// z and dz, and from the interleaved copy (read 8 points at a time when the count allows).
 TEST(SampledProfile, EvalAtEqualsEvalBitForBit) {
   RandomProfileSpec p;
   p.seed = 21;
-  const SampledProfile a = synthesizeRandomProfile(p, 2.5, 42.5);
+  const SampledProfile plain = synthesizeRandomProfile(p, 2.5, 42.5);
+  SampledProfile inter = plain;
+  inter.interleave();
+  ASSERT_EQ(inter.zd.size(), 2 * inter.z.size());
   std::vector<double> off;
   for (int i = -30; i <= 30; ++i) off.push_back(0.35 * i + (i % 3 == 0 ? 0.0 : 0.0013 * i));
   off.push_back(0.0);
-  std::vector<double> z(off.size()), dz(off.size());
-  for (double pos = -20.0; pos < 65.0; pos += 0.0173) {
-    a.evalAt(pos, off.data(), off.size(), z.data(), dz.data());
-    for (std::size_t k = 0; k < off.size(); ++k) {
-      double d;
-      ASSERT_EQ(z[k], a.eval(pos + off[k], &d)) << pos << " " << off[k];
-      ASSERT_EQ(dz[k], d) << pos << " " << off[k];
+  std::vector<double> off64 = off;  // 64: whole 8-point groups
+  off64.push_back(-0.004);
+  off64.push_back(13.0 * p.grid);  // on a node when pos is
+  for (const SampledProfile* a : {&plain, static_cast<const SampledProfile*>(&inter)})
+    for (const std::vector<double>* o : {&off, &off64}) {
+      std::vector<double> z(o->size()), dz(o->size());
+      for (double pos = -20.0; pos < 65.0; pos += 0.0173) {
+        a->evalAt(pos, o->data(), o->size(), z.data(), dz.data());
+        for (std::size_t k = 0; k < o->size(); ++k) {
+          double d;
+          ASSERT_EQ(z[k], a->eval(pos + (*o)[k], &d)) << pos << " " << (*o)[k] << " " << o->size();
+          ASSERT_EQ(dz[k], d) << pos << " " << (*o)[k] << " " << o->size();
+        }
+      }
+    }
+  for (const SampledProfile* a : {&plain, static_cast<const SampledProfile*>(&inter)}) {
+    // Exactly on nodes: one point, and groups of 8 (nodes i, i + 3, ..., i + 21).
+    std::vector<double> node8(8);
+    for (int j = 0; j < 8; ++j) node8[j] = 3.0 * j * a->ds;
+    for (std::size_t i = 0; i < a->z.size(); i += 7) {
+      const double s = a->s0 + static_cast<double>(i) * a->ds;
+      const double zero = 0.0;
+      double zi, dzi;
+      a->evalAt(s, &zero, 1, &zi, &dzi);
+      ASSERT_EQ(zi, a->z[i]) << i;
+      ASSERT_EQ(dzi, a->dz[i]) << i;
+      double z8[8], dz8[8];
+      a->evalAt(s, node8.data(), 8, z8, dz8);
+      for (int j = 0; j < 8; ++j) {
+        double d;
+        ASSERT_EQ(z8[j], a->eval(s + node8[j], &d)) << i << " " << j;
+        ASSERT_EQ(dz8[j], d) << i << " " << j;
+      }
     }
   }
-  for (std::size_t i = 0; i < a.z.size(); i += 7) {  // exactly on nodes
-    const double s = a.s0 + static_cast<double>(i) * a.ds;
-    const double zero = 0.0;
-    double zi, dzi;
-    a.evalAt(s, &zero, 1, &zi, &dzi);
-    ASSERT_EQ(zi, a.z[i]) << i;
-    ASSERT_EQ(dzi, a.dz[i]) << i;
-  }
+  std::vector<double> z(off64.size()), dz(off64.size());
   const SampledProfile empty;
-  a.evalAt(3.0, off.data(), 0, z.data(), dz.data());
-  empty.evalAt(3.0, off.data(), off.size(), z.data(), dz.data());
-  for (std::size_t k = 0; k < off.size(); ++k) {
+  inter.evalAt(3.0, off64.data(), 0, z.data(), dz.data());
+  empty.evalAt(3.0, off64.data(), off64.size(), z.data(), dz.data());
+  for (std::size_t k = 0; k < off64.size(); ++k) {
     EXPECT_EQ(z[k], 0.0);
     EXPECT_EQ(dz[k], 0.0);
+  }
+  SampledProfile stale = inter;  // zd no longer matches: z and dz are read
+  stale.z.push_back(0.0);
+  stale.dz.push_back(0.0);
+  stale.evalAt(10.0, off64.data(), off64.size(), z.data(), dz.data());
+  for (std::size_t k = 0; k < off64.size(); ++k) {
+    double d;
+    ASSERT_EQ(z[k], stale.eval(10.0 + off64[k], &d)) << k;
+    ASSERT_EQ(dz[k], d) << k;
   }
 }
 

@@ -75,14 +75,16 @@ namespace {
 
 /// The cubic Hermite value z and slope dz at t in [0, 1] between nodes (z0, d0) and (z1, d1) of
 /// a grid of step h (inv = 1/h): the one formula both the scalar and the batch reads use.
-[[gnu::always_inline]] inline void hermiteAt(double t, double z0, double d0, double z1, double d1,
-                                             double h, double inv, double& z, double& dz) {
-  const double t2 = t * t, t3 = t2 * t;
-  const double m0 = d0 * h, m1 = d1 * h;  // slopes per unit t
-  const double h00 = 2.0 * t3 - 3.0 * t2 + 1.0, h10 = t3 - 2.0 * t2 + t;
-  const double h01 = -2.0 * t3 + 3.0 * t2, h11 = t3 - t2;
-  const double d00 = 6.0 * t2 - 6.0 * t, d10 = 3.0 * t2 - 4.0 * t + 1.0;
-  const double d11 = 3.0 * t2 - 2.0 * t;
+/// T is double, or a GCC vector of doubles (the same expression in every lane: the same bits).
+template <class T>
+[[gnu::always_inline]] inline void hermiteAt(T t, T z0, T d0, T z1, T d1, double h, double inv,
+                                             T& z, T& dz) {
+  const T t2 = t * t, t3 = t2 * t;
+  const T m0 = d0 * h, m1 = d1 * h;  // slopes per unit t
+  const T h00 = 2.0 * t3 - 3.0 * t2 + 1.0, h10 = t3 - 2.0 * t2 + t;
+  const T h01 = -2.0 * t3 + 3.0 * t2, h11 = t3 - t2;
+  const T d00 = 6.0 * t2 - 6.0 * t, d10 = 3.0 * t2 - 4.0 * t + 1.0;
+  const T d11 = 3.0 * t2 - 2.0 * t;
   dz = (d00 * (z0 - z1) + d10 * m0 + d11 * m1) * inv;  // d01 = -d00
   z = h00 * z0 + h10 * m0 + h01 * z1 + h11 * m1;
 }
@@ -174,7 +176,94 @@ MAGLEV_TARGET_CLONES int hermiteBatch(double pos, const double* __restrict off, 
   return odd;
 }
 
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"  // internal vectors passed by value: no ABI boundary
+typedef double V8 __attribute__((vector_size(64)));  // GCC vector extension: 8 lanes
+typedef double V4 __attribute__((vector_size(32)));  // one cell: z_i, dz_i, z_i+1, dz_i+1
+
+/// Points per call of hermiteInterleaved (RailProbe pads to whole 8-point groups, at most 64).
+constexpr std::size_t kInterleavedMax = 64;
+
+/// hermiteBatch over the whole profile held interleaved, ZD = z_0, dz_0, z_1, dz_1, ..., for
+/// count <= 64 points, a multiple of 8. Three loops: the positions, cells and selection flags
+/// (vectorised by the compiler, as hermiteBatch); the nodes, eight points at a time, a point's
+/// two nodes one 4-double load and eight of them transposed into lanes (where hermiteBatch
+/// loads 32 values one by one); the interpolation and the selection (vectorised). The same
+/// operations per point as hermiteBatch, so the same bits; returns nonzero in the same case.
+MAGLEV_TARGET_CLONES int hermiteInterleaved(double pos, const double* __restrict off,
+                                            std::size_t count, const double* __restrict ZD, int n,
+                                            double g0, double h, double inv, double s_end,
+                                            double* __restrict zo, double* __restrict dzo) {
+  alignas(64) double tt[kInterleavedMax], use_node[kInterleavedMax], lower[kInterleavedMax];
+  alignas(64) double inside[kInterleavedMax];
+  alignas(64) int cell[kInterleavedMax];
+  const int last = n - 1;
+  int odd = 0;
+  for (std::size_t k = 0; k < count; ++k) {
+    const double s = pos + off[k];
+    const bool in = (s >= g0) & (s <= s_end);
+    const double sc = in ? s : g0;
+    const double u = (sc - g0) * inv;  // >= 0: the int conversion is floor
+    const int ir = static_cast<int>(u + 0.5);
+    const bool exact = (ir <= last) & (g0 + static_cast<double>(ir) * h == sc);
+    int i = static_cast<int>(u);
+    i = i > last - 1 ? last - 1 : i;
+    const double tu = u - static_cast<double>(i);
+    tt[k] = tu < 0.0 ? 0.0 : 1.0 < tu ? 1.0 : tu;  // std::clamp(tu, 0, 1)
+    const int li = i < 0 ? 0 : i > n - 2 ? n - 2 : i;
+    cell[k] = 2 * li;
+    const bool low = ir == i;
+    odd |= static_cast<int>(in & exact & !low & (ir != i + 1));
+    use_node[k] = exact ? 1.0 : 0.0;
+    lower[k] = low ? 1.0 : 0.0;
+    inside[k] = in ? 1.0 : 0.0;
+  }
+  alignas(64) double z0[kInterleavedMax], d0[kInterleavedMax], z1[kInterleavedMax],
+      d1[kInterleavedMax];
+  for (std::size_t k = 0; k < count; k += 8) {
+    V4 c[8];
+    for (std::size_t j = 0; j < 8; ++j) std::memcpy(&c[j], ZD + cell[k + j], sizeof(V4));
+    // a0 / b0: z0 then d0 of cells 0-3 / 4-7; a1 / b1: the same of z1, d1.
+    const V8 p01 = __builtin_shufflevector(c[0], c[1], 0, 1, 2, 3, 4, 5, 6, 7);
+    const V8 p23 = __builtin_shufflevector(c[2], c[3], 0, 1, 2, 3, 4, 5, 6, 7);
+    const V8 p45 = __builtin_shufflevector(c[4], c[5], 0, 1, 2, 3, 4, 5, 6, 7);
+    const V8 p67 = __builtin_shufflevector(c[6], c[7], 0, 1, 2, 3, 4, 5, 6, 7);
+    const V8 a0 = __builtin_shufflevector(p01, p23, 0, 4, 8, 12, 1, 5, 9, 13);
+    const V8 a1 = __builtin_shufflevector(p01, p23, 2, 6, 10, 14, 3, 7, 11, 15);
+    const V8 b0 = __builtin_shufflevector(p45, p67, 0, 4, 8, 12, 1, 5, 9, 13);
+    const V8 b1 = __builtin_shufflevector(p45, p67, 2, 6, 10, 14, 3, 7, 11, 15);
+    const V8 vz0 = __builtin_shufflevector(a0, b0, 0, 1, 2, 3, 8, 9, 10, 11);
+    const V8 vd0 = __builtin_shufflevector(a0, b0, 4, 5, 6, 7, 12, 13, 14, 15);
+    const V8 vz1 = __builtin_shufflevector(a1, b1, 0, 1, 2, 3, 8, 9, 10, 11);
+    const V8 vd1 = __builtin_shufflevector(a1, b1, 4, 5, 6, 7, 12, 13, 14, 15);
+    std::memcpy(z0 + k, &vz0, sizeof vz0);
+    std::memcpy(d0 + k, &vd0, sizeof vd0);
+    std::memcpy(z1 + k, &vz1, sizeof vz1);
+    std::memcpy(d1 + k, &vd1, sizeof vd1);
+  }
+  for (std::size_t k = 0; k < count; ++k) {
+    double zh, dh;
+    hermiteAt(tt[k], z0[k], d0[k], z1[k], d1[k], h, inv, zh, dh);
+    const bool low = lower[k] != 0.0;
+    const double ze = low ? z0[k] : z1[k], de = low ? d0[k] : d1[k];
+    const bool in = inside[k] != 0.0, exact = use_node[k] != 0.0;
+    zo[k] = in ? (exact ? ze : zh) : 0.0;
+    dzo[k] = in ? (exact ? de : dh) : 0.0;
+  }
+  return odd;
+}
+#pragma GCC diagnostic pop
+#endif
+
 }  // namespace
+
+void SampledProfile::interleave() {
+  zd.clear();
+  if (z.size() != dz.size()) return;
+  zd.resize(2 * z.size());
+  for (std::size_t i = 0; i < z.size(); ++i) zd[2 * i] = z[i], zd[2 * i + 1] = dz[i];
+}
 
 void SampledProfile::evalAt(double pos, const double* off, std::size_t count, double* z_out,
                             double* dz_out) const {
@@ -189,6 +278,15 @@ void SampledProfile::evalAt(double pos, const double* off, std::size_t count, do
   }
   const double inv = inv_ds > 0.0 ? inv_ds : 1.0 / ds;
   const double s_end = s0 + static_cast<double>(n - 1) * ds;
+#if defined(__GNUC__) && !defined(__clang__)
+  if (zd.size() == 2 * n && count % 8 == 0 && count <= kInterleavedMax) {
+    if (hermiteInterleaved(pos, off, count, zd.data(), static_cast<int>(n), s0, ds, inv, s_end,
+                           z_out, dz_out)) {
+      for (std::size_t k = 0; k < count; ++k) z_out[k] = eval(pos + off[k], &dz_out[k]);
+    }
+    return;
+  }
+#endif
   if (hermiteBatch(pos, off, count, z.data(), dz.data(), 0, static_cast<int>(n),
                    static_cast<int>(n - 1), s0, ds, inv, s_end, z_out, dz_out)) {
     for (std::size_t k = 0; k < count; ++k) z_out[k] = eval(pos + off[k], &dz_out[k]);

@@ -20,6 +20,12 @@ struct SampledProfile {
   double inv_ds = 0.0;        ///< 1/ds when set (synthesizeRandomProfile does); 0: 1/ds per call
   std::vector<double> z;      ///< z(s_i) [m]
   std::vector<double> dz;     ///< dz/ds(s_i) [-]
+  /// Optional copy of (z_i, dz_i) interleaved, z_0, dz_0, z_1, dz_1, ..., which evalAt reads
+  /// with one load per point instead of four (interleave() makes it; call it again after
+  /// changing z or dz). Empty (or of another size than 2n): evalAt reads z and dz.
+  std::vector<double> zd;
+  /// Fills zd from z and dz (twice the profile's memory).
+  void interleave();
   /// Cubic Hermite interpolation of (z, dz) between nodes (C1; position and slope consistent):
   /// returns z(s) and, if dz_ds is not null, its exact derivative; exact node values at
   /// s = s0 + i ds; 0 and slope 0 outside [s0, s0 + (n-1) ds] or with fewer than 2 nodes.

@@ -86,7 +86,9 @@ T cached(const RandomProfileSpec& spec, double lo, double hi, const Make& make) 
 std::shared_ptr<const SampledProfile> cachedProfile(const RandomProfileSpec& spec, double lo,
                                                     double hi) {
   return cached<std::shared_ptr<const SampledProfile>>(spec, lo, hi, [&] {
-    return std::make_shared<const SampledProfile>(synthesizeRandomProfile(spec, lo, hi));
+    SampledProfile p = synthesizeRandomProfile(spec, lo, hi);
+    p.interleave();  // the vehicle's probe reads it with one load per coil position
+    return std::make_shared<const SampledProfile>(std::move(p));
   });
 }
 
