@@ -286,8 +286,14 @@ TEST(RailProbe, MatchesRailAtEveryOffset) {
   TrackParams random_curve = randomParams(3, "independent");
   random_curve.irregularity.onset_length = 20.0;
   random_curve.curve = curveParams().curve;
-  const Case cases[] = {{"none", curveParams()}, {"sine", sineParams(0.0)},
-                        {"sine onset curve", sine_curve}, {"random", randomParams(5, "same")},
+  TrackParams random_onset = randomParams(5, "same");
+  random_onset.irregularity.onset_length = 20.0;
+  const Case cases[] = {{"none", curveParams()},
+                        {"sine", sineParams(0.0)},
+                        {"sine onset", sineParams(30.0)},  // no curve: the probe's early exit
+                        {"sine onset curve", sine_curve},
+                        {"random", randomParams(5, "same")},
+                        {"random onset", random_onset},
                         {"random independent onset curve", random_curve}};
   for (const auto& c : cases) {
     const Track trk(c.p, -20.0, 420.0);

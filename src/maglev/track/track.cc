@@ -185,6 +185,7 @@ RailProbe::RailProbe(const Track& trk, std::span<const double> offsets, int side
     sin_o_[i] = std::sin(track_.wavenumber_ * offset_[i]);
     cos_o_[i] = std::cos(track_.wavenumber_ * offset_[i]);
   }
+  for (double o : offset_) min_offset_ = std::min(min_offset_, o);
   constexpr std::size_t kVector = 8;  // doubles in the widest vector the batch read is built for
   const std::size_t m = (offset_.size() + kVector - 1) / kVector * kVector;
   if (!offset_.empty() && m > offset_.size() && m <= kMaxPadded) {
@@ -232,7 +233,9 @@ MAGLEV_TARGET_CLONES void RailProbe::eval(double pos, double* z, double* dz_ds) 
     }
   }
   // As in Track::irregularity and Track::rail: zero before the track starts, the onset taper,
-  // the vertical curve.
+  // the vertical curve; nothing to do when every point is past the start and the onset and
+  // there is no curve (most of a run).
+  if (pos + min_offset_ >= (t.onset_ > 0.0 ? t.onset_ : 0.0) && !t.curve_.enabled()) return;
   for (std::size_t i = 0; i < n; ++i) {
     const double s = pos + offset_[i];
     if (s < 0.0) {

@@ -3,6 +3,7 @@
 /// evaluated at any longitudinal track position s, per rail side.
 
 #include <cstddef>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <span>
@@ -131,6 +132,7 @@ class RailProbe {
   int side_;
   std::vector<double> offset_, sin_o_, cos_o_;
   std::vector<double> padded_;  ///< offsets padded to a multiple of 8 (empty: not padded)
+  double min_offset_ = std::numeric_limits<double>::infinity();  ///< the smallest offset
 };
 
 }  // namespace maglev::track
