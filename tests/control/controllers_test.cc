@@ -148,8 +148,8 @@ TEST(ControllerRobustPi, AdaptationStepByHandFromNonZeroEstimate) {
   c.reset();
   EXPECT_EQ(c.bHat(), 2.0);
   EXPECT_EQ(c.integral(), 0.0);
-  EXPECT_EQ(c.telemetry().adaptive_share, 0.0);  // computed on access: from the cleared s, u
-  EXPECT_EQ(c.telemetry().adaptive_gain, 0.0);
+  EXPECT_EQ(c.telemetry().adaptive_gain, 0.0);  // cleared, so the share (computed on access)
+  EXPECT_EQ(c.telemetry().adaptive_share, 0.0);
 }
 
 TEST(ControllerRobustPi, ClampsAndFreezesIntegralAndEstimate) {
@@ -160,6 +160,10 @@ TEST(ControllerRobustPi, ClampsAndFreezesIntegralAndEstimate) {
   // Lift-off: u = kp * (beta1 * 0.01 + 0.5) = 10000 >= I_max^2 = 10000 -> upper limit.
   EXPECT_EQ(c.update(meas(0.020, 1.0)), kImax);
   EXPECT_TRUE(c.telemetry().at_limit);
+  // The adaptive share is of the unclamped command: |dkp s| / |u| = |dkp| / |kp + dkp|.
+  const double dkp = c.telemetry().adaptive_gain;
+  ASSERT_GT(dkp, 0.0);
+  EXPECT_NEAR(c.telemetry().adaptive_share, dkp / (rpiParams(1.0).kp + dkp), 1e-12);
   EXPECT_EQ(c.integral(), integral);
   EXPECT_EQ(c.bHat(), b_hat);
   EXPECT_EQ(c.telemetry().b_hat, b_hat);

@@ -213,8 +213,10 @@ TEST(RealDft, MatchesTheDefiningSumForEveryKindOfLength) {
 }
 
 // Bluestein's chirp, conjugate chirp spectrum and FFT twiddles are kept per thread and length
-// (at most 4 lengths): a transform from a kept plan, from a plan rebuilt after eviction and from
-// another thread's plan are the same bits.
+// (at most 4 lengths): a transform from a kept plan, from a plan rebuilt after eviction, and
+// from threads running at the same time are the same bits, and the same bits as before plans
+// were kept (values of commit 1183947, which built the chirp per call: glibc's sin/cos and
+// Eigen 3.4's kissfft, as Debian 12 ships them).
 TEST(RealDft, KeptBluesteinPlansGiveTheSameBits) {
   auto record = [](std::size_t n) {
     std::vector<double> x(n);
@@ -223,12 +225,30 @@ TEST(RealDft, KeptBluesteinPlansGiveTheSameBits) {
   };
   const std::vector<double> x = record(4001);  // prime: Bluestein
   const auto first = realDftHalf(x);
+  ASSERT_EQ(first.size(), 2001u);
+  EXPECT_EQ(first[0], std::complex<double>(-0x1.776de5e688da5p+6, 0x1.2e0f160a07804p-47));
+  EXPECT_EQ(first[1], std::complex<double>(-0x1.22addac7e5f0cp+1, 0x1.09b66e69c0acfp-4));
+  EXPECT_EQ(first[777], std::complex<double>(-0x1.3947b48f6764p+2, -0x1.8ccbf020caa2fp+2));
+  EXPECT_EQ(first[2000], std::complex<double>(0x1.277f8f68d43dap+1, -0x1.62ad65eaef6ffp+0));
+  const auto y = record(14001);  // 3 x 13 x 359: Bluestein
+  const auto second = realDftHalf(y);
+  EXPECT_EQ(second[1], std::complex<double>(-0x1.3dc9f576b2d4bp+3, 0x1.6866dc9da6a12p-2));
+  EXPECT_EQ(second[2000], std::complex<double>(0x1.9ba27ff09cddp+3, 0x1.a8d6acd9568b8p+1));
   EXPECT_EQ(realDftHalf(x), first);  // the kept plan
   for (const std::size_t n : {1009u, 2003u, 6007u, 8009u, 10007u}) (void)realDftHalf(record(n));
   EXPECT_EQ(realDftHalf(x), first);  // rebuilt: 4001 was evicted by five other lengths
-  std::vector<std::complex<double>> other;
-  std::thread([&] { other = realDftHalf(x); }).join();
-  EXPECT_EQ(other, first);
+  // Two threads at once, each with its own plans, alternating the two lengths.
+  bool same[2] = {true, true};
+  std::thread a([&] {
+    for (int r = 0; r < 6; ++r) same[0] = same[0] && realDftHalf(r % 2 ? y : x) == (r % 2 ? second : first);
+  });
+  std::thread b([&] {
+    for (int r = 0; r < 6; ++r) same[1] = same[1] && realDftHalf(r % 2 ? x : y) == (r % 2 ? first : second);
+  });
+  a.join();
+  b.join();
+  EXPECT_TRUE(same[0]);
+  EXPECT_TRUE(same[1]);
 }
 
 // A one-hour record at 1 kHz has 3,600,001 samples, a prime: the mixed-radix FFT alone would

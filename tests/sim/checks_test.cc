@@ -17,7 +17,8 @@ constexpr double kBound = 1e30;
 TEST(LoopChecks, AnyBeyondFindsEveryBadValueAtEveryPosition) {
   const double bad[] = {std::numeric_limits<double>::quiet_NaN(),
                         std::numeric_limits<double>::infinity(),
-                        -std::numeric_limits<double>::infinity(), 2e30, -1.0000001e30};
+                        -std::numeric_limits<double>::infinity(),
+                        std::nextafter(kBound, 2 * kBound), -std::nextafter(kBound, 2 * kBound)};
   for (int n = 0; n <= 70; ++n) {
     std::vector<double> v(static_cast<std::size_t>(n), 0.0);
     for (int i = 0; i < n; ++i) v[i] = (i % 3 - 1) * 1e29;  // finite, within the bound
@@ -36,20 +37,60 @@ TEST(LoopChecks, AnyBeyondFindsEveryBadValueAtEveryPosition) {
   }
 }
 
-TEST(LoopChecks, SizedBeyondMatchesOutOfLineOnSmallAndLargeArrays) {
+// The inline forms (a few values: the single point) and the out-of-line ones (the vehicle).
+TEST(LoopChecks, SizedFormsFindEveryBadValue) {
+  const double bad[] = {std::numeric_limits<double>::quiet_NaN(),
+                        -std::numeric_limits<double>::infinity(), -3e30};
   std::array<double, 46> big{};
   std::array<double, 4> small{};
   EXPECT_FALSE(detail::beyond<46>(big.data(), kBound));
   EXPECT_FALSE(detail::beyond<4>(small.data(), kBound));
-  big[45] = std::numeric_limits<double>::quiet_NaN();
-  small[3] = -3e30;
-  EXPECT_TRUE(detail::beyond<46>(big.data(), kBound));
-  EXPECT_TRUE(detail::beyond<4>(small.data(), kBound));
+  small.fill(kBound);
+  EXPECT_FALSE(detail::beyond<4>(small.data(), kBound));
+  small.fill(0.0);
+  for (double b : bad)
+    for (int i = 0; i < 4; ++i) {
+      big[45 - i] = b, small[i] = b;
+      EXPECT_TRUE(detail::beyond<46>(big.data(), kBound)) << b << " " << i;
+      EXPECT_TRUE(detail::beyond<4>(small.data(), kBound)) << b << " " << i;
+      big[45 - i] = small[i] = 0.0;
+    }
+  // eventOn: the single point's 2 coils and 1 unit (inline), the vehicle's 40 and 20.
+  std::array<plant::Contact, 40> contact{};
+  std::array<bool, 40> deep{}, fit{};
+  std::array<double, 20> cur;
+  cur.fill(50.0);
+  auto small_on = [&] {
+    return detail::eventOn<2, 1>(contact.data(), deep.data(), fit.data(), cur.data(), 100.0);
+  };
+  auto big_on = [&] {
+    return detail::eventOn<40, 20>(contact.data(), deep.data(), fit.data(), cur.data(), 100.0);
+  };
+  EXPECT_FALSE(small_on());
+  EXPECT_FALSE(big_on());
+  contact[1] = plant::Contact::rail;
+  EXPECT_TRUE(small_on());
+  EXPECT_TRUE(big_on());
+  contact[1] = plant::Contact::none;
+  deep[0] = true;
+  EXPECT_TRUE(small_on());
+  deep[0] = false;
+  fit[1] = true;
+  EXPECT_TRUE(small_on());
+  fit[1] = false;
+  cur[0] = 0.0;
+  EXPECT_TRUE(small_on());
+  cur[0] = 100.0;
+  EXPECT_TRUE(small_on());
+  cur[0] = 50.0;
+  fit[39] = true;  // beyond the single point's coils: only the vehicle's test sees it
+  EXPECT_FALSE(small_on());
+  EXPECT_TRUE(big_on());
 }
 
 TEST(LoopChecks, AnyEventOnFindsEveryConditionAtEveryCoilAndUnit) {
   constexpr double kImax = 100.0;
-  for (int coils = 1; coils <= 70; coils += 3) {
+  for (int coils = 1; coils <= 70; ++coils) {
     const int units = (coils + 1) / 2;
     std::vector<plant::Contact> contact(static_cast<std::size_t>(coils), plant::Contact::none);
     std::array<bool, 70> deep{}, fit{};  // (std::vector<bool> has no bool array)

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -173,11 +174,11 @@ TEST(VehicleRun, UnitMetricsEqualTheirTimeSeries) {
   const auto& units = r.report["metrics"]["units"];
   ASSERT_EQ(units.size(), 20u);
   double limited = 0.0;
-  long long off_steps = 0;
+  long long off_steps = 0, max_steps = 0;
   for (const auto& [name, u] : units.items()) {
     auto col = [&](const std::string& c) -> const std::vector<double>& {
       const auto it = std::find(r.columns.begin(), r.columns.end(), c);
-      EXPECT_NE(it, r.columns.end()) << c;
+      if (it == r.columns.end()) throw std::runtime_error("no column " + c);
       return r.series[static_cast<std::size_t>(it - r.columns.begin())];
     };
     const auto& gap = col("gap_" + name);
@@ -191,6 +192,7 @@ TEST(VehicleRun, UnitMetricsEqualTheirTimeSeries) {
       i_max = std::max(i_max, std::abs(i)), i_sq += i * i;
       at_limit += (i >= sc.controller.current_max || i <= 0.0) ? 1 : 0;
       off_steps += i <= 0.0 ? 1 : 0;
+      max_steps += i >= sc.controller.current_max ? 1 : 0;
     }
     const double rows = static_cast<double>(gap.size());
     EXPECT_NEAR(u["max_e_mm"].get<double>(), e_max * 1e3, 1e-12) << name;
@@ -203,6 +205,7 @@ TEST(VehicleRun, UnitMetricsEqualTheirTimeSeries) {
   }
   EXPECT_GT(limited, 0.0);  // the statistics of the limits were exercised, both of them
   EXPECT_GT(off_steps, 0);
+  EXPECT_GT(max_steps, 0);
 }
 
 TEST(VehicleRun, DefaultAndAllColumns) {

@@ -266,6 +266,39 @@ TEST(SampledProfile, EvalAtEqualsEvalBitForBit) {
   }
 }
 
+// On a dyadic grid every position below is exact, so every lane of every 8-point group lands on
+// a node (the first and the last included) or exactly half-way: the node branch of the
+// interleaved read in all lanes, against eval's bits.
+TEST(SampledProfile, InterleavedReadOnExactNodesEqualsEval) {
+  SampledProfile a;
+  a.s0 = 0.0;
+  a.ds = 0.25;
+  a.inv_ds = 4.0;
+  for (int i = 0; i < 41; ++i) {  // nodes 0 .. 10 m
+    a.z.push_back(std::sin(0.7 * i) * 1e-3);
+    a.dz.push_back(std::cos(1.3 * i) * 1e-3);
+  }
+  a.interleave();
+  ASSERT_EQ(a.zd.size(), kInterleavedRead ? 82u : 0u);
+  std::vector<double> off(16);
+  for (int j = 0; j < 16; ++j) off[j] = 0.125 * j;  // nodes and mid-cells
+  std::vector<double> z(16), dz(16);
+  for (int k = -20; k <= 100; ++k) {  // pos from -2.5 m to 12.5 m: before, on and past the ends
+    const double pos = 0.125 * k;
+    a.evalAt(pos, off.data(), off.size(), z.data(), dz.data());
+    for (int j = 0; j < 16; ++j) {
+      double d;
+      ASSERT_EQ(z[j], a.eval(pos + off[j], &d)) << pos << " " << off[j];
+      ASSERT_EQ(dz[j], d) << pos << " " << off[j];
+      const double sj = pos + off[j], u = sj / a.ds;
+      if (sj >= 0.0 && sj <= 10.0 && u == std::floor(u)) {
+        ASSERT_EQ(z[j], a.z[static_cast<std::size_t>(u)]) << sj;  // the node's own values
+        ASSERT_EQ(dz[j], a.dz[static_cast<std::size_t>(u)]) << sj;
+      }
+    }
+  }
+}
+
 TEST(SampledProfile, HermiteInterpolatesASmoothFunctionToFourthOrder) {
   // z = sin(k s) with exact slopes: Hermite error <= h^4 max|z''''| / 384.
   SampledProfile p;

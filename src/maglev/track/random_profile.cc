@@ -75,16 +75,14 @@ namespace {
 
 /// The cubic Hermite value z and slope dz at t in [0, 1] between nodes (z0, d0) and (z1, d1) of
 /// a grid of step h (inv = 1/h): the one formula both the scalar and the batch reads use.
-/// T is double, or a GCC vector of doubles (the same expression in every lane: the same bits).
-template <class T>
-[[gnu::always_inline]] inline void hermiteAt(T t, T z0, T d0, T z1, T d1, double h, double inv,
-                                             T& z, T& dz) {
-  const T t2 = t * t, t3 = t2 * t;
-  const T m0 = d0 * h, m1 = d1 * h;  // slopes per unit t
-  const T h00 = 2.0 * t3 - 3.0 * t2 + 1.0, h10 = t3 - 2.0 * t2 + t;
-  const T h01 = -2.0 * t3 + 3.0 * t2, h11 = t3 - t2;
-  const T d00 = 6.0 * t2 - 6.0 * t, d10 = 3.0 * t2 - 4.0 * t + 1.0;
-  const T d11 = 3.0 * t2 - 2.0 * t;
+[[gnu::always_inline]] inline void hermiteAt(double t, double z0, double d0, double z1, double d1,
+                                             double h, double inv, double& z, double& dz) {
+  const double t2 = t * t, t3 = t2 * t;
+  const double m0 = d0 * h, m1 = d1 * h;  // slopes per unit t
+  const double h00 = 2.0 * t3 - 3.0 * t2 + 1.0, h10 = t3 - 2.0 * t2 + t;
+  const double h01 = -2.0 * t3 + 3.0 * t2, h11 = t3 - t2;
+  const double d00 = 6.0 * t2 - 6.0 * t, d10 = 3.0 * t2 - 4.0 * t + 1.0;
+  const double d11 = 3.0 * t2 - 2.0 * t;
   dz = (d00 * (z0 - z1) + d10 * m0 + d11 * m1) * inv;  // d01 = -d00
   z = h00 * z0 + h10 * m0 + h01 * z1 + h11 * m1;
 }
@@ -176,7 +174,7 @@ MAGLEV_TARGET_CLONES int hermiteBatch(double pos, const double* __restrict off, 
   return odd;
 }
 
-#if defined(__GNUC__) && !defined(__clang__)
+#if MAGLEV_INTERLEAVED_READ
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"  // internal vectors passed by value: no ABI boundary
 typedef double V8 __attribute__((vector_size(64)));  // GCC vector extension: 8 lanes
@@ -260,7 +258,7 @@ MAGLEV_TARGET_CLONES int hermiteInterleaved(double pos, const double* __restrict
 
 void SampledProfile::interleave() {
   zd.clear();
-  if (z.size() != dz.size()) return;
+  if (!kInterleavedRead || z.size() != dz.size()) return;
   zd.resize(2 * z.size());
   for (std::size_t i = 0; i < z.size(); ++i) zd[2 * i] = z[i], zd[2 * i + 1] = dz[i];
 }
@@ -278,8 +276,10 @@ void SampledProfile::evalAt(double pos, const double* off, std::size_t count, do
   }
   const double inv = inv_ds > 0.0 ? inv_ds : 1.0 / ds;
   const double s_end = s0 + static_cast<double>(n - 1) * ds;
-#if defined(__GNUC__) && !defined(__clang__)
-  if (zd.size() == 2 * n && count % 8 == 0 && count <= kInterleavedMax) {
+#if MAGLEV_INTERLEAVED_READ
+  // (2n - 2 must fit the int cell offsets: always for profiles ProfileSynth makes.)
+  if (zd.size() == 2 * n && count % 8 == 0 && count <= kInterleavedMax &&
+      n <= static_cast<std::size_t>(std::numeric_limits<int>::max() / 2)) {
     if (hermiteInterleaved(pos, off, count, zd.data(), static_cast<int>(n), s0, ds, inv, s_end,
                            z_out, dz_out)) {
       for (std::size_t k = 0; k < count; ++k) z_out[k] = eval(pos + off[k], &dz_out[k]);

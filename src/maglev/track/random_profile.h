@@ -7,7 +7,18 @@
 #include <cstdint>
 #include <vector>
 
+// The interleaved profile read needs GCC 12's __builtin_shufflevector (other compilers read z
+// and dz separately: the same values).
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 12
+#define MAGLEV_INTERLEAVED_READ 1
+#else
+#define MAGLEV_INTERLEAVED_READ 0
+#endif
+
 namespace maglev::track {
+
+/// Whether SampledProfile::evalAt can read an interleaved copy (see SampledProfile::zd).
+inline constexpr bool kInterleavedRead = MAGLEV_INTERLEAVED_READ != 0;
 
 /// German low-disturbance vertical PSD S(Omega) = A_v Omega_c^2 / ((Omega^2 + Omega_r^2)
 /// (Omega^2 + Omega_c^2)) [m^2/(rad/m)], Omega [rad/m], A_v [m^2 rad/m] (SPEC 6).
@@ -22,9 +33,11 @@ struct SampledProfile {
   std::vector<double> dz;     ///< dz/ds(s_i) [-]
   /// Optional copy of (z_i, dz_i) interleaved, z_0, dz_0, z_1, dz_1, ..., which evalAt reads
   /// with one load per point instead of four (interleave() makes it; call it again after
-  /// changing z or dz). Empty (or of another size than 2n): evalAt reads z and dz.
+  /// changing z or dz: evalAt only checks its size). Empty (or of another size than 2n):
+  /// evalAt reads z and dz.
   std::vector<double> zd;
-  /// Fills zd from z and dz (twice the profile's memory).
+  /// Fills zd from z and dz (twice the profile's memory); leaves it empty where the
+  /// interleaved read is not compiled in (kInterleavedRead false).
   void interleave();
   /// Cubic Hermite interpolation of (z, dz) between nodes (C1; position and slope consistent):
   /// returns z(s) and, if dz_ds is not null, its exact derivative; exact node values at
