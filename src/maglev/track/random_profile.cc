@@ -133,6 +133,34 @@ double SampledProfile::eval(double s, double* dz_ds) const {
 
 namespace {
 
+/// Where s falls on the grid g0 + i h (nodes 0 .. last, g0 + last h = s_end) for the batch
+/// reads: inside the grid; on node ir exactly (`exact`) and whether that node is the cell's
+/// lower one; the cell i (at most last - 1) and the position t in it. `odd`: on a node that is
+/// neither i nor i + 1, which the batch reads leave to eval. Branch-free, so that the callers'
+/// loops vectorise.
+struct GridPoint {
+  int inside, exact, lower, odd;  // 0 / 1 (int, not bool: bool members kept GCC from vectorising)
+  int i;
+  double t;
+};
+[[gnu::always_inline]] inline GridPoint locate(double s, double g0, double h, double inv,
+                                               double s_end, int last) {
+  GridPoint p;
+  p.inside = (s >= g0) & (s <= s_end);  // & not &&: no branch
+  const double sc = p.inside != 0 ? s : g0;
+  const double u = (sc - g0) * inv;  // >= 0: the int conversion is floor
+  const int ir = static_cast<int>(u + 0.5);
+  p.exact = (ir <= last) & (g0 + static_cast<double>(ir) * h == sc);
+  int i = static_cast<int>(u);
+  i = i > last - 1 ? last - 1 : i;
+  const double tu = u - static_cast<double>(i);
+  p.t = tu < 0.0 ? 0.0 : 1.0 < tu ? 1.0 : tu;  // std::clamp(tu, 0, 1)
+  p.i = i;
+  p.lower = ir == i;
+  p.odd = p.inside & p.exact & !p.lower & (ir != i + 1);
+  return p;
+}
+
 /// SampledProfile::evalAt's loop: hermite() with its branches turned into selects (every lane
 /// computes both the node value and the interpolation at a clamped position and keeps the one
 /// eval would return), so that it vectorises (AVX2 gathers). Indices are int (n < 2^31:
@@ -149,27 +177,17 @@ MAGLEV_TARGET_CLONES int hermiteBatch(double pos, const double* __restrict off, 
                                       double* __restrict dzo) {
   int odd = 0;
   for (std::size_t k = 0; k < count; ++k) {
-    const double s = pos + off[k];
-    const bool inside = (s >= g0) & (s <= s_end);  // & not &&: no branch
-    const double sc = inside ? s : g0;
-    const double u = (sc - g0) * inv;  // >= 0: the int conversion is floor
-    const int ir = static_cast<int>(u + 0.5);
-    const bool exact = (ir <= last) & (g0 + static_cast<double>(ir) * h == sc);
-    int i = static_cast<int>(u);
-    i = i > last - 1 ? last - 1 : i;
-    const double tu = u - static_cast<double>(i);
-    const double t = tu < 0.0 ? 0.0 : 1.0 < tu ? 1.0 : tu;  // std::clamp(tu, 0, 1)
-    int li = i - base;
+    const GridPoint p = locate(pos + off[k], g0, h, inv, s_end, last);
+    int li = p.i - base;
     li = li < 0 ? 0 : li > held - 2 ? held - 2 : li;
     const double z0 = Z[li], z1 = Z[li + 1];
     const double d0 = D[li], d1 = D[li + 1];
     double zh, dh;
-    hermiteAt(t, z0, d0, z1, d1, h, inv, zh, dh);
-    const bool lower = ir == i;
-    odd |= static_cast<int>(inside & exact & !lower & (ir != i + 1));
-    const double ze = lower ? z0 : z1, de = lower ? d0 : d1;
-    zo[k] = inside ? (exact ? ze : zh) : 0.0;
-    dzo[k] = inside ? (exact ? de : dh) : 0.0;
+    hermiteAt(p.t, z0, d0, z1, d1, h, inv, zh, dh);
+    odd |= static_cast<int>(p.odd);
+    const double ze = p.lower ? z0 : z1, de = p.lower ? d0 : d1;
+    zo[k] = p.inside ? (p.exact ? ze : zh) : 0.0;
+    dzo[k] = p.inside ? (p.exact ? de : dh) : 0.0;
   }
   return odd;
 }
@@ -199,23 +217,14 @@ MAGLEV_TARGET_CLONES int hermiteInterleaved(double pos, const double* __restrict
   const int last = n - 1;
   int odd = 0;
   for (std::size_t k = 0; k < count; ++k) {
-    const double s = pos + off[k];
-    const bool in = (s >= g0) & (s <= s_end);
-    const double sc = in ? s : g0;
-    const double u = (sc - g0) * inv;  // >= 0: the int conversion is floor
-    const int ir = static_cast<int>(u + 0.5);
-    const bool exact = (ir <= last) & (g0 + static_cast<double>(ir) * h == sc);
-    int i = static_cast<int>(u);
-    i = i > last - 1 ? last - 1 : i;
-    const double tu = u - static_cast<double>(i);
-    tt[k] = tu < 0.0 ? 0.0 : 1.0 < tu ? 1.0 : tu;  // std::clamp(tu, 0, 1)
-    const int li = i < 0 ? 0 : i > n - 2 ? n - 2 : i;
+    const GridPoint p = locate(pos + off[k], g0, h, inv, s_end, last);
+    tt[k] = p.t;
+    const int li = p.i < 0 ? 0 : p.i > n - 2 ? n - 2 : p.i;
     cell[k] = 2 * li;
-    const bool low = ir == i;
-    odd |= static_cast<int>(in & exact & !low & (ir != i + 1));
-    use_node[k] = exact ? 1.0 : 0.0;
-    lower[k] = low ? 1.0 : 0.0;
-    inside[k] = in ? 1.0 : 0.0;
+    odd |= static_cast<int>(p.odd);
+    use_node[k] = p.exact ? 1.0 : 0.0;
+    lower[k] = p.lower ? 1.0 : 0.0;
+    inside[k] = p.inside ? 1.0 : 0.0;
   }
   alignas(64) double z0[kInterleavedMax], d0[kInterleavedMax], z1[kInterleavedMax],
       d1[kInterleavedMax];
