@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -661,6 +662,68 @@ TEST(VehicleJacobian, CentralDifferencesAgreeAtTwoStepSizes) {
   }
   EXPECT_NEAR(at(V + mz, mz), (-2.0 * kKz - dFdg) / kMm, 1e-4 * std::abs(dFdg) / kMm);
   EXPECT_GT(at(V + mz, mz), 0.0);
+}
+
+
+// ---------------------------------------------------------------------------------------------
+// Contacts: the dynamics store zeros instead of evaluating the penalty forces when no coil is in
+// contact (anyContact); the stored forces must be those of contactForce() either way.
+
+TEST(VehicleContact, AnyContactSeesEveryPositionOnlyPastTheBounds) {
+  const ContactParams c;  // skid 20 mm, rail 2 mm
+  const double skid_past = std::nextafter(c.skid_gap, 1.0), rail_past = std::nextafter(c.rail_gap, 0.0);
+  for (int n = 1; n <= 41; ++n) {
+    std::vector<double> gap(static_cast<std::size_t>(n), 0.010);
+    EXPECT_FALSE(anyContact(c, gap.data(), n)) << n;
+    for (int p = 0; p < n; ++p) {
+      for (double g : {skid_past, rail_past, 1.0, -1.0, std::numeric_limits<double>::infinity()}) {
+        gap[p] = g;
+        EXPECT_TRUE(anyContact(c, gap.data(), n)) << "n " << n << " at " << p << " gap " << g;
+        EXPECT_FALSE(anyContact(c, gap.data(), p)) << "only the first " << p;
+      }
+      // On the bounds and for NaN: no contact, and contactForce() is +0.0 whatever the rate.
+      for (double g : {c.skid_gap, c.rail_gap, std::numeric_limits<double>::quiet_NaN()}) {
+        gap[p] = g;
+        EXPECT_FALSE(anyContact(c, gap.data(), n)) << "n " << n << " at " << p << " gap " << g;
+        for (double rate : {0.0, -3.0, 3.0, std::numeric_limits<double>::infinity()}) {
+          const double f = contactForce(c, g, rate);
+          EXPECT_EQ(f, 0.0);
+          EXPECT_FALSE(std::signbit(f));
+          EXPECT_EQ(contactKind(c, g), Contact::none);
+        }
+      }
+      gap[p] = 0.010;
+    }
+  }
+}
+
+TEST(VehicleContact, OneCoilInContactGetsTheForceOfItsGapTheOthersZero) {
+  const Rig rig(quietScenario());
+  const Vehicle& v = rig.vehicle;
+  const ContactParams c;
+  // Each module in turn lowered and pitched so that only its front or rear coil passes the rail
+  // bound (gap 1.39 mm) or the skid bound (20.25 mm); every other coil stays at 8.6-18.6 mm.
+  const double cases[4][2] = {{0.0, 0.0082}, {0.0, -0.0082}, {0.005, -0.005}, {0.005, 0.005}};
+  for (int m = 0; m < Vehicle::kModules; ++m) {
+    for (const auto& zp : cases) {
+      const double pitch = zp[1];
+      State x{};
+      x[Vehicle::moduleZ(m)] = zp[0];
+      x[Vehicle::modulePitch(m)] = pitch;
+      x[Vehicle::kDof + Vehicle::moduleZ(m)] = 0.2;  // and moving, so the damping counts
+      State dx{};
+      Vehicle::Workspace ws;
+      v.derivative(0.0, x, uniformCurrents(v.feedforwardCurrent()), dx, &ws);
+      int in_contact = 0;
+      for (int k = 0; k < Vehicle::kCoils; ++k) {
+        const double f = contactForce(c, ws.gap[k], ws.gap_rate[k]);
+        EXPECT_EQ(ws.contact_force[k], f) << "module " << m << " coil " << k;
+        EXPECT_EQ(ws.contact[k], contactKind(c, ws.gap[k])) << "module " << m << " coil " << k;
+        in_contact += ws.contact[k] != Contact::none;
+      }
+      EXPECT_EQ(in_contact, 1) << "module " << m << " pitch " << pitch;
+    }
+  }
 }
 
 }  // namespace

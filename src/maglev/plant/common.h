@@ -27,6 +27,16 @@ inline Contact contactKind(const ContactParams& c, double gap) {
   return gap > c.skid_gap ? Contact::skid : (gap < c.rail_gap ? Contact::rail : Contact::none);
 }
 
+/// True when some of the `n` gaps is in contact (contactKind() not none). Every other gap,
+/// a NaN one included, has contactForce() == +0.0 whatever its rate, so a plant may store
+/// zeros instead of evaluating the forces (the same bits). One OR-reduction without branches.
+inline bool anyContact(const ContactParams& c, const double* gap, int n) {
+  const double skid = c.skid_gap, rail = c.rail_gap;
+  int any = 0;
+  for (int i = 0; i < n; ++i) any |= static_cast<int>(gap[i] > skid) | static_cast<int>(gap[i] < rail);
+  return any != 0;
+}
+
 /// Metric signals a plant provides at a step boundary (SPEC 7).
 struct MetricSignals {
   double magnet_accel = 0.0;      ///< front module at the front unit's point [m/s^2], z down

@@ -231,10 +231,16 @@ MAGLEV_TARGET_CLONES void Vehicle::dynamics(double /*t*/, const State& x, const 
   }
   // Contacts (a local copy of the parameters, which the stores below cannot alias); which
   // contact only at step boundaries.
+  // With no coil in contact (most of a run) every contact force is +0.0: stored, not computed.
   const ContactParams contact = contact_;
-  for (int c = 0; c < kCoils; ++c) ws.contact_force[c] = contactForce(contact, ws.gap[c], ws.gap_rate[c]);
-  if (flags) {
-    for (int c = 0; c < kCoils; ++c) ws.contact[c] = contactKind(contact, ws.gap[c]);
+  if (anyContact(contact, ws.gap.data(), kCoils)) {
+    for (int c = 0; c < kCoils; ++c) ws.contact_force[c] = contactForce(contact, ws.gap[c], ws.gap_rate[c]);
+    if (flags) {
+      for (int c = 0; c < kCoils; ++c) ws.contact[c] = contactKind(contact, ws.gap[c]);
+    }
+  } else {
+    ws.contact_force.fill(0.0);
+    if (flags) ws.contact.fill(Contact::none);
   }
   for (int m = 0; m < kModules; ++m)
     for (int k = 0; k < kCoilsPerModule; ++k) {
