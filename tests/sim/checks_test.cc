@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -123,6 +124,52 @@ TEST(LoopChecks, AnyEventOnFindsEveryConditionAtEveryCoilAndUnit) {
       cur[u] = 50.0;
     }
     EXPECT_FALSE(on()) << coils;
+  }
+}
+
+
+// The window statistics' clone (unitWindowPairs) against metrics::Stat's definitions, written
+// out per unit here: every length 1-41 (whole vectors and remainders), currents at and past
+// both limits, NaN gaps and currents (a NaN never becomes the largest value), -0.0 gaps.
+TEST(LoopChecks, UnitWindowPairsMatchTheStatisticsUnitByUnit) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double target = 0.010, current_max = 90.0;
+  for (int units = 1; units <= 41; ++units) {
+    std::vector<double> gap(2 * static_cast<std::size_t>(units)), cur(units);
+    const std::size_t nu = static_cast<std::size_t>(units);
+    std::vector<double> em(nu, 0.0), es(nu, 0.0), cm(nu, 0.0), cs(nu, 0.0);
+    std::vector<long long> al(nu, 0);
+    std::vector<double> rem(nu, 0.0), res(nu, 0.0), rcm(nu, 0.0), rcs(nu, 0.0);
+    std::vector<long long> ral(nu, 0);
+    for (int step = 0; step < 7; ++step) {
+      for (int u = 0; u < units; ++u) {
+        const int k = u * 7 + step * 3;
+        gap[2 * u] = 0.010 + 1e-4 * ((k % 11) - 5);
+        gap[2 * u + 1] = (k % 13 == 0) ? -0.0 : 0.009 + 1e-4 * (k % 7);
+        if (k % 17 == 0) gap[2 * u + 1] = nan;
+        const double pattern[] = {45.0, current_max, 0.0, -1.0, 95.0, nan, 12.5};
+        cur[u] = pattern[k % 7];
+      }
+      detail::unitWindowPairs(gap.data(), cur.data(), units, target, current_max,
+                              {em.data(), es.data(), cm.data(), cs.data(), al.data()});
+      for (int u = 0; u < units; ++u) {  // the reference, one unit at a time
+        const double e = (gap[2 * u] + gap[2 * u + 1]) / 2 - target, i = cur[u];
+        if (std::abs(e) > rem[u]) rem[u] = std::abs(e);
+        res[u] += e * e;
+        if (std::abs(i) > rcm[u]) rcm[u] = std::abs(i);
+        rcs[u] += i * i;
+        if (i >= current_max || i <= 0.0) ++ral[u];
+      }
+    }
+    for (int u = 0; u < units; ++u) {
+      // Compared as bits (NaN sums equal NaN sums).
+      auto same = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+      EXPECT_TRUE(same(em[u], rem[u])) << units << " " << u << " " << em[u] << " " << rem[u];
+      EXPECT_TRUE(same(es[u], res[u])) << units << " " << u;
+      EXPECT_TRUE(same(cm[u], rcm[u])) << units << " " << u;
+      EXPECT_TRUE(same(cs[u], rcs[u])) << units << " " << u;
+      EXPECT_EQ(al[u], ral[u]) << units << " " << u;
+    }
   }
 }
 

@@ -33,10 +33,44 @@ namespace maglev::sim::detail {
   return on != 0;
 }
 
-/// beyondLoop and eventOnLoop compiled for the CPU's vector width (checks.cc).
+/// Per-unit window statistics of one step (metrics::Stat::add, unit by unit): unit u's gap is
+/// the mean of its coils CoilsPerUnit u .. CoilsPerUnit u + CoilsPerUnit - 1; its error from
+/// `target` and its current update the largest magnitudes, the sums of squares and the count of
+/// steps at a current limit.
+struct UnitWindow {
+  double* err_max;
+  double* err_sq;
+  double* cur_max;
+  double* cur_sq;
+  long long* at_limit;
+};
+/// The loop; every array distinct (restrict parameters: GCC does not vectorise it otherwise).
+template <int CoilsPerUnit>
+[[gnu::always_inline]] inline void unitWindowLoop(
+    const double* __restrict gap, const double* __restrict current, int units, double target,
+    double current_max, double* __restrict err_max, double* __restrict err_sq,
+    double* __restrict cur_max, double* __restrict cur_sq, long long* __restrict at_limit) {
+  for (int u = 0; u < units; ++u) {
+    double g = 0.0;
+    for (int k = 0; k < CoilsPerUnit; ++k) g += gap[CoilsPerUnit * u + k];
+    g /= CoilsPerUnit;
+    const double e = g - target, i = current[u];
+    const double ae = std::abs(e), ai = std::abs(i);
+    err_max[u] = ae > err_max[u] ? ae : err_max[u];
+    err_sq[u] += e * e;
+    cur_max[u] = ai > cur_max[u] ? ai : cur_max[u];
+    cur_sq[u] += i * i;
+    at_limit[u] += (i >= current_max || i <= 0.0) ? 1LL : 0LL;
+  }
+}
+
+/// beyondLoop, eventOnLoop and unitWindowLoop<2> compiled for the CPU's vector width
+/// (checks.cc).
 bool anyBeyond(const double* v, int n, double bound);
 bool anyEventOn(const plant::Contact* contact, const bool* deep, const bool* out_of_fit, int coils,
                 const double* current, int units, double current_max);
+void unitWindowPairs(const double* gap, const double* current, int units, double target,
+                     double current_max, const UnitWindow& w);
 
 /// anyBeyond for an array of compile-time size N: inline for a few values (the single point,
 /// where the out-of-line call costs more than the loop), the vectorised clone for the vehicle.
@@ -57,6 +91,19 @@ bool eventOn(const plant::Contact* contact, const bool* deep, const bool* out_of
     return anyEventOn(contact, deep, out_of_fit, Coils, current, Units, current_max);
   } else {
     return eventOnLoop(contact, deep, out_of_fit, Coils, current, Units, current_max);
+  }
+}
+
+/// The window statistics of Units units of CoilsPerUnit coils: the clone for many units of
+/// two coils (the vehicle), inline otherwise (as beyond()).
+template <int Units, int CoilsPerUnit>
+void unitWindow(const double* gap, const double* current, double target, double current_max,
+                const UnitWindow& w) {
+  if constexpr (Units > 8 && CoilsPerUnit == 2) {
+    unitWindowPairs(gap, current, Units, target, current_max, w);
+  } else {
+    unitWindowLoop<CoilsPerUnit>(gap, current, Units, target, current_max, w.err_max, w.err_sq,
+                                 w.cur_max, w.cur_sq, w.at_limit);
   }
 }
 

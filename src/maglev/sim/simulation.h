@@ -154,19 +154,12 @@ LoopInfo simulate(const Scenario& sc, const Plant& plant, std::array<Ctrl, Plant
       if (acc.t_first < 0.0) acc.t_first = t;
       acc.t_last = t;
       ++acc.steps;
-      for (int u = 0; u < Plant::kUnits; ++u) {  // metrics::Stat::add, unit by unit
-        const int c0 = Plant::unitFirstCoil(u);
-        double gap = 0.0;
-        for (int k = 0; k < Plant::kCoilsPerUnit; ++k) gap += ws.gap[c0 + k];
-        gap /= Plant::kCoilsPerUnit;
-        const double e = gap - target, i = current[u];
-        const double ae = std::abs(e), ai = std::abs(i);
-        acc.err_max[u] = ae > acc.err_max[u] ? ae : acc.err_max[u];
-        acc.err_sq[u] += e * e;
-        acc.cur_max[u] = ai > acc.cur_max[u] ? ai : acc.cur_max[u];
-        acc.cur_sq[u] += i * i;
-        acc.at_limit[u] += static_cast<long long>((i >= current_max) | (i <= 0.0));
-      }
+      static_assert(Plant::unitFirstCoil(Plant::kUnits - 1) == Plant::kCoilsPerUnit * (Plant::kUnits - 1),
+                    "the window statistics take unit u's coils at kCoilsPerUnit u");
+      detail::unitWindow<Plant::kUnits, Plant::kCoilsPerUnit>(
+          ws.gap.data(), current.data(), target, current_max,
+          {acc.err_max.data(), acc.err_sq.data(), acc.cur_max.data(), acc.cur_sq.data(),
+           acc.at_limit.data()});
       acc.magnet_accel.add(ms.magnet_accel - ms.magnet_accel_geo);
       acc.magnet_accel_raw.add(ms.magnet_accel);
       if (row_due) {
