@@ -38,6 +38,25 @@ TEST(LoopChecks, AnyBeyondFindsEveryBadValueAtEveryPosition) {
   }
 }
 
+// Bounds the loop never uses, defined as !(|v| <= bound): a negative or NaN bound puts every
+// value beyond it, -0.0 acts as 0.0 (only zeros within), +inf lets only NaN through.
+TEST(LoopChecks, AnyBeyondOddBoundsFollowTheDefinition) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  const double values[] = {0.0, -0.0, 1e-300, -2.5, 1e300, inf, -inf, nan};
+  for (double bound : {-1.0, nan, -0.0, 0.0, inf, 1e-300})
+    for (int n = 1; n <= 20; ++n)
+      for (double x : values) {
+        std::vector<double> v(static_cast<std::size_t>(n), 0.0);
+        v[n - 1] = x;
+        bool expect = false;
+        for (double y : v) expect = expect || !(std::abs(y) <= bound);
+        EXPECT_EQ(detail::anyBeyond(v.data(), n, bound), expect) << bound << " " << n << " " << x;
+        EXPECT_EQ(detail::beyondLoop(v.data(), n, bound), expect) << bound << " " << n << " " << x;
+      }
+  EXPECT_FALSE(detail::anyBeyond(nullptr, 0, -1.0));
+}
+
 // The inline forms (a few values: the single point) and the out-of-line ones (the vehicle).
 TEST(LoopChecks, SizedFormsFindEveryBadValue) {
   const double bad[] = {std::numeric_limits<double>::quiet_NaN(),

@@ -3,7 +3,9 @@
 /// compiled for the CPU's vector width (MAGLEV_TARGET_CLONES): `simulate` is a template
 /// instantiated in the baseline's SSE2, where the same loops ran one or two values at a time.
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 
 #include "maglev/plant/common.h"
 
@@ -11,26 +13,37 @@ namespace maglev::sim::detail {
 
 /// The checks' loops, branch-free so that they vectorise; the out-of-line clones below and the
 /// inline forms for a few values share them.
-/// True when some |v[i]| > bound or v[i] is not finite (!(|v| <= bound) is true for NaN).
+/// True when some |v[i]| > bound or v[i] is not finite (!(|v| <= bound), true for NaN), computed
+/// on the bit patterns: for doubles >= 0 the IEEE order is the order of their patterns as
+/// unsigned integers, and every NaN with its sign cleared lies above +inf. So the test is the
+/// largest |v| pattern (an unsigned max reduction, 3 vector instructions per 8 values) against
+/// the bound's. A negative or NaN bound makes every value beyond it, as !(|v| <= bound) does.
 [[gnu::always_inline]] inline bool beyondLoop(const double* v, int n, double bound) {
-  int bad = 0;
-  for (int i = 0; i < n; ++i) bad |= static_cast<int>(!(std::abs(v[i]) <= bound));
-  return bad != 0;
+  if (!(bound >= 0.0)) return n > 0;
+  constexpr std::uint64_t kMagnitude = 0x7fffffffffffffffULL;
+  const std::uint64_t limit = std::bit_cast<std::uint64_t>(bound) & kMagnitude;  // -0.0 as 0.0
+  std::uint64_t top = 0;
+  for (int i = 0; i < n; ++i) {
+    const std::uint64_t a = std::bit_cast<std::uint64_t>(v[i]) & kMagnitude;
+    top = a > top ? a : top;
+  }
+  return top > limit;
 }
 
 /// True when some coil is in contact (contact[i] != 0), deeply saturated or outside the fit, or
 /// some unit's current is at a limit (current >= current_max or <= 0): the events' "anything
-/// on" test.
+/// on" test. The coils' flags are ORed as bytes (64 coils per AVX-512 instruction).
 [[gnu::always_inline]] inline bool eventOnLoop(const plant::Contact* contact, const bool* deep,
                                                const bool* out_of_fit, int coils,
                                                const double* current, int units,
                                                double current_max) {
-  int on = 0;
+  std::uint8_t flags = 0;
   for (int c = 0; c < coils; ++c)
-    on |= static_cast<int>(contact[c]) | static_cast<int>(deep[c]) | static_cast<int>(out_of_fit[c]);
+    flags |= static_cast<std::uint8_t>(static_cast<std::uint8_t>(contact[c]) | deep[c] | out_of_fit[c]);
+  int on = 0;
   for (int u = 0; u < units; ++u)
     on |= static_cast<int>(current[u] >= current_max) | static_cast<int>(current[u] <= 0.0);
-  return on != 0;
+  return (flags | on) != 0;
 }
 
 /// Per-unit window statistics of one step (metrics::Stat::add, unit by unit): unit u's gap is
