@@ -1,7 +1,9 @@
 #include "maglev/magnet/force.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <deque>
 #include <mutex>
@@ -87,39 +89,60 @@ namespace {
 /// Smallest gap and largest current of m coils, and whether any value is NaN or infinite
 /// (then the extremes are not to be used). Reduced in independent lanes: a serial min/max chain
 /// over the coils cost more than the rational law itself. Same extremes as a serial scan when
-/// no value is NaN (min and max do not depend on the order then).
+/// no value is NaN (min and max do not depend on the order then). NaN or infinite is found on
+/// the bit patterns: the largest magnitude pattern (sign cleared) reaches +inf's exactly then.
+constexpr std::uint64_t kMagnitudeBits = 0x7fffffffffffffffULL;
+constexpr std::uint64_t kInfBits = 0x7ff0000000000000ULL;
+
 /// The scalar part of extremes(): folds coils [i, m) into the running smallest gap l, largest
-/// current h and check sum k, and gives the result.
+/// current h and largest magnitude pattern k, and gives the result.
 inline bool extremesTail(const double* g, const double* c, int i, int m, double l, double h,
-                         double k, double& g_lo, double& c_hi) {
-  for (; i < m; ++i) l = g[i] < l ? g[i] : l, h = c[i] > h ? c[i] : h, k += g[i] * 0.0 + c[i] * 0.0;
+                         std::uint64_t k, double& g_lo, double& c_hi) {
+  for (; i < m; ++i) {
+    l = g[i] < l ? g[i] : l, h = c[i] > h ? c[i] : h;
+    const std::uint64_t a = std::bit_cast<std::uint64_t>(g[i]) & kMagnitudeBits;
+    const std::uint64_t b = std::bit_cast<std::uint64_t>(c[i]) & kMagnitudeBits;
+    k = a > k ? a : k, k = b > k ? b : k;
+  }
   g_lo = l, c_hi = h;
-  return !(k == 0.0);  // 0 unless some value is NaN or infinite
+  return k >= kInfBits;  // some value is NaN or infinite
 }
 
 #if defined(__GNUC__) && !defined(__clang__)
 MAGLEV_TARGET_CLONES bool extremes(const double* g, const double* c, int m, double& g_lo,
                                    double& c_hi) {
-  typedef double V __attribute__((vector_size(32)));  // GCC vector extension: 4 lanes
+  // GCC vector extension, 8 lanes (one AVX-512 register, two AVX2 ones, four SSE2 ones).
+  constexpr int kLanes = 8;
+  typedef double V __attribute__((vector_size(8 * kLanes)));
+  typedef std::uint64_t U __attribute__((vector_size(8 * kLanes)));
   constexpr double kInf = std::numeric_limits<double>::infinity();
-  V lo = {kInf, kInf, kInf, kInf}, hi = -lo, chk = {0.0, 0.0, 0.0, 0.0};
+  V lo, hi;
+  U top = {}, mag;
+  for (int j = 0; j < kLanes; ++j) lo[j] = kInf, hi[j] = -kInf, mag[j] = kMagnitudeBits;
   int i = 0;
-  for (; i + 4 <= m; i += 4) {
+  for (; i + kLanes <= m; i += kLanes) {
     V gv, cv;
     std::memcpy(&gv, g + i, sizeof gv);
     std::memcpy(&cv, c + i, sizeof cv);
     lo = gv < lo ? gv : lo;
     hi = cv > hi ? cv : hi;
-    chk += gv * 0.0 + cv * 0.0;  // 0 unless some value is NaN or infinite
+    U gu, cu;
+    std::memcpy(&gu, g + i, sizeof gu);
+    std::memcpy(&cu, c + i, sizeof cu);
+    const U ga = gu & mag, ca = cu & mag;
+    top = ga > top ? ga : top;
+    top = ca > top ? ca : top;
   }
-  double l = kInf, h = -kInf, k = 0.0;
-  for (int j = 0; j < 4; ++j) l = lo[j] < l ? lo[j] : l, h = hi[j] > h ? hi[j] : h, k += chk[j];
+  double l = kInf, h = -kInf;
+  std::uint64_t k = 0;
+  for (int j = 0; j < kLanes; ++j)
+    l = lo[j] < l ? lo[j] : l, h = hi[j] > h ? hi[j] : h, k = top[j] > k ? top[j] : k;
   return extremesTail(g, c, i, m, l, h, k, g_lo, c_hi);
 }
 #else
 bool extremes(const double* g, const double* c, int m, double& g_lo, double& c_hi) {
   const double inf = std::numeric_limits<double>::infinity();
-  return extremesTail(g, c, 0, m, inf, -inf, 0.0, g_lo, c_hi);
+  return extremesTail(g, c, 0, m, inf, -inf, 0, g_lo, c_hi);
 }
 #endif
 
