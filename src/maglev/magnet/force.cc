@@ -111,8 +111,10 @@ inline bool extremesTail(const double* g, const double* c, int i, int m, double 
 #if defined(__GNUC__) && !defined(__clang__)
 MAGLEV_TARGET_CLONES bool extremes(const double* g, const double* c, int m, double& g_lo,
                                    double& c_hi) {
-  // GCC vector extension, 8 lanes (one AVX-512 register, two AVX2 ones, four SSE2 ones).
-  constexpr int kLanes = 8;
+  // GCC vector extension, 4 lanes. 8 lanes measured about 1 % slower in whole runs (and the
+  // function's share of the profile rose 3.8 -> 5.2 %), probably because one AVX-512 load then
+  // spans two of the kinematics' 4-coil stores of the gaps and cannot be forwarded from them.
+  constexpr int kLanes = 4;
   typedef double V __attribute__((vector_size(8 * kLanes)));
   typedef std::uint64_t U __attribute__((vector_size(8 * kLanes)));
   constexpr double kInf = std::numeric_limits<double>::infinity();
