@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <string>
@@ -685,10 +687,12 @@ TEST(VehicleContact, AnyContactSeesEveryPositionOnlyPastTheBounds) {
       for (double g : {c.skid_gap, c.rail_gap, std::numeric_limits<double>::quiet_NaN()}) {
         gap[p] = g;
         EXPECT_FALSE(anyContact(c, gap.data(), n)) << "n " << n << " at " << p << " gap " << g;
-        for (double rate : {0.0, -3.0, 3.0, std::numeric_limits<double>::infinity()}) {
+        for (double rate : {0.0, -3.0, 3.0, std::numeric_limits<double>::infinity(),
+                            -std::numeric_limits<double>::infinity(),
+                            std::numeric_limits<double>::quiet_NaN()}) {
           const double f = contactForce(c, g, rate);
           EXPECT_EQ(f, 0.0);
-          EXPECT_FALSE(std::signbit(f));
+          EXPECT_FALSE(std::signbit(f)) << g << " " << rate;
           EXPECT_EQ(contactKind(c, g), Contact::none);
         }
       }
@@ -701,27 +705,53 @@ TEST(VehicleContact, OneCoilInContactGetsTheForceOfItsGapTheOthersZero) {
   const Rig rig(quietScenario());
   const Vehicle& v = rig.vehicle;
   const ContactParams c;
+  const Currents cur = uniformCurrents(v.feedforwardCurrent());
+  auto bits = [](double d) {
+    std::uint64_t u;
+    std::memcpy(&u, &d, sizeof u);
+    return u;
+  };
+  // One workspace for everything, as the loop reuses its stage workspace: a free state after a
+  // contact must not keep the contact's forces (or kinds).
+  Vehicle::Workspace ws;
+  State dx{};
+  // Evaluates x (flags: as at a step boundary, else as an RK4 stage) and checks every coil's
+  // stored contact force against contactForce() bit for bit; returns the coils in contact.
+  auto evaluate = [&](const State& x, bool flags, const std::string& what) {
+    v.kinematics(0.0, x, ws);
+    v.dynamics(0.0, x, cur, ws, dx, flags);
+    int in_contact = 0;
+    for (int k = 0; k < Vehicle::kCoils; ++k) {
+      EXPECT_EQ(bits(ws.contact_force[k]), bits(contactForce(c, ws.gap[k], ws.gap_rate[k])))
+          << what << " coil " << k;
+      if (flags) {
+        EXPECT_EQ(ws.contact[k], contactKind(c, ws.gap[k])) << what << " coil " << k;
+      }
+      in_contact += contactKind(c, ws.gap[k]) != Contact::none;
+    }
+    return in_contact;
+  };
+  const State free{};  // every gap at the target, at rest
   // Each module in turn lowered and pitched so that only its front or rear coil passes the rail
-  // bound (gap 1.39 mm) or the skid bound (20.25 mm); every other coil stays at 8.6-18.6 mm.
-  const double cases[4][2] = {{0.0, 0.0082}, {0.0, -0.0082}, {0.005, -0.005}, {0.005, 0.005}};
+  // bound (gap 1.39 mm; the module's other coils at 7.1-18.6 mm) or the skid bound (20.25 mm;
+  // the others at 9.75-16.75 mm).
+  // {module z, module pitch, the coil of the module in contact}
+  const double cases[4][3] = {{0.0, 0.0082, 0}, {0.0, -0.0082, 3}, {0.005, -0.005, 0}, {0.005, 0.005, 3}};
   for (int m = 0; m < Vehicle::kModules; ++m) {
     for (const auto& zp : cases) {
-      const double pitch = zp[1];
       State x{};
       x[Vehicle::moduleZ(m)] = zp[0];
-      x[Vehicle::modulePitch(m)] = pitch;
+      x[Vehicle::modulePitch(m)] = zp[1];
       x[Vehicle::kDof + Vehicle::moduleZ(m)] = 0.2;  // and moving, so the damping counts
-      State dx{};
-      Vehicle::Workspace ws;
-      v.derivative(0.0, x, uniformCurrents(v.feedforwardCurrent()), dx, &ws);
-      int in_contact = 0;
-      for (int k = 0; k < Vehicle::kCoils; ++k) {
-        const double f = contactForce(c, ws.gap[k], ws.gap_rate[k]);
-        EXPECT_EQ(ws.contact_force[k], f) << "module " << m << " coil " << k;
-        EXPECT_EQ(ws.contact[k], contactKind(c, ws.gap[k])) << "module " << m << " coil " << k;
-        in_contact += ws.contact[k] != Contact::none;
-      }
-      EXPECT_EQ(in_contact, 1) << "module " << m << " pitch " << pitch;
+      const std::string what = "module " + std::to_string(m) + " pitch " + std::to_string(zp[1]);
+      EXPECT_EQ(evaluate(x, true, what), 1) << what;
+      const int touching = Vehicle::kCoilsPerModule * m + static_cast<int>(zp[2]);
+      EXPECT_NE(ws.contact[touching], Contact::none) << what;
+      EXPECT_NE(ws.contact_force[touching], 0.0) << what << ": the coil in contact carries a force";
+      EXPECT_EQ(evaluate(free, false, what + ", then free (stage)"), 0);
+      EXPECT_EQ(evaluate(x, false, what + ", again (stage)"), 1);
+      EXPECT_EQ(evaluate(free, true, what + ", then free (boundary)"), 0);
+      for (int k = 0; k < Vehicle::kCoils; ++k) EXPECT_EQ(ws.contact[k], Contact::none) << k;
     }
   }
 }

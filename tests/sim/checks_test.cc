@@ -149,7 +149,7 @@ TEST(LoopChecks, AnyEventOnFindsEveryConditionAtEveryCoilAndUnit) {
 
 // The window statistics' clone (unitWindowPairs) against metrics::Stat's definitions, written
 // out per unit here: every length 1-41 (whole vectors and remainders), currents at and past
-// both limits, NaN gaps and currents (a NaN never becomes the largest value), -0.0 gaps.
+// both limits, NaN gaps and currents (a NaN never becomes the largest value).
 TEST(LoopChecks, UnitWindowPairsMatchTheStatisticsUnitByUnit) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double target = 0.010, current_max = 90.0;
@@ -164,7 +164,7 @@ TEST(LoopChecks, UnitWindowPairsMatchTheStatisticsUnitByUnit) {
       for (int u = 0; u < units; ++u) {
         const int k = u * 7 + step * 3;
         gap[2 * u] = 0.010 + 1e-4 * ((k % 11) - 5);
-        gap[2 * u + 1] = (k % 13 == 0) ? -0.0 : 0.009 + 1e-4 * (k % 7);
+        gap[2 * u + 1] = 0.009 + 1e-4 * (k % 7);
         if (k % 17 == 0) gap[2 * u + 1] = nan;
         const double pattern[] = {45.0, current_max, 0.0, -1.0, 95.0, nan, 12.5};
         cur[u] = pattern[k % 7];

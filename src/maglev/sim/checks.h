@@ -16,7 +16,8 @@ namespace maglev::sim::detail {
 /// True when some |v[i]| > bound or v[i] is not finite (!(|v| <= bound), true for NaN), computed
 /// on the bit patterns: for doubles >= 0 the IEEE order is the order of their patterns as
 /// unsigned integers, and every NaN with its sign cleared lies above +inf. So the test is the
-/// largest |v| pattern (an unsigned max reduction, 3 vector instructions per 8 values) against
+/// largest |v| pattern (an unsigned max reduction: in the AVX-512 clone 3 instructions per 8
+/// values; AVX2 has no unsigned 64-bit max and takes a few more) against
 /// the bound's. A negative or NaN bound makes every value beyond it, as !(|v| <= bound) does.
 [[gnu::always_inline]] inline bool beyondLoop(const double* v, int n, double bound) {
   if (!(bound >= 0.0)) return n > 0;

@@ -154,8 +154,13 @@ LoopInfo simulate(const Scenario& sc, const Plant& plant, std::array<Ctrl, Plant
       if (acc.t_first < 0.0) acc.t_first = t;
       acc.t_last = t;
       ++acc.steps;
-      static_assert(Plant::unitFirstCoil(Plant::kUnits - 1) == Plant::kCoilsPerUnit * (Plant::kUnits - 1),
-                    "the window statistics take unit u's coils at kCoilsPerUnit u");
+      static_assert(
+          [] {
+            for (int u = 0; u < Plant::kUnits; ++u)
+              if (Plant::unitFirstCoil(u) != Plant::kCoilsPerUnit * u) return false;
+            return true;
+          }(),
+          "the window statistics take unit u's coils at kCoilsPerUnit u");
       detail::unitWindow<Plant::kUnits, Plant::kCoilsPerUnit>(
           ws.gap.data(), current.data(), target, current_max,
           {acc.err_max.data(), acc.err_sq.data(), acc.cur_max.data(), acc.cur_sq.data(),
