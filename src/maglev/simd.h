@@ -12,3 +12,20 @@
 #define MAGLEV_TARGET_CLONES
 #endif
 
+
+#include <bit>
+#include <cstdint>
+
+namespace maglev {
+
+/// Sign-clearing mask of a double's bit pattern, and +inf's pattern. For doubles >= 0 the IEEE
+/// order is the order of their patterns as unsigned integers, and every NaN with its sign
+/// cleared lies above +inf: so "NaN or |x| > b" is magnitudeBits(x) > magnitudeBits(b), and
+/// "NaN or infinite" is magnitudeBits(x) >= kInfBits, tests that vectorise as integer maxima.
+inline constexpr std::uint64_t kMagnitudeMask = 0x7fffffffffffffffULL;
+inline constexpr std::uint64_t kInfBits = 0x7ff0000000000000ULL;
+[[gnu::always_inline]] inline std::uint64_t magnitudeBits(double x) {
+  return std::bit_cast<std::uint64_t>(x) & kMagnitudeMask;
+}
+
+}  // namespace maglev

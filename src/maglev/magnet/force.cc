@@ -90,9 +90,8 @@ namespace {
 /// (then the extremes are not to be used). Reduced in independent lanes: a serial min/max chain
 /// over the coils cost more than the rational law itself. Same extremes as a serial scan when
 /// no value is NaN (min and max do not depend on the order then). NaN or infinite is found on
-/// the bit patterns: the largest magnitude pattern (sign cleared) reaches +inf's exactly then.
-constexpr std::uint64_t kMagnitudeBits = 0x7fffffffffffffffULL;
-constexpr std::uint64_t kInfBits = 0x7ff0000000000000ULL;
+/// the bit patterns: the largest magnitude pattern (sign cleared) reaches +inf's exactly then
+/// (magnitudeBits, maglev/simd.h).
 
 /// The scalar part of extremes(): folds coils [i, m) into the running smallest gap l, largest
 /// current h and largest magnitude pattern k, and gives the result.
@@ -100,8 +99,7 @@ inline bool extremesTail(const double* g, const double* c, int i, int m, double 
                          std::uint64_t k, double& g_lo, double& c_hi) {
   for (; i < m; ++i) {
     l = g[i] < l ? g[i] : l, h = c[i] > h ? c[i] : h;
-    const std::uint64_t a = std::bit_cast<std::uint64_t>(g[i]) & kMagnitudeBits;
-    const std::uint64_t b = std::bit_cast<std::uint64_t>(c[i]) & kMagnitudeBits;
+    const std::uint64_t a = magnitudeBits(g[i]), b = magnitudeBits(c[i]);
     k = a > k ? a : k, k = b > k ? b : k;
   }
   g_lo = l, c_hi = h;
@@ -120,7 +118,7 @@ MAGLEV_TARGET_CLONES bool extremes(const double* g, const double* c, int m, doub
   constexpr double kInf = std::numeric_limits<double>::infinity();
   V lo, hi;
   U top = {}, mag;
-  for (int j = 0; j < kLanes; ++j) lo[j] = kInf, hi[j] = -kInf, mag[j] = kMagnitudeBits;
+  for (int j = 0; j < kLanes; ++j) lo[j] = kInf, hi[j] = -kInf, mag[j] = kMagnitudeMask;
   int i = 0;
   for (; i + kLanes <= m; i += kLanes) {
     V gv, cv;
@@ -128,9 +126,9 @@ MAGLEV_TARGET_CLONES bool extremes(const double* g, const double* c, int m, doub
     std::memcpy(&cv, c + i, sizeof cv);
     lo = gv < lo ? gv : lo;
     hi = cv > hi ? cv : hi;
-    U gu, cu;
-    std::memcpy(&gu, g + i, sizeof gu);
-    std::memcpy(&cu, c + i, sizeof cu);
+    U gu, cu;  // the same values as integers (a std::bit_cast of a vector trips -Wpsabi)
+    std::memcpy(&gu, &gv, sizeof gu);
+    std::memcpy(&cu, &cv, sizeof cu);
     const U ga = gu & mag, ca = cu & mag;
     top = ga > top ? ga : top;
     top = ca > top ? ca : top;

@@ -29,7 +29,9 @@ inline Contact contactKind(const ContactParams& c, double gap) {
 
 /// True when some of the `n` gaps is in contact (contactKind() not none). Every other gap,
 /// a NaN one included, has contactForce() == +0.0 whatever its rate, so a plant may store
-/// zeros instead of evaluating the forces (the same bits). One OR-reduction without branches.
+/// zeros instead of evaluating the forces (the same bits). One OR-reduction without branches:
+/// contactKind()'s condition as two comparisons (OR-ing contactKind() itself, a nested select
+/// giving an enum, read 104 vs 98.5 ms for the 10-s vehicle run in one set of alternating runs).
 inline bool anyContact(const ContactParams& c, const double* gap, int n) {
   const double skid = c.skid_gap, rail = c.rail_gap;
   int any = 0;

@@ -3,11 +3,11 @@
 /// compiled for the CPU's vector width (MAGLEV_TARGET_CLONES): `simulate` is a template
 /// instantiated in the baseline's SSE2, where the same loops ran one or two values at a time.
 
-#include <bit>
 #include <cmath>
 #include <cstdint>
 
 #include "maglev/plant/common.h"
+#include "maglev/simd.h"
 
 namespace maglev::sim::detail {
 
@@ -21,11 +21,10 @@ namespace maglev::sim::detail {
 /// the bound's. A negative or NaN bound makes every value beyond it, as !(|v| <= bound) does.
 [[gnu::always_inline]] inline bool beyondLoop(const double* v, int n, double bound) {
   if (!(bound >= 0.0)) return n > 0;
-  constexpr std::uint64_t kMagnitude = 0x7fffffffffffffffULL;
-  const std::uint64_t limit = std::bit_cast<std::uint64_t>(bound) & kMagnitude;  // -0.0 as 0.0
+  const std::uint64_t limit = magnitudeBits(bound);  // -0.0 as 0.0
   std::uint64_t top = 0;
   for (int i = 0; i < n; ++i) {
-    const std::uint64_t a = std::bit_cast<std::uint64_t>(v[i]) & kMagnitude;
+    const std::uint64_t a = magnitudeBits(v[i]);
     top = a > top ? a : top;
   }
   return top > limit;
