@@ -35,8 +35,44 @@ void BM_ForceOneCoil(benchmark::State& st) {
 }
 BENCHMARK(BM_ForceOneCoil);
 
+/// Runs `plant` from its initial state (on the skids) for `seconds` under PIDSAT, as sim::simulate
+/// steps it (RK4, dt = Ts = 0.1 ms): x and cur are then a levitated operating point.
 template <class Plant>
-void rhs(benchmark::State& st, const std::string& file) {
+void levitate(const Scenario& sc, const Plant& plant, double seconds, typename Plant::State& x,
+              typename Plant::Currents& cur) {
+  std::vector<control::PidSat> ctrls;
+  for (int u = 0; u < Plant::kUnits; ++u)
+    ctrls.emplace_back(sc.controller.pidsat, sc.controller.current_max, sc.sim.target_gap,
+                       plant.feedforwardCurrent(), sc.sim.control_period);
+  namespace odeint = boost::numeric::odeint;
+  odeint::runge_kutta4<typename Plant::State, double, typename Plant::State, double,
+                       odeint::array_algebra>
+      stepper;
+  typename Plant::State dx{};
+  typename Plant::Workspace ws, stage;
+  std::array<control::Measurement, Plant::kUnits> meas;
+  plant::TrackCache<typename Plant::Sample> track;
+  auto sys = [&](const typename Plant::State& xs, typename Plant::State& d, double ts) {
+    plant.kinematics(xs, track.at(plant, ts), stage);
+    plant.dynamics(ts, xs, cur, stage, d, false);
+  };
+  x = plant.initialState();
+  const auto steps = std::llround(seconds / sc.sim.dt);
+  for (long long n = 0; n < steps; ++n) {
+    const double t = static_cast<double>(n) * sc.sim.dt;
+    plant.kinematics(x, track.at(plant, t), ws);
+    plant.senseFrom(t, ws, meas);
+    for (int u = 0; u < Plant::kUnits; ++u) cur[u] = ctrls[u].update(meas[u]);
+    plant.dynamics(t, x, cur, ws, dx, true);
+    stepper.do_step(sys, x, dx, t, sc.sim.dt);
+  }
+}
+
+/// The right-hand side at the initial state on the skids (`levitated` false: the figures of
+/// earlier sessions) or at the operating point after 2 s of levitation (`levitated` true: no
+/// contact, the currents near the feedforward, as in most of a run).
+template <class Plant>
+void rhs(benchmark::State& st, const std::string& file, bool levitated = false) {
   const Scenario sc = loadScenario(file);
   magnet::LevitationForce force(sc.force);
   track::Track trk(sc.track, -50.0, 500.0);
@@ -45,6 +81,7 @@ void rhs(benchmark::State& st, const std::string& file) {
   typename Plant::State dx;
   typename Plant::Currents cur;
   cur.fill(plant.feedforwardCurrent());
+  if (levitated) levitate(sc, plant, 2.0, x, cur);
   typename Plant::Workspace ws;
   long n = 0;
   for (auto _ : st) {
@@ -60,8 +97,16 @@ void BM_RhsSinglePoint(benchmark::State& st) {
   rhs<plant::SinglePoint>(st, std::string(MAGLEV_SOURCE_DIR) + "/scenarios/single_point_pid_sine.toml");
 }
 void BM_RhsVehicle(benchmark::State& st) { rhs<plant::Vehicle>(st, paper("straight_random_pidsat")); }
+void BM_RhsSinglePointLevitated(benchmark::State& st) {
+  rhs<plant::SinglePoint>(st, std::string(MAGLEV_SOURCE_DIR) + "/scenarios/single_point_pid_sine.toml", true);
+}
+void BM_RhsVehicleLevitated(benchmark::State& st) {
+  rhs<plant::Vehicle>(st, paper("straight_random_pidsat"), true);
+}
 BENCHMARK(BM_RhsSinglePoint);
 BENCHMARK(BM_RhsVehicle);
+BENCHMARK(BM_RhsSinglePointLevitated);
+BENCHMARK(BM_RhsVehicleLevitated);
 
 void BM_Rk4StepVehicleWithControllers(benchmark::State& st) {
   const Scenario sc = loadScenario(paper("straight_random_pidsat"));

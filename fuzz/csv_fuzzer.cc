@@ -8,9 +8,12 @@
 //  3. an accepted table has distinct non-empty names, one column per name, all columns of one
 //     length, and only finite values;
 //  4. on an accepted table with a `t` column, sampleRateFromTime returns a finite positive rate or
-//     throws std::invalid_argument.
+//     throws std::invalid_argument;
+//  5. the streaming reader, fed the same bytes in pieces of 1-16 bytes (as a file is read in
+//     blocks, lines cut anywhere), gives the same table, or the same error message.
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -20,6 +23,8 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <span>
+#include <vector>
 
 #include "maglev/io/csv_reader.h"
 
@@ -30,10 +35,33 @@ namespace {
   std::abort();
 }
 
+/// The streaming reader's result on `text` cut into pieces of `piece` bytes: the table, or the
+/// error message in `error`.
+maglev::io::CsvTable streamed(std::string_view text, std::size_t piece, std::string& error) {
+  maglev::io::CsvTable t;
+  try {
+    maglev::io::streamCsvText(
+        text, "fuzz.csv", piece,
+        [&](const std::vector<std::string>& names) {
+          t.header = names;
+          t.columns.resize(names.size());
+        },
+        [&](std::span<const double> v) {
+          for (std::size_t j = 0; j < v.size(); ++j) t.columns[j].push_back(v[j]);
+        });
+  } catch (const maglev::io::CsvError& e) {
+    error = e.what();
+  }
+  return t;
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);
+  const std::size_t piece = size == 0 ? 1 : 1 + data[size - 1] % 16;
+  std::string stream_error;
+  const maglev::io::CsvTable stream_table = streamed(text, piece, stream_error);
   maglev::io::CsvTable table;
   try {
     table = maglev::io::parseCsv(text, "fuzz.csv");
@@ -42,8 +70,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (what.rfind("fuzz.csv", 0) != 0) fail("CsvError does not start with the name", what);
     const auto lines = static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')) + 1;
     if (e.line() > lines) fail("CsvError names a line past the end", what);
+    if (stream_error != what) fail("the streamed read's error differs", what + " vs " + stream_error);
     return 0;
   }
+  if (!stream_error.empty()) fail("the streamed read failed on an accepted text", stream_error);
+  if (stream_table.header != table.header) fail("the streamed read's header differs", "");
+  if (stream_table.columns != table.columns) fail("the streamed read's columns differ", "");
+  for (std::size_t j = 0; j < table.columns.size(); ++j)
+    for (std::size_t i = 0; i < table.columns[j].size(); ++i)
+      if (std::bit_cast<std::uint64_t>(stream_table.columns[j][i]) !=
+          std::bit_cast<std::uint64_t>(table.columns[j][i]))
+        fail("the streamed read's values differ", "");
 
   if (table.columns.size() != table.header.size()) fail("columns != header", "");
   std::set<std::string> names;

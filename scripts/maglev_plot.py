@@ -72,10 +72,16 @@ def run_color(runs, k):
     return (list(COLORS.values()) + OTHERS)[k % (len(COLORS) + len(OTHERS))]
 
 
+def drawn_rows(run):
+    """The rows drawn for a run: its timeseries.csv, or for a long run the min/max envelope that
+    maglev wrote (run["series"], the same column names; docs/figures.md "Long runs")."""
+    return read_csv(run.get("series") or run["timeseries"])
+
+
 def col(run, role):
     """The recorded column for a role ('gap_front', ...) or None when the run did not record it."""
     name = run["columns"].get(role)
-    data = read_csv(run["timeseries"])
+    data = drawn_rows(run)
     return data.get(name) if name else None
 
 
@@ -149,7 +155,7 @@ def legend(ax, loc="upper right", ncol=1):
 
 
 def set_time_axis(axes, runs):
-    t_end = max(float(read_csv(r["timeseries"])["t"][-1]) for r in runs)
+    t_end = max(float(drawn_rows(r)["t"][-1]) for r in runs)
     axes[-1].set_xlim(0, t_end)
     axes[-1].set_xlabel("time t [s]   (grey: before the metrics window, not counted in the metrics)")
 
@@ -184,7 +190,7 @@ def fig_gap_error(job, runs, out):
             g = col(r, "gap_" + which)
             if g is None:
                 continue
-            t = read_csv(r["timeseries"])["t"]
+            t = drawn_rows(r)["t"]
             e = (g - r["target_gap"]) * 1e3
             series.append((t, e, r))
             mx = r[f"max_e_{which}_mm"]
@@ -213,7 +219,7 @@ def fig_current(job, runs, out):
             c = col(r, "current_" + which)
             if c is None:
                 continue
-            t = read_csv(r["timeseries"])["t"]
+            t = drawn_rows(r)["t"]
             ax.plot(t, c, color=run_color(runs, k), label=r["label"])
         ax.axhline(imax, color="k", lw=1.0, ls="--", label=f"current limit {imax:g} A")
         ax.axhline(0, color="k", lw=0.6)
@@ -236,7 +242,7 @@ def fig_magnet_accel(job, runs, out):
         a = col(r, "magnet_accel")
         if a is None:
             continue
-        t = read_csv(r["timeseries"])["t"]
+        t = drawn_rows(r)["t"]
         series.append((t, a, r))
         ax.plot(t, a, color=run_color(runs, k), label=f"{r['label']}: a_m,RMS {r['a_m_rms']:.3f} m/s² (window)")
     g = geometry(runs[0], "accel_geo_magnet")
@@ -266,7 +272,7 @@ def fig_body_accel(job, runs, out):
             a = col(r, "body_accel_" + which)
             if a is None:
                 continue
-            t = read_csv(r["timeseries"])["t"]
+            t = drawn_rows(r)["t"]
             series.append((t, a, r))
             ax.plot(t, a, color=run_color(runs, k), label=f"{r['label']}: Sperling W {fmt_w(r.get(wkey))}")
         gname = {"center": "accel_geo_center", "front": "accel_geo_body_front", "rear": "accel_geo_body_rear"}[which]
@@ -301,7 +307,7 @@ def fig_track(job, runs, out):
     units = [("front", "-", "unit")] if single_unit(runs) else [("front", "-", "front unit"),
                                                                    ("rear", "--", "rear unit")]
     for k, r in enumerate(shown):
-        t = read_csv(r["timeseries"])["t"]
+        t = drawn_rows(r)["t"]
         for which, ls, uname in units:
             z = col(r, "z_r_" + which)
             if z is None:
@@ -341,7 +347,7 @@ def fig_adaptive(job, runs, out):
     for k, r in enumerate(runs):
         if r["controller"] != "RobustPI":
             continue
-        t = read_csv(r["timeseries"])["t"]
+        t = drawn_rows(r)["t"]
         who = r["label"] if len(rp) > 1 else "RobustPI"
         for which, ls, uname in units:
             b = col(r, "b_hat_" + which)
@@ -432,7 +438,7 @@ def fig_overview(job, runs, out):
         shade_before_window(ax, runs)
         series = []
         for k, r in enumerate(runs):
-            t = read_csv(r["timeseries"])["t"]
+            t = drawn_rows(r)["t"]
             c = run_color(runs, k)
             if what == "gap":
                 g = col(r, "gap_front")

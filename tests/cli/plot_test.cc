@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -19,6 +20,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "maglev/io/csv_reader.h"
 #include "maglev/report/report.h"
 #include "support/test_support.h"
 
@@ -188,6 +190,44 @@ TEST(Plot, SinglePointRunHasNoBodyFigure) {
   EXPECT_EQ(kinds, (std::set<std::string>{"overview", "gap_error", "current", "magnet_accel", "track", "adaptive",
                                           "spectrum"}));
   EXPECT_TRUE(fs::exists(tmp.path() / "figs" / "sp_overview.png"));
+}
+
+TEST(Plot, LongRunIsDrawnFromItsMinMaxEnvelope) {
+  REQUIRE_MATPLOTLIB();
+  const PlotTempDir tmp;
+  // 70,001 rows (every RK4 step for 7 s): more than maglev::report::kDrawWholeRows = 65,536.
+  const Result run = maglevCmd("run " + quote(scenarioPath("scenarios/single_point_robustpi_sine.toml")) +
+                                   " --out sp --quiet --set sim.duration=7 --set output.every=1e-4",
+                               tmp.path());
+  ASSERT_EQ(run.status, 0) << run.err;
+  const Result r = maglevCmd("plot sp --out figs --name sp --quiet", tmp.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("drawn from a min/max envelope of its 70001 rows"), std::string::npos) << r.err;
+  checkFigures(tmp.path() / "figs", true, false);
+  const json spec = json::parse(slurp(tmp.path() / "figs" / "data" / "plot_spec.json"));
+  const json& sp = spec["jobs"][0]["runs"][0];
+  EXPECT_EQ(sp["rows"].get<std::size_t>(), 70001u);
+  // 2,188 buckets of 32 rows (the last of 17), two rows each.
+  EXPECT_EQ(sp["series_rows_per_bucket"].get<std::size_t>(), 32u);
+  EXPECT_EQ(sp["series_rows"].get<std::size_t>(), 2u * 2188u);
+  const std::string series = sp["series"].get<std::string>();
+  ASSERT_NE(series, sp["timeseries"].get<std::string>());
+  const auto whole = maglev::io::readCsv((tmp.path() / "sp" / "timeseries.csv").string());
+  const auto drawn = maglev::io::readCsv(fs::path(series).is_absolute() ? series : (tmp.path() / series).string());
+  EXPECT_EQ(drawn.columns.front().size(), 2u * 2188u);
+  // Every column drawn keeps the series' extremes, its first and last time.
+  for (const std::string name : {"gap", "current", "accel", "z_r", "b_hat", "adaptive_gain"}) {
+    SCOPED_TRACE(name);
+    const auto a = maglev::io::column(whole, name), b = maglev::io::column(drawn, name);
+    EXPECT_EQ(*std::min_element(a.begin(), a.end()), *std::min_element(b.begin(), b.end()));
+    EXPECT_EQ(*std::max_element(a.begin(), a.end()), *std::max_element(b.begin(), b.end()));
+  }
+  const auto tw = maglev::io::column(whole, "t"), td = maglev::io::column(drawn, "t");
+  EXPECT_EQ(td.front(), tw.front());
+  EXPECT_EQ(td.back(), tw.back());
+  // The spectrum is still the one W comes from.
+  const double w = json::parse(slurp(tmp.path() / "sp" / "metrics.json"))["metrics"]["W"].get<double>();
+  EXPECT_NEAR(sp["W_spectrum"].get<double>(), w, 1e-9 * w);
 }
 
 TEST(Plot, ModelFigures) {

@@ -3,7 +3,11 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
+#include <span>
+#include <vector>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -191,6 +195,140 @@ TEST(SampleRate, BadTimeThrowsWithRow) {
   EXPECT_TRUE(contains(messageOf({0.0, std::nan(""), 0.002}), "data row 2"));
   // Within 1e-6 relative is accepted.
   EXPECT_NO_THROW(sampleRateFromTime(std::vector<double>{0.0, 0.0010000001, 0.002}));
+}
+
+/// What a reader made of `text`: the table as text (names and values' bits), or the error.
+struct Outcome {
+  std::string table, error;
+  std::size_t line = 0;
+  std::size_t rows_before_error = 0;
+  bool operator==(const Outcome&) const = default;
+};
+
+std::string describe(const CsvTable& t) {
+  std::string s;
+  for (const auto& h : t.header) s += h + ";";
+  for (const auto& c : t.columns) {
+    s += "|";
+    for (const double v : c) s += std::to_string(std::bit_cast<std::uint64_t>(v)) + ",";
+  }
+  return s;
+}
+
+Outcome whole(const std::string& text) {
+  Outcome o;
+  try {
+    o.table = describe(parseCsv(text, "x.csv"));
+  } catch (const CsvError& e) {
+    o.error = e.what();
+    o.line = e.line();
+  }
+  return o;
+}
+
+Outcome pieces(const std::string& text, std::size_t piece) {
+  Outcome o;
+  CsvTable t;
+  try {
+    streamCsvText(
+        text, "x.csv", piece,
+        [&](const std::vector<std::string>& names) {
+          t.header = names;
+          t.columns.resize(names.size());
+        },
+        [&](std::span<const double> v) {
+          for (std::size_t j = 0; j < v.size(); ++j) t.columns[j].push_back(v[j]);
+        });
+    o.table = describe(t);
+  } catch (const CsvError& e) {
+    o.error = e.what();
+    o.line = e.line();
+  }
+  return o;
+}
+
+// Inputs that exercise every rule: BOM, CRLF, comments, blank lines (at the end and inside),
+// a last line without its newline, bad fields, wrong counts, duplicate and empty names.
+const std::vector<std::string> kCases = {
+    "",
+    "\xEF\xBB\xBF",
+    "\xEF\xBB\xBF\n",
+    "\xEF\xBB\xBFt,a\n0,1\n",
+    "\xEF\xBB\xBF# c\nt,a\n0,1",
+    "t,a\r\n0,1\r\n1,2\r\n",
+    "# only a comment\n\n",
+    "t, a \n 0 , +1 \n  # comment\n1,2e-3\n\n\n",
+    "t,a\n0,1\n\n1,2\n",
+    "t,a\n0,1\n1\n",
+    "t,a\n0,1\n1,2,3",
+    "t,t\n0,1\n",
+    "t,,a\n",
+    "t,a\n0,x\n",
+    "t,a\n0,1e999\n",
+    "t,a\n0,nan\n",
+    "t,a\n0,\n",
+    "t,a\n0,++1\n",
+    "t,a",
+    "t,a\n",
+    "\n\n\nt\n1\n2\n3\n4\n5\n6\n7\n8\n9\n10\n11\n12",
+    "t,a\n0,1\n\r\n",
+    "t,a\n0,1\n \t \n2,3\n",
+};
+
+TEST(CsvStream, AnyPieceSizeGivesTheWholeTextsResult) {
+  for (const auto& text : kCases) {
+    const Outcome w = whole(text);
+    for (std::size_t piece = 1; piece <= text.size() + 1; ++piece)
+      EXPECT_EQ(pieces(text, piece), w) << "piece " << piece << " of '" << text << "'";
+  }
+}
+
+TEST(CsvStream, FileInSmallBlocksEqualsReadCsv) {
+  std::string text = "# header comment\nt,gap,current\n";
+  for (int i = 0; i < 500; ++i)
+    text += std::to_string(i * 1e-3) + "," + std::to_string(0.01 + 1e-6 * i) + "," +
+            std::to_string(20.0 - 0.01 * i) + (i % 7 == 0 ? "\r\n" : "\n");
+  const std::string path = writeFile(text);
+  const std::string expected = describe(readCsv(path));
+  EXPECT_EQ(expected, whole(text).table);
+  for (const std::size_t block : {std::size_t{1}, std::size_t{2}, std::size_t{3}, std::size_t{17},
+                                  std::size_t{4096}, kCsvBlockBytes}) {
+    CsvTable t;
+    std::size_t headers = 0;
+    streamCsv(
+        path,
+        [&](const std::vector<std::string>& names) {
+          ++headers;
+          t.header = names;
+          t.columns.resize(names.size());
+        },
+        [&](std::span<const double> v) {
+          ASSERT_EQ(v.size(), 3u);
+          for (std::size_t j = 0; j < v.size(); ++j) t.columns[j].push_back(v[j]);
+        },
+        block);
+    EXPECT_EQ(headers, 1u);
+    EXPECT_EQ(describe(t), expected) << "block " << block;
+  }
+  std::filesystem::remove(path);
+}
+
+TEST(CsvStream, RowsBeforeAnErrorAreHandedOnAndCallbackErrorsPropagate) {
+  const std::string path = writeFile("t,a\n0,1\n1,2\n2,x\n3,4\n");
+  std::vector<double> seen;
+  try {
+    streamCsv(path, [](const auto&) {}, [&](std::span<const double> v) { seen.push_back(v[1]); }, 5);
+    ADD_FAILURE() << "no error";
+  } catch (const CsvError& e) {
+    EXPECT_EQ(e.line(), 4u);
+    EXPECT_TRUE(contains(e.what(), path + ":4: field 2 (a) 'x' is not a number")) << e.what();
+  }
+  EXPECT_EQ(seen, (std::vector<double>{1.0, 2.0}));
+  EXPECT_THROW(streamCsv(path, [](const auto&) {},
+                         [](std::span<const double>) { throw std::runtime_error("stop"); }),
+               std::runtime_error);
+  std::filesystem::remove(path);
+  EXPECT_THROW(streamCsv(path, [](const auto&) {}, [](std::span<const double>) {}), CsvError);
 }
 
 }  // namespace

@@ -334,5 +334,41 @@ TEST(Sperling, BandPathEqualsTheWholeDft) {
   EXPECT_EQ(sperlingIndex(x, kFs, SperlingMethod::single_fft), w);
 }
 
+TEST(AmplitudeSpectrumUpTo, WholeAndBandPathsGiveAmplitudeSpectrumsBins) {
+  const std::size_t none = std::numeric_limits<std::size_t>::max();
+  for (const std::size_t n : {2u, 3u, 64u, 999u, 4001u, 60000u}) {
+    const std::vector<double> x = noise(n, 3 * n + 1);
+    const Spectrum full = amplitudeSpectrum(x, kFs);
+    double peak = 0.0;
+    for (const double a : full.amplitude) peak = std::max(peak, a);
+    for (const double f_max : {1e-3, 0.5, 40.0, 100.0, 123.456, 499.0, 500.0, 1e6}) {
+      std::size_t expect = 0;
+      while (expect < full.freq.size() && full.freq[expect] <= f_max) ++expect;
+      const Spectrum whole = amplitudeSpectrumUpTo(x, kFs, f_max, none);
+      ASSERT_EQ(whole.freq.size(), expect) << n << " " << f_max;
+      ASSERT_EQ(whole.amplitude.size(), expect);
+      const Spectrum band = amplitudeSpectrumUpTo(x, kFs, f_max, 0);
+      ASSERT_EQ(band.freq.size(), expect) << n << " " << f_max;
+      for (std::size_t i = 0; i < expect; ++i) {
+        EXPECT_EQ(whole.freq[i], full.freq[i]);
+        EXPECT_EQ(whole.amplitude[i], full.amplitude[i]) << "the short path is amplitudeSpectrum's";
+        EXPECT_EQ(band.freq[i], full.freq[i]);
+        EXPECT_NEAR(band.amplitude[i], full.amplitude[i], 1e-12 * peak) << n << " bin " << i + 1;
+      }
+    }
+  }
+  // The Nyquist bin gets |X|/N on the band path too: an alternating record of amplitude 1.
+  std::vector<double> alt(64);
+  for (std::size_t i = 0; i < alt.size(); ++i) alt[i] = i % 2 ? -1.0 : 1.0;
+  const Spectrum ny = amplitudeSpectrumUpTo(alt, 64.0, 32.0, 0);
+  ASSERT_EQ(ny.freq.size(), 32u);
+  EXPECT_NEAR(ny.amplitude.back(), 1.0, 1e-12);
+  const std::vector<double> x = noise(100, 5);
+  EXPECT_THROW(amplitudeSpectrumUpTo(x, kFs, 0.0), std::invalid_argument);
+  EXPECT_THROW(amplitudeSpectrumUpTo(x, kFs, std::nan("")), std::invalid_argument);
+  EXPECT_THROW(amplitudeSpectrumUpTo(x, -1.0, 10.0), std::invalid_argument);
+  EXPECT_THROW(amplitudeSpectrumUpTo(std::vector<double>{1.0}, kFs, 10.0), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace maglev::metrics

@@ -1,10 +1,14 @@
 #include "maglev/cli/commands.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <thread>
 #include <filesystem>
 #include <iostream>
+#include <span>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -139,9 +143,23 @@ int cmdRun(const RunArgs& a, const std::atomic<bool>* stop) {
 
 int cmdSperling(const SperlingArgs& a) {
   try {
-    const auto table = io::readCsv(a.file);
-    const auto t = io::column(table, "t");
-    const auto x = io::column(table, a.column);
+    // Streamed: only the two columns are kept (16 bytes per row, whatever the file's width).
+    std::vector<double> t_rows, x_rows;
+    std::size_t t_col = 0, x_col = 0;
+    io::streamCsv(
+        a.file,
+        [&](const std::vector<std::string>& names) {
+          const io::CsvTable names_only{names, std::vector<std::vector<double>>(names.size())};
+          io::column(names_only, "t");  // throws, listing the columns, when there is none
+          io::column(names_only, a.column);
+          t_col = static_cast<std::size_t>(std::find(names.begin(), names.end(), "t") - names.begin());
+          x_col = static_cast<std::size_t>(std::find(names.begin(), names.end(), a.column) - names.begin());
+        },
+        [&](std::span<const double> row) {
+          t_rows.push_back(row[t_col]);
+          x_rows.push_back(row[x_col]);
+        });
+    const std::span<const double> t(t_rows), x(x_rows);
     std::size_t i0 = 0, i1 = t.size();
     while (a.from && i0 < t.size() && t[i0] < *a.from - 1e-12) ++i0;
     while (a.to && i1 > i0 && t[i1 - 1] > *a.to + 1e-12) --i1;

@@ -1,10 +1,10 @@
 #include "maglev/io/csv_reader.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <sstream>
 #include <system_error>
 #include <unordered_set>
@@ -47,81 +47,57 @@ std::string quoted(std::string_view s) {
   return q;
 }
 
-}  // namespace
+/// The line-by-line core of every reader (the rules in csv_reader.h): header, comments, blank
+/// lines, fields. Lines come without their '\n'; the first line may start with a BOM.
+class CsvParser {
+ public:
+  CsvParser(const std::string& path, const CsvHeaderFn& on_header, const CsvRowFn& on_row)
+      : path_(path), on_header_(on_header), on_row_(on_row) {}
 
-CsvError::CsvError(const std::string& path, std::size_t line, const std::string& message)
-    : std::runtime_error(formatWhere(path, line) + ": " + message), path_(path), line_(line) {}
-
-CsvTable readCsv(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw CsvError(path, 0, "is a directory, not a CSV file");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw CsvError(path, 0, "cannot open file for reading (missing or unreadable)");
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw CsvError(path, 0, "read error");
-  return parseCsv(text, path);
-}
-
-CsvTable parseCsv(std::string_view text, const std::string& path) {
-  if (text.empty()) throw CsvError(path, 1, "empty file (expected a header line)");
-
-  std::string_view rest(text);
-  if (rest.substr(0, 3) == "\xEF\xBB\xBF") rest.remove_prefix(3);  // UTF-8 BOM
-
-  CsvTable table;
-  bool have_header = false;
-  std::size_t line_no = 0;
-  std::size_t blank_line = 0;  // first blank line seen after the header (0: none)
-  std::vector<std::string_view> fields;
-  while (!rest.empty()) {
-    const auto nl = rest.find('\n');
-    std::string_view line = rest.substr(0, nl);
-    rest.remove_prefix(nl == std::string_view::npos ? rest.size() : nl + 1);
-    ++line_no;
+  void line(std::string_view line) {
+    ++line_no_;
+    if (line_no_ == 1 && line.substr(0, 3) == "\xEF\xBB\xBF") line.remove_prefix(3);  // UTF-8 BOM
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
 
     const std::string_view content = trim(line);
-    if (!content.empty() && content.front() == '#') continue;  // comment line
+    if (!content.empty() && content.front() == '#') return;  // comment line
     if (content.empty()) {
-      if (have_header && blank_line == 0) blank_line = line_no;
-      continue;  // an error only if a row follows
+      if (have_header_ && blank_line_ == 0) blank_line_ = line_no_;
+      return;  // an error only if a row follows
     }
-    if (blank_line != 0) {
-      throw CsvError(path, blank_line, "blank line inside the data (rows follow on line " +
-                                           std::to_string(line_no) + ")");
+    if (blank_line_ != 0) {
+      throw CsvError(path_, blank_line_, "blank line inside the data (rows follow on line " +
+                                             std::to_string(line_no_) + ")");
     }
 
-    splitFields(line, fields);
-    if (!have_header) {
+    splitFields(line, fields_);
+    if (!have_header_) {
       std::unordered_set<std::string_view> seen;  // linear in the header's size, however wide
-      for (std::size_t j = 0; j < fields.size(); ++j) {
-        if (fields[j].empty()) {
-          throw CsvError(path, line_no, "header field " + std::to_string(j + 1) + " is empty");
+      for (std::size_t j = 0; j < fields_.size(); ++j) {
+        if (fields_[j].empty()) {
+          throw CsvError(path_, line_no_, "header field " + std::to_string(j + 1) + " is empty");
         }
-        if (!seen.insert(fields[j]).second) {
-          throw CsvError(path, line_no, "duplicate column name " + quoted(fields[j]));
+        if (!seen.insert(fields_[j]).second) {
+          throw CsvError(path_, line_no_, "duplicate column name " + quoted(fields_[j]));
         }
-        table.header.emplace_back(fields[j]);
       }
-      table.columns.resize(table.header.size());
-      have_header = true;
-      continue;
+      for (const auto f : fields_) header_.emplace_back(f);
+      values_.resize(header_.size());
+      have_header_ = true;
+      on_header_(header_);
+      return;
     }
 
-    if (fields.size() != table.header.size()) {
-      throw CsvError(path, line_no,
-                     "row has " + std::to_string(fields.size()) + " fields, the header has " +
-                         std::to_string(table.header.size()));
+    if (fields_.size() != header_.size()) {
+      throw CsvError(path_, line_no_,
+                     "row has " + std::to_string(fields_.size()) + " fields, the header has " +
+                         std::to_string(header_.size()));
     }
-    for (std::size_t j = 0; j < fields.size(); ++j) {
-      std::string_view f = fields[j];
+    for (std::size_t j = 0; j < fields_.size(); ++j) {
+      std::string_view f = fields_[j];
       // Built only for a message: no allocation per field on the good path.
-      const auto where = [&] {
-        return "field " + std::to_string(j + 1) + " (" + table.header[j] + ")";
-      };
-      if (f.empty()) throw CsvError(path, line_no, where() + " is empty");
+      const auto where = [&] { return "field " + std::to_string(j + 1) + " (" + header_[j] + ")"; };
+      if (f.empty()) throw CsvError(path_, line_no_, where() + " is empty");
       std::string_view num = f;
       if (num.size() > 1 && num.front() == '+' && num[1] != '+' && num[1] != '-') {
         num.remove_prefix(1);
@@ -129,22 +105,136 @@ CsvTable parseCsv(std::string_view text, const std::string& path) {
       double value = 0.0;
       const auto [ptr, err] = std::from_chars(num.data(), num.data() + num.size(), value);
       if (err == std::errc::result_out_of_range) {
-        throw CsvError(path, line_no, where() + " " + quoted(f) + " is out of the double range");
+        throw CsvError(path_, line_no_, where() + " " + quoted(f) + " is out of the double range");
       }
       if (err != std::errc{} || ptr != num.data() + num.size()) {
-        throw CsvError(path, line_no, where() + " " + quoted(f) + " is not a number");
+        throw CsvError(path_, line_no_, where() + " " + quoted(f) + " is not a number");
       }
       if (!std::isfinite(value)) {
-        throw CsvError(path, line_no, where() + " " + quoted(f) + " is not finite");
+        throw CsvError(path_, line_no_, where() + " " + quoted(f) + " is not finite");
       }
-      table.columns[j].push_back(value);
+      values_[j] = value;
+    }
+    on_row_(values_);
+  }
+
+  /// After the last line; `bytes`: the input's size.
+  void finish(std::size_t bytes) const {
+    if (bytes == 0) throw CsvError(path_, 1, "empty file (expected a header line)");
+    if (!have_header_) {
+      throw CsvError(path_, line_no_ == 0 ? 1 : line_no_,
+                     "empty file (no header line, only comments or blank lines)");
     }
   }
-  if (!have_header) {
-    throw CsvError(path, line_no == 0 ? 1 : line_no,
-                   "empty file (no header line, only comments or blank lines)");
+
+ private:
+  const std::string& path_;
+  const CsvHeaderFn& on_header_;
+  const CsvRowFn& on_row_;
+  bool have_header_ = false;
+  std::size_t line_no_ = 0;
+  std::size_t blank_line_ = 0;  // first blank line seen after the header (0: none)
+  std::vector<std::string_view> fields_;
+  std::vector<std::string> header_;
+  std::vector<double> values_;
+};
+
+/// Cuts text given in pieces into lines for a CsvParser; a line that spans pieces is gathered
+/// in `carry_` (the only copy: lines inside a piece are passed as views of it).
+class LineSplitter {
+ public:
+  explicit LineSplitter(CsvParser& parser) : parser_(parser) {}
+
+  void piece(std::string_view text) {
+    bytes_ += text.size();
+    while (!text.empty()) {
+      const auto nl = text.find('\n');
+      if (nl == std::string_view::npos) {
+        carry_.append(text);
+        return;
+      }
+      if (carry_.empty()) {
+        parser_.line(text.substr(0, nl));
+      } else {
+        carry_.append(text.substr(0, nl));
+        parser_.line(carry_);
+        carry_.clear();
+      }
+      text.remove_prefix(nl + 1);
+    }
   }
-  return table;
+
+  void end() {
+    if (!carry_.empty()) parser_.line(carry_);  // a last line without '\n'
+    parser_.finish(bytes_);
+  }
+
+ private:
+  CsvParser& parser_;
+  std::string carry_;
+  std::size_t bytes_ = 0;
+};
+
+/// A CsvTable filled row by row.
+struct TableBuilder {
+  CsvTable table;
+  CsvHeaderFn header() {
+    return [this](const std::vector<std::string>& names) {
+      table.header = names;
+      table.columns.resize(names.size());
+    };
+  }
+  CsvRowFn row() {
+    return [this](std::span<const double> v) {
+      for (std::size_t j = 0; j < v.size(); ++j) table.columns[j].push_back(v[j]);
+    };
+  }
+};
+
+}  // namespace
+
+CsvError::CsvError(const std::string& path, std::size_t line, const std::string& message)
+    : std::runtime_error(formatWhere(path, line) + ": " + message), path_(path), line_(line) {}
+
+void streamCsv(const std::string& path, const CsvHeaderFn& on_header, const CsvRowFn& on_row,
+               std::size_t block_bytes) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw CsvError(path, 0, "is a directory, not a CSV file");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw CsvError(path, 0, "cannot open file for reading (missing or unreadable)");
+  CsvParser parser(path, on_header, on_row);
+  LineSplitter lines(parser);
+  std::vector<char> block(std::max<std::size_t>(block_bytes, 1));
+  while (in) {
+    in.read(block.data(), static_cast<std::streamsize>(block.size()));
+    const auto got = static_cast<std::size_t>(in.gcount());
+    if (got > 0) lines.piece(std::string_view(block.data(), got));
+  }
+  if (in.bad()) throw CsvError(path, 0, "read error");
+  lines.end();
+}
+
+void streamCsvText(std::string_view text, const std::string& name, std::size_t piece_bytes,
+                   const CsvHeaderFn& on_header, const CsvRowFn& on_row) {
+  CsvParser parser(name, on_header, on_row);
+  LineSplitter lines(parser);
+  const std::size_t step = std::max<std::size_t>(piece_bytes, 1);
+  for (std::size_t at = 0; at < text.size(); at += step) lines.piece(text.substr(at, step));
+  lines.end();
+}
+
+CsvTable readCsv(const std::string& path) {
+  TableBuilder b;
+  streamCsv(path, b.header(), b.row());
+  return std::move(b.table);
+}
+
+CsvTable parseCsv(std::string_view text, const std::string& path) {
+  TableBuilder b;
+  streamCsvText(text, path, std::max<std::size_t>(text.size(), 1), b.header(), b.row());
+  return std::move(b.table);
 }
 
 std::span<const double> column(const CsvTable& table, std::string_view name) {

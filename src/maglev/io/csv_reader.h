@@ -1,6 +1,6 @@
 #pragma once
 /// Strict reader for the numeric CSV files the simulator writes (time series, one column per
-/// signal), used by `maglev sperling` and the tests.
+/// signal), used by `maglev sperling`, `maglev plot` and the tests.
 ///
 /// Format: the first line that is not a comment is the header (comma-separated names, surrounding
 /// spaces trimmed, non-empty, unique); every following line is a row of exactly as many fields,
@@ -11,6 +11,8 @@
 /// header, a blank line followed by more rows, a wrong field count, an empty, non-numeric,
 /// out-of-range or non-finite field. A header with no rows is a valid, empty table.
 
+#include <cstddef>
+#include <functional>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -38,8 +40,30 @@ struct CsvTable {
   std::vector<std::vector<double>> columns;   ///< columns[j][row], same order as header
 };
 
-/// Read a CSV file strictly (see the file comment); throws CsvError.
+/// Read a CSV file strictly (see the file comment); throws CsvError. Holds the table, not the
+/// file's text (it reads through streamCsv).
 CsvTable readCsv(const std::string& path);
+
+/// Called once with the header's names, before any row.
+using CsvHeaderFn = std::function<void(const std::vector<std::string>&)>;
+/// Called once per data row with its values in header order (valid during the call only).
+using CsvRowFn = std::function<void(std::span<const double>)>;
+
+/// Block size of streamCsv: 1 MiB.
+inline constexpr std::size_t kCsvBlockBytes = std::size_t{1} << 20;
+
+/// Reads a CSV file strictly, exactly as readCsv (the same rules, errors and messages), without
+/// holding it: the file is read `block_bytes` at a time and each row handed to `on_row` as it is
+/// parsed, so memory is one block plus what the callbacks keep. Throws CsvError (or what a
+/// callback throws); the rows before an error have been handed on.
+void streamCsv(const std::string& path, const CsvHeaderFn& on_header, const CsvRowFn& on_row,
+               std::size_t block_bytes = kCsvBlockBytes);
+
+/// streamCsv on text in memory, cut into pieces of `piece_bytes` (a piece may end inside a line,
+/// as a file block does): the same rows and errors whatever the piece size. (Used by parseCsv,
+/// the tests and the fuzz target.)
+void streamCsvText(std::string_view text, const std::string& name, std::size_t piece_bytes,
+                   const CsvHeaderFn& on_header, const CsvRowFn& on_row);
 
 /// Parse CSV text strictly, exactly as readCsv parses a file's bytes; `name` stands for the file
 /// in messages ("NAME:LINE: what"). Throws CsvError. (Used by readCsv and the fuzz target.)

@@ -294,6 +294,38 @@ Spectrum amplitudeSpectrum(std::span<const double> x, double fs) {
   return spectrumOf(buf, fs, 2.0 / static_cast<double>(x.size()));
 }
 
+Spectrum amplitudeSpectrumUpTo(std::span<const double> x, double fs, double f_max,
+                               std::size_t band_above) {
+  checkInput(x, fs, "amplitudeSpectrumUpTo");
+  if (!(f_max > 0.0)) {
+    throw std::invalid_argument("amplitudeSpectrumUpTo: f_max must be > 0 Hz, got " +
+                                std::to_string(f_max));
+  }
+  const std::size_t n = x.size(), half = n / 2;
+  const double df = fs / static_cast<double>(n);
+  auto freq = [&](std::size_t i) { return static_cast<double>(i) * df; };
+  std::size_t hi = static_cast<std::size_t>(
+      std::min<double>(static_cast<double>(half), std::floor(f_max / df) + 1.0));
+  while (hi >= 1 && freq(hi) > f_max) --hi;
+  if (n <= band_above) {
+    Spectrum sp = amplitudeSpectrum(x, fs);
+    sp.freq.resize(hi);
+    sp.amplitude.resize(hi);
+    return sp;
+  }
+  Spectrum sp;
+  if (hi == 0) return sp;
+  const std::vector<std::complex<double>> X = dftBand(x, meanOf(x), 1, hi);
+  const double gain = 2.0 / static_cast<double>(n);
+  sp.freq.resize(hi);
+  sp.amplitude.resize(hi);
+  for (std::size_t i = 1; i <= hi; ++i) {
+    sp.freq[i - 1] = freq(i);
+    sp.amplitude[i - 1] = binAmplitude(X[i - 1], i, n, gain);
+  }
+  return sp;
+}
+
 double sperlingIndex(std::span<const double> accel, double fs, double f_min, double f_max,
                      std::size_t band_above) {
   if (accel.size() <= band_above) {

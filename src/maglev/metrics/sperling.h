@@ -71,6 +71,14 @@ enum class SperlingMethod {
 /// agree to rounding (tested to 1e-12).
 inline constexpr std::size_t kSperlingBandAbove = std::size_t{1} << 20;
 
+/// The bins of amplitudeSpectrum(x, fs) with f_i <= f_max (i = 1.., at most N/2): for records of
+/// at most `band_above` samples amplitudeSpectrum's own values (the same bits), for longer ones
+/// the same bins from dftBand (agreeing to rounding), in O(bins) memory instead of O(N): the
+/// spectrum `maglev plot` draws for an hour's record. Throws std::invalid_argument as
+/// amplitudeSpectrum, and for f_max not > 0.
+Spectrum amplitudeSpectrumUpTo(std::span<const double> x, double fs, double f_max,
+                               std::size_t band_above = kSperlingBandAbove);
+
 /// Sperling index W = (sum W_i^10)^(1/10), W_i = 3.57 (A_i^3/f_i F(f_i))^(1/10), over bins with
 /// f_min <= f_i <= f_max, single-FFT method (SPEC 7, GB/T 5599). accel [m/s^2], fs [Hz].
 /// Records of more than `band_above` samples take dftBand (see kSperlingBandAbove).

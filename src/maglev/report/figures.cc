@@ -12,7 +12,10 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <memory>
 #include <numbers>
+#include <span>
 #include <sstream>
 
 #include <toml++/toml.h>
@@ -22,6 +25,7 @@
 #include "maglev/io/csv_writer.h"
 #include "maglev/magnet/force.h"
 #include "maglev/metrics/sperling.h"
+#include "maglev/report/envelope.h"
 #include "maglev/track/random_profile.h"
 #include "maglev/track/track.h"
 
@@ -214,10 +218,6 @@ json columnRoles(const Scenario& sc) {
           {"adaptive_gain_rear", "adaptive_gain_1L_rear"}};
 }
 
-bool hasColumn(const io::CsvTable& t, const std::string& name) {
-  return std::find(t.header.begin(), t.header.end(), name) != t.header.end();
-}
-
 double jnum(const json& m, const char* key) {
   return m.contains(key) && m[key].is_number() ? m[key].get<double>() : std::nan("");
 }
@@ -243,44 +243,9 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
   } catch (const ConfigError& e) {
     throw PlotInputError(mj.string() + ": scenario: " + e.what());
   }
-  io::CsvTable table;
-  try {
-    table = io::readCsv(csv.string());
-  } catch (const io::CsvError& e) {
-    throw PlotInputError(e.what());
-  }
-  if (!hasColumn(table, "t")) throw PlotInputError(csv.string() + ": no t column");
-  const auto t = io::column(table, "t");
   const json& m = report["metrics"];
-
-  json run = {{"dir", dir},
-              {"timeseries", csv.string()},
-              {"name", folderName(dir)},
-              {"scenario_name", sc.name},
-              {"case", describeCase(sc)},
-              {"controller", sc.controller.type == "robustpi" ? "RobustPI" : "PIDSAT"},
-              {"plant", sc.sim.plant},
-              {"status", report.value("status", "")},
-              {"metrics_from", sc.sim.metrics_from},
-              {"target_gap", sc.sim.target_gap},
-              {"current_max", sc.controller.current_max},
-              {"speed", sc.track.speed},
-              {"front_unit", m.value("front_unit", "")},
-              {"rear_unit", m.value("rear_unit", "")},
-              {"W_signal", m.value("W_signal", "")},
-              {"W", m.contains("W") ? m["W"] : json(nullptr)},
-              {"max_e_front_mm", jnum(m, "max_e_front_mm")},
-              {"max_e_rear_mm", jnum(m, "max_e_rear_mm")},
-              {"e_rms_front_mm", jnum(m, "e_rms_front_mm")},
-              {"e_rms_rear_mm", jnum(m, "e_rms_rear_mm")},
-              {"W_front_end", m.contains("W_front_end") ? m["W_front_end"] : json(nullptr)},
-              {"W_rear_end", m.contains("W_rear_end") ? m["W_rear_end"] : json(nullptr)},
-              {"a_m_rms", jnum(m, "a_m_rms")},
-              {"contacts", m.value("contacts", 0)},
-              {"columns", columnRoles(sc)},
-              {"geometry", nullptr},
-              {"spectrum", nullptr},
-              {"notes", json::array()}};
+  const json roles = columnRoles(sc);
+  const std::string sig = m.value("W_signal", "");
 
   // Vertical-curve geometry z_geo = -h(s) under the units (mean of their coils, as the z_r
   // columns) and the geometric acceleration v^2 z_geo''(s) at the W signal's point.
@@ -313,11 +278,126 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
     return v * v * -ddh;
   };
   auto position = [&](double time) { return v * (time - sc.track.start_time); };
+
+  // One pass over timeseries.csv, which is not held (docs/figures.md "Long runs"): the window
+  // rows of the W signal for the spectrum (8 bytes per row each, like the run's own metrics),
+  // the times while the series is short enough to be drawn whole, and the min/max envelope of
+  // the columns the figures draw for when it is not.
+  std::vector<std::string> header;
+  std::vector<std::size_t> drawn;  // the envelope's columns: t, then each drawn role's column
+  std::vector<std::string> drawn_names;
+  std::size_t t_col = 0, sig_col = 0;
+  bool have_sig = false;
+  std::unique_ptr<Envelope> env;
+  std::vector<double> t_all, tw, x, row;
+  const double window_from = sc.sim.metrics_from - 1e-12;
+  {
+    // The window's rows as the scenario gives them (no reallocation peak for an hour's run),
+    // bounded by what the file can hold (a row has at least 4 bytes: "0,0\n").
+    std::error_code ec;
+    const auto bytes = fs::file_size(csv, ec);
+    const double expected = std::max(0.0, (sc.sim.duration - sc.sim.metrics_from) / sc.output.every) + 2.0;
+    const auto rows = static_cast<std::size_t>(
+        std::min(expected, ec ? 0.0 : static_cast<double>(bytes) / 4.0));
+    tw.reserve(rows);
+    x.reserve(rows);
+  }
+  try {
+    io::streamCsv(
+        csv.string(),
+        [&](const std::vector<std::string>& names) {
+          header = names;
+          auto find = [&](const std::string& name) {
+            return static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin());
+          };
+          t_col = find("t");
+          if (t_col == names.size()) throw PlotInputError(csv.string() + ": no t column");
+          drawn = {t_col};
+          drawn_names = {"t"};
+          for (auto it = roles.begin(); it != roles.end(); ++it) {
+            const std::string name = it.value().get<std::string>();
+            const std::size_t j = find(name);
+            if (j < names.size() &&
+                std::find(drawn_names.begin(), drawn_names.end(), name) == drawn_names.end()) {
+              drawn.push_back(j);
+              drawn_names.push_back(name);
+            }
+          }
+          sig_col = find(sig);
+          have_sig = !sig.empty() && sig_col < names.size();
+          env = std::make_unique<Envelope>(drawn.size(), kDrawBuckets);
+          row.resize(drawn.size());
+        },
+        [&](std::span<const double> r) {
+          const double t = r[t_col];
+          if (t_all.size() <= kDrawWholeRows) t_all.push_back(t);
+          for (std::size_t k = 0; k < drawn.size(); ++k) row[k] = r[drawn[k]];
+          env->add(row);
+          if (have_sig && t >= window_from) {
+            tw.push_back(t);
+            x.push_back(r[sig_col] - accel_geo(position(t)));
+          }
+        });
+  } catch (const io::CsvError& e) {
+    throw PlotInputError(e.what());
+  }
+
+  // Drawn whole when short (the figures then read timeseries.csv itself); else the envelope.
+  const bool whole = env->rows() <= kDrawWholeRows;
+  std::string series = csv.string();
+  std::vector<double> t_drawn;
+  if (whole) {
+    t_drawn = std::move(t_all);
+  } else {
+    auto cols = env->columns();
+    t_drawn = cols[0];
+    series = data_prefix + "_series.csv";
+    writeColumns(series, drawn_names, cols);
+  }
+  t_all = {};
+
+  json run = {{"dir", dir},
+              {"timeseries", csv.string()},
+              {"series", series},
+              {"rows", env->rows()},
+              {"series_rows", t_drawn.size()},
+              {"series_rows_per_bucket", whole ? std::size_t{1} : env->bucketRows()},
+              {"name", folderName(dir)},
+              {"scenario_name", sc.name},
+              {"case", describeCase(sc)},
+              {"controller", sc.controller.type == "robustpi" ? "RobustPI" : "PIDSAT"},
+              {"plant", sc.sim.plant},
+              {"status", report.value("status", "")},
+              {"metrics_from", sc.sim.metrics_from},
+              {"target_gap", sc.sim.target_gap},
+              {"current_max", sc.controller.current_max},
+              {"speed", sc.track.speed},
+              {"front_unit", m.value("front_unit", "")},
+              {"rear_unit", m.value("rear_unit", "")},
+              {"W_signal", sig},
+              {"W", m.contains("W") ? m["W"] : json(nullptr)},
+              {"max_e_front_mm", jnum(m, "max_e_front_mm")},
+              {"max_e_rear_mm", jnum(m, "max_e_rear_mm")},
+              {"e_rms_front_mm", jnum(m, "e_rms_front_mm")},
+              {"e_rms_rear_mm", jnum(m, "e_rms_rear_mm")},
+              {"W_front_end", m.contains("W_front_end") ? m["W_front_end"] : json(nullptr)},
+              {"W_rear_end", m.contains("W_rear_end") ? m["W_rear_end"] : json(nullptr)},
+              {"a_m_rms", jnum(m, "a_m_rms")},
+              {"contacts", m.value("contacts", 0)},
+              {"columns", roles},
+              {"geometry", nullptr},
+              {"spectrum", nullptr},
+              {"notes", json::array()}};
+  if (!whole)
+    run["notes"].push_back("drawn from a min/max envelope of its " + std::to_string(env->rows()) +
+                           " rows in " + std::to_string(env->buckets()) + " buckets of " +
+                           std::to_string(env->bucketRows()) + " (" + series + ")");
+
   if (curve.enabled()) {
-    const std::size_t n = t.size();
+    const std::size_t n = t_drawn.size();
     std::vector<double> gf(n), gr(n), ac(n), am(n), abf(n), abr(n);
     for (std::size_t i = 0; i < n; ++i) {
-      const double s = position(t[i]);
+      const double s = position(t_drawn[i]);
       gf[i] = zgeo(s, coil_front), gr[i] = zgeo(s, coil_rear);
       ac[i] = accel_geo(s), am[i] = accel_geo(s + magnet_point);
       abf[i] = accel_geo(s + body_end), abr[i] = accel_geo(s - body_end);
@@ -326,62 +406,60 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
     writeColumns(path,
                  {"t", "z_geo_front", "z_geo_rear", "accel_geo_center", "accel_geo_magnet",
                   "accel_geo_body_front", "accel_geo_body_rear"},
-                 {std::vector<double>(t.begin(), t.end()), gf, gr, ac, am, abf, abr});
+                 {t_drawn, gf, gr, ac, am, abf, abr});
     run["geometry"] = path;
   }
 
   // Spectrum of the ride acceleration (W signal minus its geometric part) over the metrics
-  // window rows: the exact input of metrics.W (single FFT, rectangular window).
-  const std::string sig = m.value("W_signal", "");
-  if (sig.empty() || !hasColumn(table, sig)) {
+  // window rows: the exact input of metrics.W (single FFT, rectangular window). Records longer
+  // than metrics::kSperlingBandAbove keep the bins up to kSpectrumLongUpTo only, from the
+  // banded transform (memory of the band, not of the record).
+  if (!have_sig) {
     run["notes"].push_back("no spectrum: the W signal column '" + sig + "' is not recorded");
+  } else if (x.size() < 4) {
+    run["notes"].push_back("no spectrum: fewer than 4 rows in the metrics window");
   } else {
-    const auto a = io::column(table, sig);
-    std::vector<double> tw, x;
-    for (std::size_t i = 0; i < t.size(); ++i)
-      if (t[i] >= sc.sim.metrics_from - 1e-12) {
-        tw.push_back(t[i]);
-        x.push_back(a[i] - accel_geo(position(t[i])));
+    try {
+      const double fs_hz = io::sampleRateFromTime(tw);
+      tw = {};
+      const bool long_record = x.size() > metrics::kSperlingBandAbove;
+      const auto sp = metrics::amplitudeSpectrumUpTo(
+          x, fs_hz, long_record ? kSpectrumLongUpTo : std::numeric_limits<double>::infinity());
+      std::vector<double> weight(sp.freq.size()), wcum(sp.freq.size());
+      double sum = 0.0;
+      for (std::size_t i = 0; i < sp.freq.size(); ++i) {
+        const double f = sp.freq[i], amp = sp.amplitude[i];
+        weight[i] = metrics::sperlingWeightVertical(f);
+        if (f >= 0.5 && f <= 40.0) sum += amp * amp * amp / f * weight[i];
+        wcum[i] = sum > 0.0 ? 3.57 * std::pow(sum, 0.1) : 0.0;
       }
-    if (x.size() < 4) {
-      run["notes"].push_back("no spectrum: fewer than 4 rows in the metrics window");
-    } else {
-      try {
-        const double fs_hz = io::sampleRateFromTime(tw);
-        const auto sp = metrics::amplitudeSpectrum(x, fs_hz);
-        std::vector<double> weight(sp.freq.size()), wcum(sp.freq.size());
-        double sum = 0.0;
-        for (std::size_t i = 0; i < sp.freq.size(); ++i) {
-          const double f = sp.freq[i], amp = sp.amplitude[i];
-          weight[i] = metrics::sperlingWeightVertical(f);
-          if (f >= 0.5 && f <= 40.0) sum += amp * amp * amp / f * weight[i];
-          wcum[i] = sum > 0.0 ? 3.57 * std::pow(sum, 0.1) : 0.0;
-        }
-        const std::string path = data_prefix + "_spectrum.csv";
-        writeColumns(path, {"freq", "amplitude", "sperling_weight", "W_cumulative"},
-                     {sp.freq, sp.amplitude, weight, wcum});
-        run["spectrum"] = path;
-        // 1/6-octave band RMS of the bin amplitudes, a readable curve over the noisy bins.
-        std::vector<double> fb, ab;
-        for (std::size_t i = 0; i < sp.freq.size();) {
-          const double hi = sp.freq[i] * std::pow(2.0, 1.0 / 6.0);
-          double lf = 0.0, a2 = 0.0;
-          std::size_t k = 0;
-          for (; i < sp.freq.size() && sp.freq[i] < hi; ++i, ++k)
-            lf += std::log(sp.freq[i]), a2 += sp.amplitude[i] * sp.amplitude[i];
-          fb.push_back(std::exp(lf / static_cast<double>(k)));
-          ab.push_back(std::sqrt(a2 / static_cast<double>(k)));
-        }
-        const std::string bpath = data_prefix + "_spectrum_bands.csv";
-        writeColumns(bpath, {"freq", "amplitude_rms"}, {fb, ab});
-        run["spectrum_bands"] = bpath;
-        run["W_spectrum"] = sum > 0.0 ? 3.57 * std::pow(sum, 0.1) : 0.0;
-        run["spectrum_signal"] = sig;
-        run["spectrum_rows"] = x.size();
-        run["sample_rate"] = fs_hz;
-      } catch (const std::invalid_argument& e) {
-        run["notes"].push_back(std::string("no spectrum: ") + e.what());
+      const std::string path = data_prefix + "_spectrum.csv";
+      writeColumns(path, {"freq", "amplitude", "sperling_weight", "W_cumulative"},
+                   {sp.freq, sp.amplitude, weight, wcum});
+      run["spectrum"] = path;
+      if (long_record)
+        run["notes"].push_back("spectrum: the bins up to " + fmt("%g", kSpectrumLongUpTo) +
+                               " Hz only (a record of " + std::to_string(x.size()) + " rows)");
+      // 1/6-octave band RMS of the bin amplitudes, a readable curve over the noisy bins.
+      std::vector<double> fb, ab;
+      for (std::size_t i = 0; i < sp.freq.size();) {
+        const double hi = sp.freq[i] * std::pow(2.0, 1.0 / 6.0);
+        double lf = 0.0, a2 = 0.0;
+        std::size_t k = 0;
+        for (; i < sp.freq.size() && sp.freq[i] < hi; ++i, ++k)
+          lf += std::log(sp.freq[i]), a2 += sp.amplitude[i] * sp.amplitude[i];
+        fb.push_back(std::exp(lf / static_cast<double>(k)));
+        ab.push_back(std::sqrt(a2 / static_cast<double>(k)));
       }
+      const std::string bpath = data_prefix + "_spectrum_bands.csv";
+      writeColumns(bpath, {"freq", "amplitude_rms"}, {fb, ab});
+      run["spectrum_bands"] = bpath;
+      run["W_spectrum"] = sum > 0.0 ? 3.57 * std::pow(sum, 0.1) : 0.0;
+      run["spectrum_signal"] = sig;
+      run["spectrum_rows"] = x.size();
+      run["sample_rate"] = fs_hz;
+    } catch (const std::invalid_argument& e) {
+      run["notes"].push_back(std::string("no spectrum: ") + e.what());
     }
   }
   return run;

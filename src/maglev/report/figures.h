@@ -4,6 +4,7 @@
 /// amplitude spectrum, Sperling weighting) and written as CSV files; `scripts/maglev_plot.py`
 /// (matplotlib) only draws them. The simulation never needs Python: only rendering does.
 
+#include <cstddef>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -50,10 +51,20 @@ std::string describeCase(const Scenario& sc);
 /// The case name of a run folder: its name without a `_pidsat` / `_robustpi` suffix.
 std::string caseStem(const std::string& run_dir);
 
+/// Runs of at most this many rows are drawn from every row (the figures read timeseries.csv);
+/// longer ones from a min/max envelope (report/envelope.h) of kDrawBuckets to 2 kDrawBuckets
+/// buckets written to the data folder, so that neither preparing nor drawing holds the series.
+inline constexpr std::size_t kDrawWholeRows = std::size_t{1} << 16;
+inline constexpr std::size_t kDrawBuckets = 2048;
+/// The spectrum of a window of more than metrics::kSperlingBandAbove rows is kept up to this
+/// frequency [Hz] (the figure's axis ends there) and computed by the banded transform.
+inline constexpr double kSpectrumLongUpTo = 100.0;
+
 /// Prepares one overlay set (one figure of each kind, every run of `run_dirs` drawn in it):
 /// reads each run, writes its derived data (spectrum of the ride acceleration with the Sperling
 /// weighting and the accumulated W; the vertical-curve geometry under the units and at the body
-/// centre) to `data_dir`, and returns the job for the script. `name` prefixes the files.
+/// centre; for long runs the envelope drawn) to `data_dir`, and returns the job for the script.
+/// Each timeseries.csv is read once, streamed (io::streamCsv), not held. `name` prefixes the files.
 /// Throws PlotInputError.
 nlohmann::json prepareRunSet(const std::vector<std::string>& run_dirs, const std::string& name,
                              const std::string& data_dir);
