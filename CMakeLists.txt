@@ -81,7 +81,13 @@ endif()
 
 # Python package `maglev` (python/, docs/python.md): built when pybind11 and the Python headers
 # are found (Debian's /usr/bin/python3 by default), skipped with a message otherwise.
-add_subdirectory(python)
+option(MAGLEV_BUILD_PYTHON "Build the Python package (needs pybind11-dev and python3-dev)" ON)
+if(MAGLEV_BUILD_PYTHON)
+  add_subdirectory(python)
+else()
+  set(MAGLEV_PYTHON_MODULE OFF)
+  message(STATUS "maglev Python module: not built (MAGLEV_BUILD_PYTHON=OFF)")
+endif()
 if(MAGLEV_BUILD_TESTS AND MAGLEV_PYTHON_MODULE)
   add_test(NAME python.pytest
            COMMAND ${MAGLEV_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_SOURCE_DIR}/tests/python)

@@ -283,7 +283,6 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
   // rows of the W signal for the spectrum (8 bytes per row each, like the run's own metrics),
   // the times while the series is short enough to be drawn whole, and the min/max envelope of
   // the columns the figures draw for when it is not.
-  std::vector<std::string> header;
   std::vector<std::size_t> drawn;  // the envelope's columns: t, then each drawn role's column
   std::vector<std::string> drawn_names;
   std::size_t t_col = 0, sig_col = 0;
@@ -291,22 +290,19 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
   std::unique_ptr<Envelope> env;
   std::vector<double> t_all, tw, x, row;
   const double window_from = sc.sim.metrics_from - 1e-12;
-  {
-    // The window's rows as the scenario gives them (no reallocation peak for an hour's run),
-    // bounded by what the file can hold (a row has at least 4 bytes: "0,0\n").
-    std::error_code ec;
-    const auto bytes = fs::file_size(csv, ec);
-    const double expected = std::max(0.0, (sc.sim.duration - sc.sim.metrics_from) / sc.output.every) + 2.0;
-    const auto rows = static_cast<std::size_t>(
-        std::min(expected, ec ? 0.0 : static_cast<double>(bytes) / 4.0));
-    tw.reserve(rows);
-    x.reserve(rows);
-  }
   try {
     io::streamCsv(
         csv.string(),
         [&](const std::vector<std::string>& names) {
-          header = names;
+          // The window's rows as the scenario gives them (no reallocation peak for an hour's
+          // run), bounded by what the file can hold (a row of k fields has at least 2k bytes).
+          std::error_code ec;
+          const auto bytes = fs::file_size(csv, ec);
+          const double expected =
+              std::max(0.0, (sc.sim.duration - sc.sim.metrics_from) / sc.output.every) + 2.0;
+          const double fits = ec ? 0.0 : static_cast<double>(bytes) / (2.0 * static_cast<double>(names.size()));
+          tw.reserve(static_cast<std::size_t>(std::min(expected, fits)));
+          x.reserve(static_cast<std::size_t>(std::min(expected, fits)));
           auto find = [&](const std::string& name) {
             return static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin());
           };
