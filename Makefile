@@ -34,11 +34,15 @@ SANITIZE_EXCLUDE ?=
 # Debug information of the sanitized build: -g1 gives the reports file:line; CI sets -g0 (a
 # quarter less compile time; reports then name functions only: rebuild with -g1 to read one).
 SANITIZE_DEBUG ?= -g1
+# Whether the sanitized build has the Python package (passed on every call: the CMake option is
+# cached in $(SANITIZE_BUILD)). CI sets OFF, as it leaves out the Python suite there.
+SANITIZE_PYTHON ?= ON
 SANITIZE_ENV := ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 sanitize: deps
 	cmake -S . -B $(SANITIZE_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 $(SANITIZE_DEBUG) -DNDEBUG" \
-	  -DMAGLEV_SANITIZE=address,undefined -DCMAKE_DISABLE_FIND_PACKAGE_benchmark=ON $(CMAKE_FLAGS)
+	  -DMAGLEV_SANITIZE=address,undefined -DCMAKE_DISABLE_FIND_PACKAGE_benchmark=ON \
+	  -DMAGLEV_BUILD_PYTHON=$(SANITIZE_PYTHON) $(CMAKE_FLAGS)
 	cmake --build $(SANITIZE_BUILD) -j $(JOBS)
 	cd $(SANITIZE_BUILD) && $(SANITIZE_ENV) ctest --output-on-failure -j $(JOBS) $(if $(SANITIZE_EXCLUDE),-E '$(SANITIZE_EXCLUDE)')
 

@@ -15,7 +15,9 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -207,22 +209,31 @@ TEST(Plot, LongRunIsDrawnFromItsMinMaxEnvelope) {
   const json spec = json::parse(slurp(tmp.path() / "figs" / "data" / "plot_spec.json"));
   const json& sp = spec["jobs"][0]["runs"][0];
   EXPECT_EQ(sp["rows"].get<std::size_t>(), 70001u);
-  // 2,188 buckets of 32 rows (the last of 17), two rows each.
-  EXPECT_EQ(sp["series_rows_per_bucket"].get<std::size_t>(), 32u);
-  EXPECT_EQ(sp["series_rows"].get<std::size_t>(), 2u * 2188u);
+  // Before the metrics window (t < 2 s) 20,000 rows in 2,500 buckets of 8; in it 50,001 rows in
+  // 3,125 buckets of 16 and one of 1: two drawn rows per bucket, one for the last.
+  EXPECT_EQ(sp["series_rows_per_bucket"].get<std::size_t>(), 16u);
+  EXPECT_EQ(sp["series_rows"].get<std::size_t>(), 2u * 2500u + 2u * 3125u + 1u);
   const std::string series = sp["series"].get<std::string>();
   ASSERT_NE(series, sp["timeseries"].get<std::string>());
   const auto whole = maglev::io::readCsv((tmp.path() / "sp" / "timeseries.csv").string());
   const auto drawn = maglev::io::readCsv(fs::path(series).is_absolute() ? series : (tmp.path() / series).string());
-  EXPECT_EQ(drawn.columns.front().size(), 2u * 2188u);
-  // Every column drawn keeps the series' extremes, its first and last time.
+  EXPECT_EQ(drawn.columns.front().size(), 11251u);
+  // Every column drawn keeps the series' extremes, over the whole run and over the metrics
+  // window alone (the figures' y limits: no bucket straddles the window's start), and its first
+  // and last time.
+  const auto tw = maglev::io::column(whole, "t"), td = maglev::io::column(drawn, "t");
+  auto range = [](std::span<const double> t, std::span<const double> v, double from) {
+    double lo = 1e300, hi = -1e300;
+    for (std::size_t i = 0; i < v.size(); ++i)
+      if (t[i] >= from) lo = std::min(lo, v[i]), hi = std::max(hi, v[i]);
+    return std::pair{lo, hi};
+  };
   for (const std::string name : {"gap", "current", "accel", "z_r", "b_hat", "adaptive_gain"}) {
     SCOPED_TRACE(name);
     const auto a = maglev::io::column(whole, name), b = maglev::io::column(drawn, name);
-    EXPECT_EQ(*std::min_element(a.begin(), a.end()), *std::min_element(b.begin(), b.end()));
-    EXPECT_EQ(*std::max_element(a.begin(), a.end()), *std::max_element(b.begin(), b.end()));
+    EXPECT_EQ(range(tw, a, -1.0), range(td, b, -1.0));
+    EXPECT_EQ(range(tw, a, 2.0), range(td, b, 2.0));
   }
-  const auto tw = maglev::io::column(whole, "t"), td = maglev::io::column(drawn, "t");
   EXPECT_EQ(td.front(), tw.front());
   EXPECT_EQ(td.back(), tw.back());
   // The spectrum is still the one W comes from.

@@ -201,7 +201,6 @@ TEST(SampleRate, BadTimeThrowsWithRow) {
 struct Outcome {
   std::string table, error;
   std::size_t line = 0;
-  std::size_t rows_before_error = 0;
   bool operator==(const Outcome&) const = default;
 };
 

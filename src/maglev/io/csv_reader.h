@@ -54,14 +54,15 @@ inline constexpr std::size_t kCsvBlockBytes = std::size_t{1} << 20;
 
 /// Reads a CSV file strictly, exactly as readCsv (the same rules, errors and messages), without
 /// holding it: the file is read `block_bytes` at a time and each row handed to `on_row` as it is
-/// parsed, so memory is one block plus what the callbacks keep. Throws CsvError (or what a
+/// parsed, so memory is one block, the longest line that crosses a block (a file without line
+/// ends is held whole) and what the callbacks keep. Throws CsvError (or what a
 /// callback throws); the rows before an error have been handed on.
 void streamCsv(const std::string& path, const CsvHeaderFn& on_header, const CsvRowFn& on_row,
                std::size_t block_bytes = kCsvBlockBytes);
 
 /// streamCsv on text in memory, cut into pieces of `piece_bytes` (a piece may end inside a line,
-/// as a file block does): the same rows and errors whatever the piece size. (Used by parseCsv,
-/// the tests and the fuzz target.)
+/// as a file block does): the same rows and errors whatever the piece size. (parseCsv is this
+/// with one piece; the tests and the fuzz target cut the text finer.)
 void streamCsvText(std::string_view text, const std::string& name, std::size_t piece_bytes,
                    const CsvHeaderFn& on_header, const CsvRowFn& on_row);
 

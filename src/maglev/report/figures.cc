@@ -287,22 +287,16 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
   std::vector<std::string> drawn_names;
   std::size_t t_col = 0, sig_col = 0;
   bool have_sig = false;
-  std::unique_ptr<Envelope> env;
+  // Two envelopes, before and inside the metrics window, so that no bucket straddles its start
+  // (the figures take their y limits from the rows inside it: a bucket's pre-window extreme
+  // must not be drawn at a time inside).
+  std::unique_ptr<Envelope> env_pre, env_win;
   std::vector<double> t_all, tw, x, row;
   const double window_from = sc.sim.metrics_from - 1e-12;
   try {
     io::streamCsv(
         csv.string(),
         [&](const std::vector<std::string>& names) {
-          // The window's rows as the scenario gives them (no reallocation peak for an hour's
-          // run), bounded by what the file can hold (a row of k fields has at least 2k bytes).
-          std::error_code ec;
-          const auto bytes = fs::file_size(csv, ec);
-          const double expected =
-              std::max(0.0, (sc.sim.duration - sc.sim.metrics_from) / sc.output.every) + 2.0;
-          const double fits = ec ? 0.0 : static_cast<double>(bytes) / (2.0 * static_cast<double>(names.size()));
-          tw.reserve(static_cast<std::size_t>(std::min(expected, fits)));
-          x.reserve(static_cast<std::size_t>(std::min(expected, fits)));
           auto find = [&](const std::string& name) {
             return static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin());
           };
@@ -321,14 +315,28 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
           }
           sig_col = find(sig);
           have_sig = !sig.empty() && sig_col < names.size();
-          env = std::make_unique<Envelope>(drawn.size(), kDrawBuckets);
+          if (have_sig) {
+            // The window's rows as the scenario gives them (no reallocation peak for an hour's
+            // run), bounded by what the file can hold (a row of k fields has at least 2k bytes).
+            std::error_code ec;
+            const auto bytes = fs::file_size(csv, ec);
+            const double expected =
+                std::max(0.0, (sc.sim.duration - sc.sim.metrics_from) / sc.output.every) + 2.0;
+            const double fits =
+                ec ? 0.0 : static_cast<double>(bytes) / (2.0 * static_cast<double>(names.size()));
+            tw.reserve(static_cast<std::size_t>(std::min(expected, fits)));
+            x.reserve(static_cast<std::size_t>(std::min(expected, fits)));
+          }
+          env_pre = std::make_unique<Envelope>(drawn.size(), kDrawBuckets);
+          env_win = std::make_unique<Envelope>(drawn.size(), kDrawBuckets);
           row.resize(drawn.size());
         },
         [&](std::span<const double> r) {
           const double t = r[t_col];
           if (t_all.size() <= kDrawWholeRows) t_all.push_back(t);
           for (std::size_t k = 0; k < drawn.size(); ++k) row[k] = r[drawn[k]];
-          env->add(row);
+          // The figures' own test of the window (maglev_plot.py: t >= metrics_from).
+          (t >= sc.sim.metrics_from ? env_win : env_pre)->add(row);
           if (have_sig && t >= window_from) {
             tw.push_back(t);
             x.push_back(r[sig_col] - accel_geo(position(t)));
@@ -338,14 +346,17 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
     throw PlotInputError(e.what());
   }
 
-  // Drawn whole when short (the figures then read timeseries.csv itself); else the envelope.
-  const bool whole = env->rows() <= kDrawWholeRows;
+  // Drawn whole when short (the figures then read timeseries.csv itself); else the envelopes.
+  const std::size_t rows = env_pre->rows() + env_win->rows();
+  const bool whole = rows <= kDrawWholeRows;
   std::string series = csv.string();
   std::vector<double> t_drawn;
   if (whole) {
     t_drawn = std::move(t_all);
   } else {
-    auto cols = env->columns();
+    auto cols = env_pre->columns();
+    const auto win = env_win->columns();
+    for (std::size_t j = 0; j < cols.size(); ++j) cols[j].insert(cols[j].end(), win[j].begin(), win[j].end());
     t_drawn = cols[0];
     series = data_prefix + "_series.csv";
     writeColumns(series, drawn_names, cols);
@@ -355,9 +366,9 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
   json run = {{"dir", dir},
               {"timeseries", csv.string()},
               {"series", series},
-              {"rows", env->rows()},
+              {"rows", rows},
               {"series_rows", t_drawn.size()},
-              {"series_rows_per_bucket", whole ? std::size_t{1} : env->bucketRows()},
+              {"series_rows_per_bucket", whole ? std::size_t{1} : env_win->bucketRows()},
               {"name", folderName(dir)},
               {"scenario_name", sc.name},
               {"case", describeCase(sc)},
@@ -385,9 +396,11 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
               {"spectrum", nullptr},
               {"notes", json::array()}};
   if (!whole)
-    run["notes"].push_back("drawn from a min/max envelope of its " + std::to_string(env->rows()) +
-                           " rows in " + std::to_string(env->buckets()) + " buckets of " +
-                           std::to_string(env->bucketRows()) + " (" + series + ")");
+    run["notes"].push_back("drawn from a min/max envelope of its " + std::to_string(rows) + " rows (" +
+                           std::to_string(env_pre->buckets()) + " buckets of " +
+                           std::to_string(env_pre->bucketRows()) + " before the metrics window, " +
+                           std::to_string(env_win->buckets()) + " of " +
+                           std::to_string(env_win->bucketRows()) + " in it; " + series + ")");
 
   if (curve.enabled()) {
     const std::size_t n = t_drawn.size();
