@@ -23,7 +23,6 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
-#include <span>
 #include <vector>
 
 #include "maglev/io/csv_reader.h"
@@ -38,21 +37,12 @@ namespace {
 /// The streaming reader's result on `text` cut into pieces of `piece` bytes: the table, or the
 /// error message in `error`.
 maglev::io::CsvTable streamed(std::string_view text, std::size_t piece, std::string& error) {
-  maglev::io::CsvTable t;
   try {
-    maglev::io::streamCsvText(
-        text, "fuzz.csv", piece,
-        [&](const std::vector<std::string>& names) {
-          t.header = names;
-          t.columns.resize(names.size());
-        },
-        [&](std::span<const double> v) {
-          for (std::size_t j = 0; j < v.size(); ++j) t.columns[j].push_back(v[j]);
-        });
+    return maglev::io::parseCsv(text, "fuzz.csv", piece);
   } catch (const maglev::io::CsvError& e) {
     error = e.what();
   }
-  return t;
+  return {};
 }
 
 }  // namespace

@@ -227,18 +227,8 @@ Outcome whole(const std::string& text) {
 
 Outcome pieces(const std::string& text, std::size_t piece) {
   Outcome o;
-  CsvTable t;
   try {
-    streamCsvText(
-        text, "x.csv", piece,
-        [&](const std::vector<std::string>& names) {
-          t.header = names;
-          t.columns.resize(names.size());
-        },
-        [&](std::span<const double> v) {
-          for (std::size_t j = 0; j < v.size(); ++j) t.columns[j].push_back(v[j]);
-        });
-    o.table = describe(t);
+    o.table = describe(parseCsv(text, "x.csv", piece));
   } catch (const CsvError& e) {
     o.error = e.what();
     o.line = e.line();

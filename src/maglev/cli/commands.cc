@@ -149,11 +149,8 @@ int cmdSperling(const SperlingArgs& a) {
     io::streamCsv(
         a.file,
         [&](const std::vector<std::string>& names) {
-          const io::CsvTable names_only{names, std::vector<std::vector<double>>(names.size())};
-          io::column(names_only, "t");  // throws, listing the columns, when there is none
-          io::column(names_only, a.column);
-          t_col = static_cast<std::size_t>(std::find(names.begin(), names.end(), "t") - names.begin());
-          x_col = static_cast<std::size_t>(std::find(names.begin(), names.end(), a.column) - names.begin());
+          t_col = io::columnIndex(names, "t");  // throws, listing the columns, when there is none
+          x_col = io::columnIndex(names, a.column);
         },
         [&](std::span<const double> row) {
           t_rows.push_back(row[t_col]);

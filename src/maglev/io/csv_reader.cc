@@ -231,18 +231,23 @@ CsvTable readCsv(const std::string& path) {
   return std::move(b.table);
 }
 
-CsvTable parseCsv(std::string_view text, const std::string& path) {
+CsvTable parseCsv(std::string_view text, const std::string& path, std::size_t piece_bytes) {
   TableBuilder b;
-  streamCsvText(text, path, std::max<std::size_t>(text.size(), 1), b.header(), b.row());
+  const std::size_t piece = piece_bytes > 0 ? piece_bytes : std::max<std::size_t>(text.size(), 1);
+  streamCsvText(text, path, piece, b.header(), b.row());
   return std::move(b.table);
 }
 
 std::span<const double> column(const CsvTable& table, std::string_view name) {
-  for (std::size_t j = 0; j < table.header.size(); ++j) {
-    if (table.header[j] == name) return table.columns[j];
+  return table.columns[columnIndex(table.header, name)];
+}
+
+std::size_t columnIndex(const std::vector<std::string>& header, std::string_view name) {
+  for (std::size_t j = 0; j < header.size(); ++j) {
+    if (header[j] == name) return j;
   }
   std::string available;
-  for (const auto& h : table.header) {
+  for (const auto& h : header) {
     if (!available.empty()) available += ", ";
     available += h;
   }

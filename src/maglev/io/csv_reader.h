@@ -61,17 +61,22 @@ void streamCsv(const std::string& path, const CsvHeaderFn& on_header, const CsvR
                std::size_t block_bytes = kCsvBlockBytes);
 
 /// streamCsv on text in memory, cut into pieces of `piece_bytes` (a piece may end inside a line,
-/// as a file block does): the same rows and errors whatever the piece size. (parseCsv is this
-/// with one piece; the tests and the fuzz target cut the text finer.)
+/// as a file block does): the same rows and errors whatever the piece size. (parseCsv is this,
+/// filling a table.)
 void streamCsvText(std::string_view text, const std::string& name, std::size_t piece_bytes,
                    const CsvHeaderFn& on_header, const CsvRowFn& on_row);
 
 /// Parse CSV text strictly, exactly as readCsv parses a file's bytes; `name` stands for the file
-/// in messages ("NAME:LINE: what"). Throws CsvError. (Used by readCsv and the fuzz target.)
-CsvTable parseCsv(std::string_view text, const std::string& name);
+/// in messages ("NAME:LINE: what"). Throws CsvError. `piece_bytes` > 0 feeds the text through
+/// streamCsvText in pieces of that size (the tests and the fuzz target: the same table or error
+/// for every size); 0, the default, as one piece.
+CsvTable parseCsv(std::string_view text, const std::string& name, std::size_t piece_bytes = 0);
 
 /// The column named `name`; throws std::invalid_argument listing the available columns.
 std::span<const double> column(const CsvTable& table, std::string_view name);
+
+/// The index of `name` in a header; throws std::invalid_argument as column() does.
+std::size_t columnIndex(const std::vector<std::string>& header, std::string_view name);
 
 /// Sample rate 1/dt [Hz] of a time column, dt = (t_last - t_0)/(n - 1); throws
 /// std::invalid_argument naming the data row (1-based, first row after the header = 1) where t is

@@ -294,6 +294,34 @@ Spectrum amplitudeSpectrum(std::span<const double> x, double fs) {
   return spectrumOf(buf, fs, 2.0 / static_cast<double>(x.size()));
 }
 
+namespace {
+
+/// The last bin i in lo..N/2 with i df <= f_max (i df is monotone in i); lo - 1 if none (lo >= 1).
+std::size_t lastBinAtMost(double f_max, double df, std::size_t half, std::size_t lo) {
+  std::size_t hi = static_cast<std::size_t>(
+      std::min<double>(static_cast<double>(half), std::floor(f_max / df) + 1.0));
+  while (hi >= lo && static_cast<double>(hi) * df > f_max) --hi;
+  return hi;
+}
+
+/// Bins lo..hi (1 <= lo <= hi <= N/2) of amplitudeSpectrum(x, fs) from dftBand, each as
+/// spectrumOf would give it.
+Spectrum bandSpectrum(std::span<const double> x, double df, std::size_t lo, std::size_t hi) {
+  const std::size_t n = x.size();
+  const std::vector<std::complex<double>> X = dftBand(x, meanOf(x), lo, hi - lo + 1);
+  const double gain = 2.0 / static_cast<double>(n);
+  Spectrum sp;
+  sp.freq.resize(hi - lo + 1);
+  sp.amplitude.resize(hi - lo + 1);
+  for (std::size_t i = lo; i <= hi; ++i) {
+    sp.freq[i - lo] = static_cast<double>(i) * df;
+    sp.amplitude[i - lo] = binAmplitude(X[i - lo], i, n, gain);
+  }
+  return sp;
+}
+
+}  // namespace
+
 Spectrum amplitudeSpectrumUpTo(std::span<const double> x, double fs, double f_max,
                                std::size_t band_above) {
   checkInput(x, fs, "amplitudeSpectrumUpTo");
@@ -301,29 +329,16 @@ Spectrum amplitudeSpectrumUpTo(std::span<const double> x, double fs, double f_ma
     throw std::invalid_argument("amplitudeSpectrumUpTo: f_max must be > 0 Hz, got " +
                                 std::to_string(f_max));
   }
-  const std::size_t n = x.size(), half = n / 2;
+  const std::size_t n = x.size();
   const double df = fs / static_cast<double>(n);
-  auto freq = [&](std::size_t i) { return static_cast<double>(i) * df; };
-  std::size_t hi = static_cast<std::size_t>(
-      std::min<double>(static_cast<double>(half), std::floor(f_max / df) + 1.0));
-  while (hi >= 1 && freq(hi) > f_max) --hi;
+  const std::size_t hi = lastBinAtMost(f_max, df, n / 2, 1);
   if (n <= band_above) {
     Spectrum sp = amplitudeSpectrum(x, fs);
     sp.freq.resize(hi);
     sp.amplitude.resize(hi);
     return sp;
   }
-  Spectrum sp;
-  if (hi == 0) return sp;
-  const std::vector<std::complex<double>> X = dftBand(x, meanOf(x), 1, hi);
-  const double gain = 2.0 / static_cast<double>(n);
-  sp.freq.resize(hi);
-  sp.amplitude.resize(hi);
-  for (std::size_t i = 1; i <= hi; ++i) {
-    sp.freq[i - 1] = freq(i);
-    sp.amplitude[i - 1] = binAmplitude(X[i - 1], i, n, gain);
-  }
-  return sp;
+  return hi == 0 ? Spectrum{} : bandSpectrum(x, df, 1, hi);
 }
 
 double sperlingIndex(std::span<const double> accel, double fs, double f_min, double f_max,
@@ -342,18 +357,9 @@ double sperlingIndex(std::span<const double> accel, double fs, double f_min, dou
   std::size_t lo = below < 1.0 ? 1 : below > static_cast<double>(half) ? half + 1
                                                                        : static_cast<std::size_t>(below);
   while (lo <= half && freq(lo) < f_min) ++lo;
-  std::size_t hi = static_cast<std::size_t>(std::min<double>(static_cast<double>(half),
-                                                             std::floor(f_max / df) + 1.0));
-  while (hi >= lo && hi >= 1 && freq(hi) > f_max) --hi;
+  const std::size_t hi = lastBinAtMost(f_max, df, half, lo);
   if (lo > half || hi < lo) return 0.0;  // no bin in the band: W = 3.57 * 0^(1/10)
-  const std::vector<std::complex<double>> X = dftBand(accel, meanOf(accel), lo, hi - lo + 1);
-  const double gain = 2.0 / static_cast<double>(n);
-  Spectrum band;  // the band's bins only, as spectrumOf would give them
-  for (std::size_t i = lo; i <= hi; ++i) {
-    band.freq.push_back(freq(i));
-    band.amplitude.push_back(binAmplitude(X[i - lo], i, n, gain));
-  }
-  return 3.57 * std::pow(weightedSum(band, f_min, f_max), 0.1);
+  return 3.57 * std::pow(weightedSum(bandSpectrum(accel, df, lo, hi), f_min, f_max), 0.1);
 }
 
 double sperlingIndex(std::span<const double> accel, double fs, SperlingMethod method,
