@@ -20,6 +20,11 @@ find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(Boost 1.74 REQUIRED)
+# NLopt (Debian's libnlopt-cxx-dev: `maglev tune`) and matio (libmatio-dev: MATLAB .mat files of
+# `maglev linearize`); docs/dependencies.md.
+find_package(NLopt 2.7 REQUIRED CONFIG PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/nlopt_cxx NO_DEFAULT_PATH)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 
 # Determinism (SPEC 5): no fused multiply-add contraction, no fast-math, in every build.
 set(MAGLEV_FP_FLAGS -ffp-contract=off -fno-fast-math -fno-trapping-math)
@@ -42,7 +47,7 @@ target_compile_options(maglev_core PRIVATE ${MAGLEV_WARN_FLAGS} PUBLIC ${MAGLEV_
 target_compile_definitions(maglev_core PUBLIC MAGLEV_VERSION="${PROJECT_VERSION}" MAGLEV_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 # Third-party headers are SYSTEM so that -Werror applies to our code only.
 target_link_libraries(maglev_core PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus
-  nlohmann_json::nlohmann_json Boost::headers CLI11::CLI11)
+  nlohmann_json::nlohmann_json Boost::headers CLI11::CLI11 PRIVATE NLopt::nlopt_cxx PkgConfig::MATIO)
 set_target_properties(maglev_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_executable(maglev ${CMAKE_SOURCE_DIR}/src/maglev/cli/main.cc)

@@ -6,7 +6,8 @@ CMAKE_FLAGS ?=
 # Debian packages the build, the tests and the figures need (docs/dependencies.md).
 DEB_PACKAGES := cmake g++ make pkg-config libeigen3-dev libcli11-dev libtomlplusplus-dev \
   nlohmann-json3-dev libboost-dev libgtest-dev libbenchmark-dev python3-numpy python3-matplotlib \
-  clang libclang-rt-14-dev pybind11-dev python3-dev python3-pytest
+  clang libclang-rt-14-dev pybind11-dev python3-dev python3-pytest \
+  libnlopt-cxx-dev libmatio-dev
 
 .PHONY: all deps build test reproduce bench clean sanitize fuzz
 

@@ -33,7 +33,8 @@ set(MAGLEV_PYTHON_DIR ${CMAKE_BINARY_DIR}/python/maglev)
 # results as the CLI, bit for bit).
 pybind11_add_module(maglev_python MODULE NO_EXTRAS
   ${CMAKE_CURRENT_SOURCE_DIR}/src/module.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/models.cc)
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/models.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/linear.cc)
 set_target_properties(maglev_python PROPERTIES
   OUTPUT_NAME _core
   LIBRARY_OUTPUT_DIRECTORY ${MAGLEV_PYTHON_DIR})

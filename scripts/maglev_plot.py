@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Draws maglev's figures (docs/figures.md) from the data that `maglev plot` and `maglev reproduce`
 prepare: the run folders' timeseries.csv and CSV files computed by the C++ code (spectra, the
-Sperling weighting, the force law, the eddy factor, the random profile and its PSD). This script
+Sperling weighting, the force law, the eddy factor, the random profile and its PSD, and the linear
+analysis of `maglev design`: poles, frequency responses, loop transfers). This script
 computes no model quantity itself: it only reads, subtracts a reference, and draws.
 
 Usage: maglev_plot.py SPEC.json
@@ -635,6 +636,163 @@ MODEL_FIGURES = [
 ]
 
 
+# ----------------------------------------------------------------------------- linear figures
+# From `maglev design --out DIR` (analysis/, docs/analysis.md): the files of DIR are the numbers.
+
+def fig_pole_map(job, out):
+    pd_ = read_csv(job["poles_discrete"])
+    pc = read_csv(job["poles_continuous"])
+    fig, axes = plt.subplots(1, 2, figsize=(inches(1200), inches(560)), squeeze=False)
+    ax, az = axes[0]
+    fig.suptitle(f"{job['title']}: closed-loop poles", x=0.01, ha="left", fontsize=10.5, fontweight="bold")
+    ax.plot(pc["s_re"], pc["s_im"] / (2 * np.pi), "o", mfc="none", mec="0.45", ms=6, ls="none",
+            label="continuous-time approximation")
+    stable = pd_["damping"] > 0
+    ax.plot(pd_["s_re"][stable], pd_["s_im"][stable] / (2 * np.pi), "x", color="#1f77b4", ms=6, ls="none",
+            label="exact at the control period (s = ln z / Ts)")
+    if np.any(~stable):
+        ax.plot(pd_["s_re"][~stable], pd_["s_im"][~stable] / (2 * np.pi), "x", color="#d62728", ms=8, mew=2, ls="none",
+                label="unstable")
+    lim = max(1.0, float(np.max(np.abs(pd_["s_re"]))) if len(pd_["s_re"]) else 1.0)
+    for zeta in (0.1, 0.3, 0.7):
+        r = np.linspace(0, lim, 50)
+        ax.plot(-r * zeta, r * np.sqrt(1 - zeta ** 2) / (2 * np.pi), color="0.8", lw=0.7, ls=":")
+        ax.plot(-r * zeta, -r * np.sqrt(1 - zeta ** 2) / (2 * np.pi), color="0.8", lw=0.7, ls=":")
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set_xscale("symlog", linthresh=1.0)
+    ax.set_yscale("symlog", linthresh=1.0)
+    ax.set_xlabel("Re s [1/s] (symmetric log)")
+    ax.set_ylabel("Im s / 2π [Hz] (symmetric log)")
+    ax.set_title("s-plane (dotted: damping 0.1, 0.3, 0.7)", fontsize=9)
+    ax.legend(loc="upper left")
+    t = np.linspace(0, 2 * np.pi, 721)
+    az.plot(np.cos(t), np.sin(t), color="k", lw=0.8, label="unit circle")
+    az.plot(pd_["z_re"], pd_["z_im"], "x", color="#1f77b4", ms=6, ls="none", label="poles z")
+    x0, x1 = float(np.min(pd_["z_re"])), float(np.max(pd_["z_re"]))
+    y1 = float(np.max(np.abs(pd_["z_im"]))) if len(pd_["z_im"]) else 0.1
+    pad = max(0.02, 0.1 * max(x1 - x0, y1))
+    az.set_xlim(x0 - pad, max(x1, 1.0) + pad)
+    az.set_ylim(-y1 - pad, y1 + pad)
+    az.set_xlabel("Re z")
+    az.set_ylabel("Im z")
+    az.set_title("z-plane near z = 1 (the poles of the exact discrete closed loop)", fontsize=9)
+    az.legend(loc="upper left")
+    fig.subplots_adjust(left=0.07, right=0.98, top=0.86, bottom=0.12, wspace=0.25)
+    return fig, [ax, az], "Closed-loop poles: the exact discrete loop's as s = ln(z)/Ts beside the " \
+        "continuous-time approximation's, and the z-plane near z = 1."
+
+
+def _wave_columns(d, names):
+    return [n for n in names if n + "_mag" in d]
+
+
+def fig_track_bode(job, out):
+    d = read_csv(job["track_wave"])
+    f = d["freq_hz"]
+    groups = [("gap error per mm of irregularity [mm/mm]", _wave_columns(d, ["gap_1L_front", "gap_1L_rear", "gap_3L_front", "gap"]), 1.0),
+              ("acceleration per mm [m/s² per mm]", _wave_columns(d, ["body_accel_center", "body_accel_front",
+                                                                     "module_accel_1L_front", "accel"]), 1e-3),
+              ("coil current per mm [A/mm]", _wave_columns(d, ["current_1L_front", "current_1L_rear", "current"]), 1e-3)]
+    groups = [g for g in groups if g[1]]
+    fig, axes = plt.subplots(len(groups) + 1, 1, figsize=(WIDTH, inches(HEAD_PX + 230 * (len(groups) + 1))), sharex=True,
+                             squeeze=False)
+    axes = list(axes[:, 0])
+    fig.suptitle(f"{job['title']}: response to a track irregularity wave at {job['speed']:g} m/s "
+                 "(each coil sees it delayed by its position / speed)", x=0.01, ha="left", fontsize=10.5,
+                 fontweight="bold")
+    colors = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd"]
+    for ax, (what, cols, scale) in zip(axes, groups):
+        for k, c in enumerate(cols):
+            ax.loglog(f, d[c + "_mag"] * scale, color=colors[k % 4], label=c)
+        ax.set_ylabel(what.split(" [")[0].split(" per")[0] + "\n[" + what.split("[")[1])
+        ax.set_title(what, fontsize=9)
+        ax.legend(loc="lower left", ncol=2)
+    axp = axes[-1]
+    for k, c in enumerate(groups[0][1]):
+        axp.semilogx(f, d[c + "_phase_deg"], color=colors[k % 4], label=c)
+    axp.set_ylabel("phase [deg]")
+    axp.set_title("phase of the gap error against the wave at the reference point", fontsize=9)
+    axp.set_xlabel("frequency [Hz] (wavelength = speed / frequency)")
+    axp.set_ylim(-185, 185)
+    fig.subplots_adjust(left=0.09, right=0.98, top=1 - 70 / (HEAD_PX + 230 * (len(groups) + 1)), bottom=0.07, hspace=0.45)
+    return fig, axes, "Closed-loop frequency responses from a travelling track wave to gap errors, " \
+        "accelerations and coil currents (exact at the control samples)."
+
+
+def _margin_text(m):
+    def g(key, fmt):
+        v = m.get(key)
+        return "inf" if v is None else fmt.format(v)
+    return (f"GM {g('gain_margin_db', '{:.1f}')} dB, GRM {g('gain_reduction_margin_db', '{:.1f}')} dB, "
+            f"PM {g('phase_margin_deg', '{:.1f}')}°, DM {g('delay_margin_s', '{:.2e}')} s, "
+            f"Ms {g('peak_sensitivity', '{:.2f}')}")
+
+
+def fig_loop_bode(job, out):
+    fig, axes = plt.subplots(2, 1, figsize=(WIDTH, inches(700)), sharex=True, squeeze=False)
+    am, ap = axes[0][0], axes[1][0]
+    fig.suptitle(f"{job['title']}: loop transfer at one unit (broken at its current command, others closed)",
+                 x=0.01, ha="left", fontsize=10.5, fontweight="bold")
+    colors = ["#1f77b4", "#d62728"]
+    for k, lp in enumerate(job["loops"]):
+        d = read_csv(lp["file"])
+        c = colors[k % 2]
+        am.semilogx(d["freq_hz"], 20 * np.log10(d["mag"]), color=c, label=f"{lp['unit']}: {_margin_text(lp['margins'])}")
+        ap.semilogx(d["freq_hz"], d["phase_deg"], color=c, label=lp["unit"])
+        for fc in lp["margins"]["gain_crossovers_hz"]:
+            am.axvline(fc, color=c, lw=0.6, ls=":")
+    am.axhline(0, color="k", lw=0.8)
+    ap.axhline(-180, color="k", lw=0.8)
+    ap.axhline(180, color="k", lw=0.8)
+    am.set_ylabel("|L| [dB]")
+    ap.set_ylabel("arg L [deg]")
+    ap.set_xlabel("frequency [Hz] (up to Nyquist)")
+    am.legend(loc="upper right", fontsize=7.5)
+    am.set_title("magnitude (dotted: gain crossovers)", fontsize=9)
+    ap.set_title("phase", fontsize=9)
+    fig.subplots_adjust(left=0.08, right=0.98, top=0.90, bottom=0.09, hspace=0.3)
+    return fig, [am, ap], "Bode diagram of the loop transfer at one unit, with its gain, phase and delay " \
+        "margins and peak sensitivity."
+
+
+def fig_nyquist(job, out):
+    fig, axes = plt.subplots(1, 1, figsize=(inches(800), inches(720)), squeeze=False)
+    ax = axes[0][0]
+    fig.suptitle(f"{job['title']}: Nyquist diagram of the loop at one unit", x=0.01, ha="left", fontsize=10.5,
+                 fontweight="bold")
+    colors = ["#1f77b4", "#d62728"]
+    for k, lp in enumerate(job["loops"]):
+        d = read_csv(lp["file"])
+        c = colors[k % 2]
+        ax.plot(d["re"], d["im"], color=c, label=lp["unit"] + " (ω ≥ 0)")
+        ax.plot(d["re"], -d["im"], color=c, ls="--", lw=0.6)
+        ms = lp["margins"].get("peak_sensitivity")
+        if ms:
+            t = np.linspace(0, 2 * np.pi, 361)
+            ax.plot(-1 + np.cos(t) / ms, np.sin(t) / ms, color=c, lw=0.6, ls=":", label=f"1/Ms circle ({lp['unit']})")
+    ax.plot([-1], [0], "k+", ms=12, mew=1.5, label="-1")
+    t = np.linspace(0, 2 * np.pi, 361)
+    ax.plot(np.cos(t), np.sin(t), color="0.7", lw=0.6, label="|L| = 1")
+    ax.set_xlim(-4, 2)
+    ax.set_ylim(-3, 3)
+    ax.set_aspect("equal")
+    ax.set_xlabel("Re L")
+    ax.set_ylabel("Im L")
+    ax.set_title("zoomed on -1 (dashed: ω < 0)", fontsize=9)
+    ax.legend(loc="lower left", fontsize=7.5)
+    fig.subplots_adjust(left=0.1, right=0.97, top=0.90, bottom=0.08)
+    return fig, [ax], "Nyquist diagram of the loop transfer at one unit around the critical point, with " \
+        "the circle of radius 1/Ms."
+
+
+LINEAR_FIGURES = [
+    ("pole_map", fig_pole_map, "closed-loop poles", lambda job: True),
+    ("track_bode", fig_track_bode, "track-wave frequency responses", lambda job: bool(job.get("track_wave"))),
+    ("loop_bode", fig_loop_bode, "loop transfer (Bode)", lambda job: bool(job.get("loops"))),
+    ("nyquist", fig_nyquist, "loop transfer (Nyquist)", lambda job: bool(job.get("loops"))),
+]
+
+
 # ----------------------------------------------------------------------------- manifest
 
 def pixel_stats(path, fig, axes):
@@ -688,6 +846,10 @@ def tasks(spec):
             for kind, fn, wanted in RUN_FIGURES:
                 if wanted(runs):
                     out.append((job, kind, fn))
+        elif job["kind"] == "linear":
+            for kind, fn, _, wanted in LINEAR_FIGURES:
+                if wanted(job):
+                    out.append((job, kind, fn))
         else:
             for kind, fn, _ in MODEL_FIGURES:
                 out.append((job, kind, fn))
@@ -707,6 +869,9 @@ def render(index):
     if job["kind"] == "runs":
         fig, axes, caption = fn(job, job["runs"], _spec["out"])
         title = f"{job['name']}: {RUN_TITLES[kind]}"
+    elif job["kind"] == "linear":
+        fig, axes, caption = fn(job, _spec["out"])
+        title = f"{job['name']}: " + dict((a, c) for a, _, c, _ in LINEAR_FIGURES)[kind]
     else:
         fig, axes, caption = fn(job, _spec["out"])
         title = dict((a, c) for a, _, c in MODEL_FIGURES)[kind]

@@ -13,7 +13,9 @@ Bindings of the C++ simulator (docs/python.md). In short::
         def update(self, m): return 28.38 + 6000 * (m.gap - 0.010) + 60 * m.gap_rate
     maglev.run(sc, controllers={"unit": PD()})
 
-Scenarios: Scenario, load, keys. Runs: run, Result, Measurement. Models over NumPy arrays:
+Scenarios: Scenario, load, keys. Runs: run, Result, Measurement. Linear analysis: linearize
+(Linearization, StateSpace: matrices as NumPy arrays with named states, inputs and outputs),
+design (modes, margins, track-wave responses). Models over NumPy arrays:
 ForceLaw, force_law, xi, force, peak_current, equilibrium_current, eddy_factor_lead,
 sperling_index, sperling_weight, sperling_rating, amplitude_spectrum, random_profile,
 german_low_psd, natural_rms, rail_profile, SampledProfile. Errors: ConfigError (ValueError),
@@ -22,10 +24,14 @@ UnknownKeyError (also KeyError), UnknownUnitError (KeyError).
 
 from . import _core
 from ._api import (
+    Linearization,
     Result,
+    StateSpace,
+    design,
     equilibrium_current,
     force,
     force_law,
+    linearize,
     load,
     peak_current,
     run,
@@ -55,18 +61,22 @@ __all__ = [
     "ConfigError",
     "ForceLaw",
     "Measurement",
+    "Linearization",
     "Result",
     "SampledProfile",
     "Scenario",
+    "StateSpace",
     "UnknownKeyError",
     "UnknownUnitError",
     "amplitude_spectrum",
+    "design",
     "eddy_factor_lead",
     "equilibrium_current",
     "force",
     "force_law",
     "german_low_psd",
     "keys",
+    "linearize",
     "load",
     "natural_rms",
     "peak_current",

@@ -16,6 +16,10 @@ __all__ = [
     "force",
     "peak_current",
     "equilibrium_current",
+    "linearize",
+    "design",
+    "Linearization",
+    "StateSpace",
 ]
 
 
@@ -224,3 +228,90 @@ def peak_current(gap, model="saturation+eddy"):
 def equilibrium_current(gap, load, phi=1.0, model="saturation+eddy"):
     """Current [A] carrying `load` [N] per coil at `gap` (NaN where it cannot be carried)."""
     return force_law(model).equilibrium_current(gap, load, phi)
+
+
+class StateSpace:
+    """One linear block: A, B, C, D (NumPy arrays), ts [s] (0 = continuous time) and the names of
+    its states, inputs and outputs. ``index(name)`` finds a state, input or output by name."""
+
+    def __init__(self, raw):
+        self.A, self.B, self.C, self.D = raw["A"], raw["B"], raw["C"], raw["D"]
+        self.ts = raw["ts"]
+        self.states = list(raw["states"])
+        self.state_groups = list(raw["state_groups"])
+        self.inputs = list(raw["inputs"])
+        self.outputs = list(raw["outputs"])
+
+    def input(self, name):
+        """Index of the input `name` (ValueError naming the closest ones if there is none)."""
+        return self._find(self.inputs, name, "input")
+
+    def output(self, name):
+        return self._find(self.outputs, name, "output")
+
+    def state(self, name):
+        return self._find(self.states, name, "state")
+
+    @staticmethod
+    def _find(names, name, what):
+        try:
+            return names.index(name)
+        except ValueError:
+            close = difflib.get_close_matches(name, names, n=3)
+            hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
+            raise ValueError(f"no {what} named {name!r}{hint}") from None
+
+    def __repr__(self):
+        kind = "continuous" if self.ts == 0 else f"discrete, ts = {self.ts:g} s"
+        return (f"<maglev.StateSpace {kind}: {len(self.states)} states, {len(self.inputs)} inputs, "
+                f"{len(self.outputs)} outputs>")
+
+
+class Linearization:
+    """What ``maglev.linearize`` returns (docs/python.md, docs/analysis.md): ``plant`` (continuous,
+    inputs = held currents then exogenous inputs), ``plant_discrete`` (zero-order hold at the
+    control period), ``closed_loop_continuous`` and ``closed_loop_discrete`` (inputs = exogenous
+    inputs and current disturbances; outputs = the plant's outputs and the current commands),
+    each a StateSpace; ``operating_point`` (dict), ``x0`` and ``u0`` (arrays), ``units``,
+    ``jacobian`` (method and check) and the modes of both closed loops (lists of dicts)."""
+
+    def __init__(self, raw):
+        self.plant = StateSpace(raw["plant"])
+        self.plant_discrete = StateSpace(raw["plant_discrete"])
+        self.closed_loop_continuous = StateSpace(raw["closed_loop_continuous"])
+        self.closed_loop_discrete = StateSpace(raw["closed_loop_discrete"])
+        self.operating_point = raw["operating_point"]
+        self.x0, self.u0 = raw["x0"], raw["u0"]
+        self.units = list(raw["units"])
+        self.jacobian = raw["jacobian"]
+        self.modes_continuous = raw["modes_continuous"]
+        self.modes_discrete = raw["modes_discrete"]
+
+    def __repr__(self):
+        md = self.modes_discrete
+        return (f"<maglev.Linearization: {len(self.plant.states)} plant states, closed loop "
+                f"{len(self.closed_loop_discrete.states)} states, discrete closed loop "
+                f"{'stable' if md['stable'] else 'UNSTABLE'} (spectral radius {md['spectral_radius']:.6f})>")
+
+
+def linearize(scenario, *, integrators="automatic", set=()):
+    """Linearises a scenario at its operating point, as ``maglev linearize`` (the same matrices).
+
+    Args:
+        scenario: a maglev.Scenario, a path to a TOML scenario file, or a dict of keys.
+        integrators: "automatic", "settled" or "held": the controllers' integrators at the
+            operating point (docs/analysis.md).
+        set: "KEY=VALUE" overrides applied first (on a copy).
+
+    Returns a Linearization. Raises ConfigError for a bad scenario and ValueError when the
+    scenario has no levitated operating point.
+    """
+    sc = _as_scenario(scenario, list(set))
+    return Linearization(_core.linearize(sc, integrators))
+
+
+def design(scenario, *, integrators="automatic", set=()):
+    """The figures of ``maglev design``: operating point, modes, every unit's loop margins and the
+    track-wave responses, as the dict written to design.json."""
+    sc = _as_scenario(scenario, list(set))
+    return _core.design(sc, integrators)

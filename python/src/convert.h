@@ -39,4 +39,7 @@ track::Track runTrack(const Scenario& sc,
 /// Registers the model functions (force law, Sperling index, track profiles) on `m`.
 void bindModels(py::module_& m);
 
+/// Registers linearize() and design() (linear.cc) on `m`.
+void bindLinear(py::module_& m);
+
 }  // namespace maglev::python

@@ -501,4 +501,5 @@ validate() and before every run.)doc")
   m.def("run", &run, py::arg("scenario"), py::arg("laws"), py::arg("out_dir"),
         py::arg("keep_series"), "Low-level run; use maglev.run().");
   bindModels(m);
+  bindLinear(m);
 }

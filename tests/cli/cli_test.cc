@@ -235,7 +235,7 @@ TEST(CliBadInput, MissingArgumentsExitTwo) {
 
 TEST(CliHelp, EverySubcommandAndVersion) {
   const TempDir tmp;
-  for (const char* sub : {"", "run ", "sperling ", "keys ", "design ", "reproduce "}) {
+  for (const char* sub : {"", "run ", "sperling ", "keys ", "design ", "reproduce ", "linearize ", "tune "}) {
     const CmdResult r = maglev(std::string(sub) + "--help", tmp.path());
     EXPECT_EQ(r.status, 0) << sub << r.err;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << sub << r.out;

@@ -12,7 +12,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include "maglev/control/design.h"
 #include "maglev/io/config.h"
 #include "maglev/io/csv_reader.h"
 #include "maglev/metrics/run_metrics.h"
@@ -194,35 +193,6 @@ int cmdKeys(const KeysArgs& a) {
   } else {
     for (const auto& k : allKeys()) std::cout << k << "\n";
   }
-  return kExitOk;
-}
-
-int printDesign(const Scenario& sc);
-
-int cmdDesign(const DesignArgs& a) {
-  Scenario sc;
-  try {
-    sc = loadScenario(a.scenario, a.sets);
-  } catch (const ConfigError& e) {
-    std::fprintf(stderr, "maglev design: %s\n", e.what());
-    return kExitBadInput;
-  }
-  try {
-    return printDesign(sc);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "maglev design: %s: %s\n", a.scenario.c_str(), e.what());
-    return kExitBadInput;
-  }
-}
-
-int printDesign(const Scenario& sc) {
-  const auto scan = control::scanBeta1(sc, 20.0, 400.0, 39);
-  std::printf("RobustPI design rule for %s (%s, kp = %g, integral_ratio = %g, v = %g m/s)\n",
-              sc.name.c_str(), sc.sim.plant.c_str(), sc.controller.robustpi.kp,
-              sc.controller.robustpi.integral_ratio, sc.track.speed);
-  std::printf("  %8s  %12s  %12s\n", "beta1", "min damping", "max Re(p)");
-  for (const auto& d : scan) std::printf("  %8.1f  %12.4f  %12.3f\n", d.beta1, d.min_damping, d.max_real);
-  std::printf("design rule (argmax of min damping): beta1 = %g 1/s\n", control::designBeta1(sc));
   return kExitOk;
 }
 

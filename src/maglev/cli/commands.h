@@ -35,10 +35,6 @@ struct SperlingArgs {
 struct KeysArgs {
   bool markdown = false, toml = false;
 };
-struct DesignArgs {
-  std::string scenario;
-  std::vector<std::string> sets;
-};
 struct ReproduceArgs {
   std::string out = "out/reproduce", scenarios;
   int jobs = 0;
@@ -61,11 +57,14 @@ struct CommandRegistry {
 void addSweepCommands(CLI::App& app, CommandRegistry& reg);
 /// plot: figures of run folders and of the model (plot.cc).
 void addPlotCommand(CLI::App& app, CommandRegistry& reg);
+/// linearize, design: the linear analysis (cmd_analysis.cc).
+void addAnalysisCommands(CLI::App& app, CommandRegistry& reg);
+/// tune: controller tuning with NLopt (cmd_tune.cc).
+void addTuneCommand(CLI::App& app, CommandRegistry& reg);
 
 int cmdRun(const RunArgs& a, const std::atomic<bool>* stop);
 int cmdSperling(const SperlingArgs& a);
 int cmdKeys(const KeysArgs& a);
-int cmdDesign(const DesignArgs& a);
 int cmdReproduce(const ReproduceArgs& a, const std::atomic<bool>* stop);
 
 }  // namespace maglev::cli

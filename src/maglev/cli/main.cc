@@ -1,4 +1,4 @@
-/// The `maglev` command line: run, sperling, keys, design, reproduce.
+/// The `maglev` command line: run, sperling, keys, reproduce, sweep, plot, linearize, design, tune.
 
 #include <atomic>
 #include <csignal>
@@ -47,11 +47,6 @@ int main(int argc, char** argv) {
   c_keys->add_flag("--markdown", keys.markdown, "Print the Markdown table used in docs/formats.md");
   c_keys->add_flag("--toml", keys.toml, "Print a complete scenario file with every default");
 
-  DesignArgs design;
-  auto* c_design = app.add_subcommand("design", "Show RobustPI's beta1 design rule for a scenario (closed-loop damping against beta1)");
-  c_design->add_option("scenario", design.scenario, "Scenario file (TOML)")->required();
-  c_design->add_option("--set", design.sets, "Override a key (repeatable)")->allow_extra_args(false)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-
   ReproduceArgs rep;
   auto* c_rep = app.add_subcommand("reproduce", "Run the paper's eight Table 4 cases and compare with the paper");
   c_rep->add_option("--out", rep.out, "Output folder (default: out/reproduce)");
@@ -67,9 +62,10 @@ int main(int argc, char** argv) {
   reg.add(c_run, [&] { return cmdRun(run, &g_stop); });
   reg.add(c_sp, [&] { return cmdSperling(sp); });
   reg.add(c_keys, [&] { return cmdKeys(keys); });
-  reg.add(c_design, [&] { return cmdDesign(design); });
   reg.add(c_rep, [&] { return cmdReproduce(rep, &g_stop); });
   addSweepCommands(app, reg);
+  addAnalysisCommands(app, reg);
+  addTuneCommand(app, reg);
   addPlotCommand(app, reg);
 
   try {

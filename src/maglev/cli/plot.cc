@@ -44,10 +44,13 @@ int cmdPlot(const PlotArgs& a) {
     return kExitBadInput;
   }
   const std::string out = a.out.empty() ? defaultOut(a) : a.out;
+  // Design folders (`maglev design --out`) are drawn as their own figure set.
+  std::vector<std::string> runs, designs;
+  for (const auto& r : a.runs) (report::isDesignFolder(r) ? designs : runs).push_back(r);
   std::string name = a.name;
-  if (name.empty() && !a.runs.empty()) {
-    name = report::caseStem(a.runs.front());
-    for (const auto& r : a.runs)
+  if (name.empty() && !runs.empty()) {
+    name = report::caseStem(runs.front());
+    for (const auto& r : runs)
       if (report::caseStem(r) != name) name = "compare";
   }
   if (name == "model") {
@@ -55,10 +58,10 @@ int cmdPlot(const PlotArgs& a) {
     return kExitBadInput;
   }
   // Bad input first (status 2), before anything is written or Python is looked for.
-  for (const auto& r : a.runs)
+  for (const auto& r : runs)
     for (const char* f : {"timeseries.csv", "metrics.json"})
       if (!fs::is_regular_file(fs::path(r) / f)) {
-        std::fprintf(stderr, "maglev plot: %s: no %s (not a `maglev run` output folder?)\n", r.c_str(), f);
+        std::fprintf(stderr, "maglev plot: %s: no %s (not a `maglev run` or `maglev design --out` folder?)\n", r.c_str(), f);
         return kExitBadInput;
       }
   Scenario model_sc;
@@ -82,7 +85,8 @@ int cmdPlot(const PlotArgs& a) {
   try {
     std::vector<nlohmann::json> jobs;
     const std::string data = out + "/data";
-    if (!a.runs.empty()) jobs.push_back(report::prepareRunSet(a.runs, name, data));
+    if (!runs.empty()) jobs.push_back(report::prepareRunSet(runs, name, data));
+    for (const auto& d : designs) jobs.push_back(report::prepareLinearFigures(d));
     if (a.force_map) jobs.push_back(report::prepareModelFigures(model_sc, data));
     report::StatusLine status(!a.quiet);
     report::RenderOptions opt;

@@ -92,4 +92,20 @@ void CsvWriter::abandon() {
   done_ = true;
 }
 
+void writeColumnsCsv(const std::string& path, const std::vector<std::string>& header,
+                     const std::vector<std::vector<double>>& cols) {
+  std::string out;
+  for (std::size_t j = 0; j < header.size(); ++j) out += (j ? "," : "") + header[j];
+  out += '\n';
+  const std::size_t n = cols.empty() ? 0 : cols[0].size();
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < cols.size(); ++j) {
+      if (j) out += ',';
+      appendNumber(out, cols[j][i]);
+    }
+    out += '\n';
+  }
+  writeFileAtomic(path, out);
+}
+
 }  // namespace maglev::io

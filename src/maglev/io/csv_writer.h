@@ -14,6 +14,11 @@ void writeFileAtomic(const std::string& path, const std::string& content);
 /// Appends the shortest decimal text that reads back to exactly `v` (round-trip exact).
 void appendNumber(std::string& out, double v);
 
+/// Writes columns of equal length as a CSV file (header row first, round-trip exact numbers),
+/// atomically (throws on failure).
+void writeColumnsCsv(const std::string& path, const std::vector<std::string>& header,
+                     const std::vector<std::vector<double>>& cols);
+
 class CsvWriter {
  public:
   /// Opens `path`.tmp.<pid> and writes the header row.

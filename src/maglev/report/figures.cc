@@ -126,19 +126,8 @@ std::string onPath(const std::string& name) {
 /// Writes columns of equal length as CSV (header row first).
 void writeColumns(const std::string& path, const std::vector<std::string>& header,
                   const std::vector<std::vector<double>>& cols) {
-  std::string out;
-  for (std::size_t j = 0; j < header.size(); ++j) out += (j ? "," : "") + header[j];
-  out += '\n';
-  const std::size_t n = cols.empty() ? 0 : cols[0].size();
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t j = 0; j < cols.size(); ++j) {
-      if (j) out += ',';
-      io::appendNumber(out, cols[j][i]);
-    }
-    out += '\n';
-  }
   try {
-    io::writeFileAtomic(path, out);
+    io::writeColumnsCsv(path, header, cols);
   } catch (const std::exception& e) {
     throw PlotSetupError("cannot write " + path + ": " + e.what());
   }
@@ -759,6 +748,28 @@ json prepareModelFigures(const Scenario& sc, const std::string& data_dir) {
                      {"Omega_r", spec.Omega_r},
                      {"speed", sc.track.speed}};
   }
+  return job;
+}
+
+bool isDesignFolder(const std::string& dir) { return fs::is_regular_file(fs::path(dir) / "linear_job.json"); }
+
+json prepareLinearFigures(const std::string& design_dir) {
+  const fs::path dir(design_dir);
+  json job;
+  try {
+    job = json::parse(slurp(dir / "linear_job.json"));
+  } catch (const std::exception& e) {
+    throw PlotInputError(design_dir + ": linear_job.json is not valid JSON: " + e.what());
+  }
+  auto at = [&](json& v) {
+    if (v.is_string()) v = (dir / v.get<std::string>()).string();
+  };
+  for (const char* k : {"poles_discrete", "poles_continuous", "track_wave"})
+    if (job.contains(k)) at(job[k]);
+  for (auto& l : job["loops"]) at(l["file"]);
+  for (const char* k : {"poles_discrete", "poles_continuous"})
+    if (!job.contains(k) || !fs::is_regular_file(job[k].get<std::string>()))
+      throw PlotInputError(design_dir + ": " + k + " table missing (not a `maglev design --out` folder?)");
   return job;
 }
 

@@ -74,6 +74,13 @@ nlohmann::json prepareRunSet(const std::vector<std::string>& run_dirs, const std
 /// a random profile with its PSD estimate against the target PSD. Writes CSV to `data_dir`.
 nlohmann::json prepareModelFigures(const Scenario& sc, const std::string& data_dir);
 
+/// The figure job of a `maglev design --out DIR` folder (DIR/linear_job.json, whose file names
+/// are relative to DIR): pole map, track-wave Bode, loop Bode and Nyquist. Throws PlotInputError.
+nlohmann::json prepareLinearFigures(const std::string& design_dir);
+
+/// True when `dir` holds a design folder's linear_job.json.
+bool isDesignFolder(const std::string& dir);
+
 /// One rendered figure (an entry of manifest.json).
 struct Figure {
   std::string file;   ///< file name inside the output folder

@@ -7,7 +7,7 @@
 #include <memory>
 #include <utility>
 
-#include "maglev/control/design.h"
+#include "maglev/analysis/beta1_rule.h"
 #include "maglev/control/pidsat.h"
 #include "maglev/control/robust_pi.h"
 #include "maglev/io/config.h"
@@ -355,8 +355,7 @@ RunResult runPlant(const Scenario& sc, const RunOptions& opt) {
   if (opt.custom_controller)
     for (int u = 0; u < Plant::kUnits; ++u) laws.push_back(opt.custom_controller(u));
   if (isRobust(sc)) {
-    const double beta1 = sc.controller.robustpi.beta1 > 0.0 ? sc.controller.robustpi.beta1
-                                                          : control::designBeta1(sc);
+    const double beta1 = analysis::resolvedBeta1(sc);
     return runControllers<Plant, control::RobustPi>(sc, *rig, opt, beta1, laws, [&](int) {
       return control::RobustPi(sc.controller.robustpi, beta1, sc.controller.current_max,
                                sc.sim.target_gap, ts);
@@ -386,9 +385,6 @@ std::vector<std::string> availableColumns(const Scenario& sc) {
   return allColumnsOf<plant::SinglePoint>(sc);
 }
 
-double resolvedBeta1(const Scenario& sc) {
-  return sc.controller.robustpi.beta1 > 0.0 ? sc.controller.robustpi.beta1
-                                            : control::designBeta1(sc);
-}
+double resolvedBeta1(const Scenario& sc) { return analysis::resolvedBeta1(sc); }
 
 }  // namespace maglev::sim

@@ -1,8 +1,10 @@
 #pragma once
 /// Design rule for RobustPI's filter gain beta1 (SPEC 5 leaves it open; docs/model.md):
-/// linearise the closed loop of the scenario's plant (flat track, target gap, static current)
-/// with the constant-gain part of the law, u = kp (omega + theta int omega), I = sqrt(u), and
-/// pick the beta1 on a grid that maximises the smallest damping ratio of its poles.
+/// linearise the closed loop of the scenario's plant (flat track, target gap, static current:
+/// the nominal point, not the operating point of analysis/operating_point.h, so that the rule
+/// and the shipped RobustPI runs stay as they were) with the constant-gain part of the law,
+/// u = kp (omega + theta int omega), I = sqrt(u), continuous time, and pick the beta1 on a grid
+/// that maximises the smallest damping ratio of its levitation poles.
 
 #include <vector>
 
@@ -10,7 +12,7 @@
 
 #include "maglev/io/scenario.h"
 
-namespace maglev::control {
+namespace maglev::analysis {
 
 /// One point of the design scan.
 struct DesignPoint {
@@ -38,6 +40,9 @@ double designBeta1(const Scenario& sc);
 /// The same without the per-process cache.
 double designBeta1Uncached(const Scenario& sc);
 
+/// The filter gain a RobustPI run uses: controller.robustpi.beta1 when positive, else the rule's.
+double resolvedBeta1(const Scenario& sc);
+
 namespace detail {
 /// Largest |X(r, c) - s_r s_c X(P r, P c)| relative to X's largest entry, with (pr, sr) and
 /// (pc, sc) the mirror images and signs of X's rows and columns: 0 for a mirror-symmetric X.
@@ -46,4 +51,4 @@ double mirrorAsymmetry(const Eigen::MatrixXd& x, const std::vector<int>& pr,
                        const std::vector<double>& sc);
 }  // namespace detail
 
-}  // namespace maglev::control
+}  // namespace maglev::analysis

@@ -1,4 +1,4 @@
-#include "maglev/control/design.h"
+#include "maglev/analysis/beta1_rule.h"
 
 #include <cmath>
 #include <limits>
@@ -9,13 +9,14 @@
 
 #include <Eigen/Dense>
 
+#include "maglev/analysis/plant_model.h"
 #include "maglev/io/config.h"
 #include "maglev/magnet/force.h"
 #include "maglev/plant/single_point.h"
 #include "maglev/plant/vehicle.h"
 #include "maglev/track/track.h"
 
-namespace maglev::control {
+namespace maglev::analysis {
 
 namespace detail {
 
@@ -128,50 +129,32 @@ void mirrorBases(Linearization& lin) {
   }
 }
 
+/// The rule's linear model at the nominal point (x = 0, every unit at the static current of
+/// phi = 1): the plant's Jacobians by central differences (analysis/plant_model.h's step rule),
+/// the gap and gap-rate rows of the sensors, and the modes' weights and mirror from the plant.
 template <class Plant>
 Linearization linearize(const Scenario& flat) {
   magnet::LevitationForce force(flat.force);
   track::Track trk(flat.track, -100.0, 100.0);
   Plant plant(flat, force, trk);
   constexpr int n = Plant::kStates, nu = Plant::kUnits;
-  typename Plant::State x0{};
-  typename Plant::Currents i0;
-  i0.fill(plant.feedforwardCurrent());
-  const double t = 0.0;
+  const auto model = makeContinuousModel(flat);
+  const Eigen::VectorXd x0 = Eigen::VectorXd::Zero(n), w0 = Eigen::VectorXd::Zero(model->nw());
+  const Eigen::VectorXd i0 = Eigen::VectorXd::Constant(nu, plant.feedforwardCurrent());
+  const Lti jac = linearizeCentral(*model, x0, i0, w0);
+  const ModelLayout& l = model->layout();
   Linearization lin;
-  lin.a.resize(n, n), lin.b.resize(n, nu), lin.ce.resize(nu, n), lin.cd.resize(nu, n);
-  lin.i0.resize(nu);
-  for (int u = 0; u < nu; ++u) lin.i0(u) = i0[u];
+  lin.a = jac.a;
+  lin.b = jac.b.leftCols(nu);
+  lin.ce = jac.c.middleRows(l.gap0, nu);
+  lin.cd = jac.c.middleRows(l.gap_rate0, nu);
+  lin.i0 = i0;
   lin.magnet_weight = Eigen::VectorXd::Zero(n + nu);
   lin.plant_weight = Eigen::VectorXd::Zero(n + nu);
   for (int i = 0; i < n; ++i) {
     const double w = plant.coordinateScale(i) * plant.coordinateScale(i);
     lin.plant_weight(i) = w;
     lin.magnet_weight(i) = Plant::isMagnetCoordinate(i) ? w : 0.0;
-  }
-  typename Plant::State dp, dm;
-  std::array<Measurement, nu> mp, mm;
-  for (int i = 0; i < n; ++i) {
-    const double h = 1e-7;
-    auto xp = x0, xm = x0;
-    xp[i] += h, xm[i] -= h;
-    plant.derivative(t, xp, i0, dp, nullptr);
-    plant.derivative(t, xm, i0, dm, nullptr);
-    for (int r = 0; r < n; ++r) lin.a(r, i) = (dp[r] - dm[r]) / (2 * h);
-    plant.sense(t, xp, mp);
-    plant.sense(t, xm, mm);
-    for (int u = 0; u < nu; ++u) {
-      lin.ce(u, i) = (mp[u].gap - mm[u].gap) / (2 * h);
-      lin.cd(u, i) = (mp[u].gap_rate - mm[u].gap_rate) / (2 * h);
-    }
-  }
-  for (int u = 0; u < nu; ++u) {
-    const double h = 1e-6 * i0[u];
-    auto ip = i0, im = i0;
-    ip[u] += h, im[u] -= h;
-    plant.derivative(t, x0, ip, dp, nullptr);
-    plant.derivative(t, x0, im, dm, nullptr);
-    for (int r = 0; r < n; ++r) lin.b(r, u) = (dp[r] - dm[r]) / (2 * h);
   }
   mirrorBases<Plant>(lin);
   return lin;
@@ -267,6 +250,10 @@ double designBeta1(const Scenario& sc) {
   return beta1;
 }
 
+double resolvedBeta1(const Scenario& sc) {
+  return sc.controller.robustpi.beta1 > 0.0 ? sc.controller.robustpi.beta1 : designBeta1(sc);
+}
+
 double designBeta1Uncached(const Scenario& sc) {
   const Linearization lin = linearizeScenario(sc);
   const auto& p = sc.controller.robustpi;
@@ -284,4 +271,4 @@ double designBeta1Uncached(const Scenario& sc) {
   return best;
 }
 
-}  // namespace maglev::control
+}  // namespace maglev::analysis

@@ -1,0 +1,62 @@
+#pragma once
+/// The levitated operating point of plant + controllers on a flat track (docs/analysis.md):
+/// an equilibrium of the continuous model (dx/dt = 0) at which every unit's controller holds the
+/// current it commands. Found by Newton's method on (x, u), started from the target gap with
+/// every unit at the static current; the result is checked by the size of dx/dt there.
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "maglev/analysis/plant_model.h"
+#include "maglev/io/scenario.h"
+
+namespace maglev::analysis {
+
+/// How the controllers' integrators enter the operating point.
+enum class IntegratorMode {
+  automatic,  ///< settled when the integral acts within the run (see settledAutomatically)
+  settled,    ///< the integrator has settled: every unit's gap error is zero
+  held,       ///< the integrator is held at its initial value 0: the static (P or PD) equilibrium
+};
+
+/// "automatic" | "settled" | "held"; throws std::invalid_argument.
+IntegratorMode parseIntegratorMode(const std::string& name);
+const char* integratorModeName(IntegratorMode m);
+
+/// True when the controller's integral acts within the run: its corner (PIDSAT ki/kp,
+/// RobustPI integral_ratio) is at least 1/sim.duration. PIDSAT's paper gains (kp/ki = 6e4 s)
+/// are not: over a run it is a PD, and its standing error stays.
+bool settledAutomatically(const Scenario& sc);
+
+/// One unit's controller at the operating point.
+struct ControllerPoint {
+  double current = 0.0;        ///< I [A]
+  double gap_error = 0.0;      ///< e = gap - target [m]
+  double integral = 0.0;       ///< PIDSAT: int e [m s]; RobustPI: int omega [m]
+  double s = 0.0;              ///< RobustPI: s = omega + theta int omega [m/s]
+  double b_hat = 0.0;          ///< RobustPI: the adaptive estimate, frozen at this value
+  double adaptive_gain = 0.0;  ///< RobustPI: Delta k_p at b_hat, frozen [A^2 s/m]
+};
+
+struct OperatingPoint {
+  Eigen::VectorXd x;  ///< continuous state
+  Eigen::VectorXd u;  ///< held inputs (unit currents)
+  Eigen::VectorXd w;  ///< exogenous inputs (zero: flat track, nominal load)
+  std::string controller;  ///< pidsat | robustpi
+  bool settled = false;    ///< integrators settled (true) or held at 0
+  double beta1 = 0.0;      ///< RobustPI's resolved filter gain [1/s]
+  std::vector<ControllerPoint> units;
+  double max_derivative = 0.0;  ///< max |dx/dt| at the point (the check)
+  double max_condition = 0.0;   ///< max |controller condition residual|
+  int iterations = 0;
+  std::vector<std::string> notes;  ///< e.g. why the adaptation could not settle
+};
+
+/// The operating point of the scenario's plant and controllers (`beta1`: RobustPI's resolved
+/// gain). Throws std::domain_error when Newton's method does not converge.
+OperatingPoint solveOperatingPoint(const Scenario& sc, const ContinuousModel& m, double beta1,
+                                   IntegratorMode mode = IntegratorMode::automatic);
+
+}  // namespace maglev::analysis
