@@ -197,6 +197,23 @@ TEST(AnalysisSinglePoint, PidClosedLoopPolesMatchTheCharacteristicPolynomial) {
   EXPECT_NEAR(fi2 / fi, 1.0, 1e-3);
 }
 
+// Without integral action the controller block is static (no integrator pole at exactly z = 1,
+// which would read as "not stable").
+TEST(AnalysisSinglePoint, NoIntegralActionNoIntegratorState) {
+  Scenario sc = singlePoint();
+  sc.controller.pidsat.ki = 0.0;
+  const LinearSystem ls = linearize(sc);
+  EXPECT_EQ(ls.closed_discrete.nx(), 2);
+  EXPECT_TRUE(stable(ls.closed_discrete));
+  EXPECT_FALSE(ls.op.settled);
+  sc.controller.type = "robustpi";
+  sc.controller.robustpi.integral_ratio = 0.0;
+  sc.controller.robustpi.beta1 = 60.0;
+  const LinearSystem lr = linearize(sc);
+  EXPECT_EQ(lr.closed_continuous.nx(), 2);
+  EXPECT_GT(lr.op.units[0].gap_error, 0.0);  // the static law needs a standing error
+}
+
 // The vehicle's closed-form Jacobian (SPEC 4) against central differences of its derivative.
 TEST(AnalysisVehicle, ClosedFormJacobianAgreesWithCentralDifferences) {
   const Scenario sc = loadScenario(std::string(MAGLEV_SOURCE_DIR) + "/scenarios/paper/straight_sine_pidsat.toml");

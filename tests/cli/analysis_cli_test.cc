@@ -4,7 +4,6 @@
 
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <filesystem>
 #include <string>
 
@@ -19,13 +18,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using namespace maglev::test;
 
-CmdResult maglev(const std::string& args, const fs::path& cwd) {
-  static TempDir capture;
-  static std::atomic<int> n{0};
-  const int k = n++;
-  return runCommand(maglevCommand(args), cwd, capture.path() / ("out" + std::to_string(k)),
-                    capture.path() / ("err" + std::to_string(k)));
-}
+CmdResult maglev(const std::string& args, const fs::path& cwd) { return runMaglev(args, cwd); }
 
 std::string scenario(const std::string& rel) { return quote(std::string(MAGLEV_SOURCE_DIR) + "/scenarios/" + rel); }
 

@@ -118,6 +118,16 @@ inline CmdResult runCommand(const std::string& command, const std::filesystem::p
 inline std::string maglevCommand(const std::string& args) {
   return quote(MAGLEV_BINARY) + " " + args;
 }
+
+/// Runs `maglev ARGS` in `cwd`; stdout and stderr are captured in files outside `cwd` (in one
+/// temporary folder per test process), so that `cwd` shows only what maglev itself creates.
+inline CmdResult runMaglev(const std::string& args, const std::filesystem::path& cwd) {
+  static TempDir capture("maglev_capture_");
+  static std::atomic<int> n{0};
+  const int k = n++;
+  return runCommand(maglevCommand(args), cwd, capture.path() / ("out" + std::to_string(k)),
+                    capture.path() / ("err" + std::to_string(k)));
+}
 #endif
 
 }  // namespace maglev::test

@@ -60,11 +60,37 @@ TEST(Tune, FindsTheKnownOptimumOfAQuadratic) {
   EXPECT_NEAR(c.best[0], 7000.0, 5.0);
   EXPECT_NEAR(c.best[1], 80.0, 0.05);
   EXPECT_NEAR(c.best_objective, 1.0, 1e-4);
-  EXPECT_NEAR(c.start[0], 6000.0, 1e-9);  // the scenario's own values (to the log scale's rounding)
-  EXPECT_NEAR(c.start[1], 60.0, 1e-12);
+  EXPECT_EQ(c.start[0], 6000.0);  // the scenario's own values, exactly
+  EXPECT_EQ(c.start[1], 60.0);
   EXPECT_TRUE(std::filesystem::exists(tmp.path() / "out" / "tune.json"));
   EXPECT_TRUE(std::filesystem::exists(tmp.path() / "out" / "trace.csv"));
   EXPECT_TRUE(std::filesystem::exists(tmp.path() / "out" / "comparison.md"));
+}
+
+// An optimum on a log-scaled variable's upper bound, which is also the key's largest valid
+// value: the values handed to the runs never pass the bound (exp(log(upper)) rounds above it).
+TEST(Tune, ValuesStayInsideTheirBounds) {
+  const TempDir tmp;
+  const std::string text =
+      "[objective]\nscenarios = [\"" + kScenario + "\"]\n[[objective.term]]\nmetric = \"e_rms_front_mm\"\n"
+      "[global]\nalgorithm = \"GN_DIRECT_L\"\nevaluations = 30\n[local]\nalgorithm = \"LN_COBYLA\"\nevaluations = 30\n"
+      "[[candidate]]\n[[candidate.variable]]\nkey = \"controller.pidsat.ki\"\nlower = 0.1\nupper = 1000000.0\nscale = \"log\"\n";
+  const TuneSpec spec = loadTune(tmp.write("b.toml", text));
+  double largest = 0.0;
+  TuneOptions opt;
+  opt.out_dir = (tmp.path() / "out").string();
+  opt.quiet = true;
+  opt.evaluator = [&](const Candidate& c, const std::vector<double>& x) {
+    largest = std::max(largest, x[0]);
+    (void)candidateScenario(spec, c, x, spec.scenarios[0], -1);  // throws past the key's range
+    Evaluation e;
+    e.objective = -std::log(x[0]);
+    e.details = nlohmann::json::object();
+    return e;
+  };
+  const TuneResult r = runTune(spec, opt);
+  EXPECT_LE(largest, 1e6);
+  EXPECT_EQ(r.candidates[0].best[0], 1e6);
 }
 
 TEST(Tune, ResumeAfterAnInterruptionGivesTheSameResult) {

@@ -26,6 +26,7 @@ DesignSummary summarize(const LinearSystem& ls, const DesignOptions& opt) {
     d.phase_margin_deg = std::min(d.phase_margin_deg, um.discrete.phase_deg);
     d.delay_margin_s = std::min(d.delay_margin_s, um.discrete.delay_s);
     d.peak_sensitivity = std::max(d.peak_sensitivity, um.discrete.ms);
+    for (double f : um.discrete.gain_crossovers_hz) d.max_crossover_hz = std::max(d.max_crossover_hz, f);
     d.margins.push_back(um);
   }
   if (opt.wave) d.wave = trackWaveResponse(ls, logFrequencies(opt.wave_f0, opt.wave_f1, opt.wave_points), true);
@@ -69,6 +70,7 @@ nlohmann::json designJson(const LinearSystem& ls, const DesignSummary& d) {
             {"phase_margin_deg", fin(d.phase_margin_deg)},
             {"delay_margin_s", fin(d.delay_margin_s)},
             {"peak_sensitivity", fin(d.peak_sensitivity)},
+            {"max_crossover_hz", d.max_crossover_hz},
             {"peak_sensitivity_db", fin(decibels(d.peak_sensitivity))}}},
           {"modes_discrete", modesJson(d.modes_discrete)},
           {"modes_continuous", modesJson(d.modes_continuous)},

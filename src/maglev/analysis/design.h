@@ -37,6 +37,7 @@ struct DesignSummary {
   double phase_margin_deg = INFINITY;
   double delay_margin_s = INFINITY;
   double peak_sensitivity = 0.0;
+  double max_crossover_hz = 0.0;            ///< the highest gain crossover of any unit's loop [Hz]
   double levitation_damping = 1.0;          ///< of the discrete closed loop's levitation modes
   bool stable = false;                      ///< the discrete closed loop
 };

@@ -11,24 +11,36 @@ Lti controllerBlock(const Scenario& sc, const OperatingPoint& op, int unit, cons
                     const std::string& suffix, bool discrete, double ts) {
   Lti c;
   c.ts = discrete ? ts : 0.0;
-  c.states = {"integral" + suffix};
-  c.state_groups = {unit_name == "unit" ? "controller integral" : "unit " + unit_name + " controller integral"};
   c.inputs = {"ctrl_gap" + suffix, "ctrl_gap_rate" + suffix};
   c.outputs = {"current_cmd" + suffix};
-  c.a = Eigen::MatrixXd::Constant(1, 1, discrete ? 1.0 : 0.0);
-  c.b.resize(1, 2), c.c.resize(1, 1), c.d.resize(1, 2);
+  const bool robust = op.controller == "robustpi";
+  // Without integral action (kI = 0, integral_ratio = 0) the integrator feeds nothing back: a
+  // static block (its state would be a pole at exactly z = 1, unobservable, and make the
+  // verdict "not stable").
+  const bool integral = robust ? sc.controller.robustpi.integral_ratio > 0.0 : sc.controller.pidsat.ki > 0.0;
+  const int n = integral ? 1 : 0;
+  if (integral) {
+    c.states = {"integral" + suffix};
+    c.state_groups = {unit_name == "unit" ? "controller integral" : "unit " + unit_name + " controller integral"};
+  }
+  c.a = Eigen::MatrixXd::Constant(n, n, discrete ? 1.0 : 0.0);
+  c.b.resize(n, 2), c.c.resize(1, n), c.d.resize(1, 2);
   const double step = discrete ? ts : 1.0;  // forward Euler over the period, or the integral
-  if (op.controller == "robustpi") {
+  if (robust) {
     const auto& p = sc.controller.robustpi;
     const ControllerPoint& cp = op.units[unit];
     const double k = (p.kp + cp.adaptive_gain) / (2.0 * cp.current);
-    c.b << step * op.beta1, step;
-    c.c << k * p.integral_ratio;
+    if (integral) {
+      c.b << step * op.beta1, step;
+      c.c << k * p.integral_ratio;
+    }
     c.d << k * op.beta1, k;
   } else {
     const auto& p = sc.controller.pidsat;
-    c.b << step, 0.0;
-    c.c << p.ki;
+    if (integral) {
+      c.b << step, 0.0;
+      c.c << p.ki;
+    }
     c.d << p.kp, p.kd;
   }
   c.check();

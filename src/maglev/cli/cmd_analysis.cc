@@ -91,8 +91,9 @@ void printOperatingPoint(const analysis::LinearSystem& ls) {
   std::printf("operating point: integrators %s%s, sim.duration %g s; max |dx/dt| %.2e after %d Newton steps\n",
               op.settled ? "settled" : "held at 0", why.c_str(), sc.sim.duration, op.max_derivative, op.iterations);
   if (op.controller == "robustpi")
-    std::printf("  RobustPI: beta1 = %g 1/s, adaptation frozen at Delta k_p = %.4g (b_hat %.4g) on unit %s\n", op.beta1,
-                op.units[0].adaptive_gain, op.units[0].b_hat, ls.units[0].c_str());
+    std::printf("  RobustPI: beta1 = %g 1/s, adaptation frozen at Delta k_p = %.4g (b_hat %.4g)%s\n", op.beta1,
+                op.units[0].adaptive_gain, op.units[0].b_hat,
+                ls.units.size() > 1 ? (" on unit " + ls.units[0]).c_str() : "");
   const std::size_t show = std::min<std::size_t>(op.units.size(), 4);
   std::printf("  ");
   for (std::size_t u = 0; u < show; ++u)
@@ -208,7 +209,9 @@ void printWave(const analysis::LinearSystem& ls, const analysis::DesignSummary& 
     for (int i = 0; i < w.h.rows(); ++i)
       if (std::abs(w.h(i, k)) > std::abs(w.h(best, k))) best = i;
     const double scale = unit == "mm/mm" ? 1.0 : 1e-3;  // per mm of irregularity
-    std::printf("  %-24s %10.4g %-13s at %.3g Hz\n", name.c_str(), std::abs(w.h(best, k)) * scale, unit.c_str(), w.freq_hz[best]);
+    const bool edge = best == 0 || best + 1 == w.h.rows();
+    std::printf("  %-24s %10.4g %-13s at %.3g Hz%s\n", name.c_str(), std::abs(w.h(best, k)) * scale, unit.c_str(),
+                w.freq_hz[best], edge ? " (the range's end: still rising there)" : "");
   }
 }
 

@@ -16,6 +16,7 @@
 #include <nlopt.hpp>
 #include <toml++/toml.h>
 
+#include "maglev/analysis/beta1_rule.h"
 #include "maglev/analysis/design.h"
 #include "maglev/analysis/linear_system.h"
 #include "maglev/io/config.h"
@@ -30,7 +31,7 @@ using nlohmann::json;
 int Constraints::count() const {
   int n = 0;
   for (double v : {min_damping, max_sensitivity, min_gain_margin_db, min_gain_reduction_db, min_phase_margin_deg,
-                   min_delay_margin_ms, max_peak_current, max_peak_voltage})
+                   min_delay_margin_ms, max_crossover_hz, max_peak_current, max_peak_voltage})
     n += std::isnan(v) ? 0 : 1;
   return n + (no_contact ? 1 : 0) + static_cast<int>(metrics.size());
 }
@@ -234,7 +235,7 @@ TuneSpec loadTune(const std::string& path) {
     if (!ct) throw TuneError(at(path, cn.node()->source(), "constraints") + ": expected a table");
     onlyKeys(*ct, path, "constraints.",
              {"min_damping", "max_sensitivity", "min_gain_margin_db", "min_gain_reduction_db", "min_phase_margin_deg",
-              "min_delay_margin_ms", "no_contact", "max_peak_current", "max_peak_voltage", "metric"});
+              "min_delay_margin_ms", "max_crossover_hz", "no_contact", "max_peak_current", "max_peak_voltage", "metric"});
     Constraints& c = spec.constraints;
     auto read = [&](const char* key, double& dst) {
       if (const auto v = (*ct)[key]) dst = number(*v.node(), at(path, v.node()->source(), std::string("constraints.") + key));
@@ -245,6 +246,7 @@ TuneSpec loadTune(const std::string& path) {
     read("min_gain_reduction_db", c.min_gain_reduction_db);
     read("min_phase_margin_deg", c.min_phase_margin_deg);
     read("min_delay_margin_ms", c.min_delay_margin_ms);
+    read("max_crossover_hz", c.max_crossover_hz);
     read("max_peak_current", c.max_peak_current);
     read("max_peak_voltage", c.max_peak_voltage);
     if (!std::isnan(c.max_peak_voltage))
@@ -379,6 +381,16 @@ double metricOf(const json& m, const std::string& name) {
   return num(m[name]);
 }
 
+/// A scenario file's case name: its stem without a controller suffix (`straight_sine`), since a
+/// tune sets the controller itself.
+std::string caseName(const std::string& file) {
+  std::string stem = fs::path(file).stem().string();
+  for (const std::string suffix : {"_pidsat", "_robustpi"})
+    if (stem.size() > suffix.size() && stem.compare(stem.size() - suffix.size(), suffix.size(), suffix) == 0)
+      stem.erase(stem.size() - suffix.size());
+  return stem;
+}
+
 /// Normalised constraint value: (required - actual) / |required| (<= 0 satisfied).
 double below(double actual, double required) { return (required - actual) / std::max(std::abs(required), 1e-9); }
 double above(double actual, double limit) { return (actual - limit) / std::max(std::abs(limit), 1e-9); }
@@ -458,9 +470,9 @@ Evaluation simulate(const TuneSpec& spec, const Candidate& c, const std::vector<
   const Constraints& k = spec.constraints;
   json details = {{"linear", json::array()}, {"runs", json::array()}};
   // Linear constraints: the worst over the distinct scenarios.
-  double damping = INFINITY, ms = 0.0, gm = INFINITY, grm = 0.0, pm = INFINITY, dm = INFINITY;
+  double damping = INFINITY, ms = 0.0, gm = INFINITY, grm = 0.0, pm = INFINITY, dm = INFINITY, fc = 0.0;
   for (const Linear& l : lin) {
-    json lj = {{"scenario", l.sc.name}};
+    json lj = {{"scenario", l.sc.name}, {"speed", l.sc.track.speed}};
     if (!l.error.empty()) {
       lj["error"] = l.error;
     } else {
@@ -470,7 +482,9 @@ Evaluation simulate(const TuneSpec& spec, const Candidate& c, const std::vector<
       grm = std::max(grm, l.d.gain_reduction);
       pm = std::min(pm, l.d.phase_margin_deg);
       dm = std::min(dm, l.d.delay_margin_s);
+      fc = std::max(fc, l.d.max_crossover_hz);
       lj.update({{"stable", l.d.stable},
+                 {"max_crossover_hz", l.d.max_crossover_hz},
                  {"levitation_damping", l.d.levitation_damping},
                  {"peak_sensitivity", l.d.peak_sensitivity},
                  {"gain_margin_db", std::isfinite(l.d.gain_margin) ? json(analysis::decibels(l.d.gain_margin)) : json(nullptr)},
@@ -489,6 +503,7 @@ Evaluation simulate(const TuneSpec& spec, const Candidate& c, const std::vector<
   if (!std::isnan(k.min_gain_reduction_db)) ev.constraints.push_back(linear(below(grm_db, k.min_gain_reduction_db)));
   if (!std::isnan(k.min_phase_margin_deg)) ev.constraints.push_back(linear(below(std::min(pm, 180.0), k.min_phase_margin_deg)));
   if (!std::isnan(k.min_delay_margin_ms)) ev.constraints.push_back(linear(below(std::min(dm * 1e3, 1e3), k.min_delay_margin_ms)));
+  if (!std::isnan(k.max_crossover_hz)) ev.constraints.push_back(linear(above(fc, k.max_crossover_hz)));
   details["linear_stable"] = linear_ok;
   if (!linear_ok) {
     // An unstable linear closed loop: its runs would diverge or touch; not simulated.
@@ -523,7 +538,7 @@ Evaluation simulate(const TuneSpec& spec, const Candidate& c, const std::vector<
     contacts += r.metrics["contacts"].get<double>() + (r.status == "diverged" ? 10.0 : 0.0);
     peak = std::max(peak, metricOf(r.metrics, "max_peak_current"));
     for (std::size_t i = 0; i < k.metrics.size(); ++i) worst[i] = std::max(worst[i], metricOf(r.metrics, k.metrics[i].metric));
-    details["runs"].push_back({{"scenario", r.sc.name},
+    details["runs"].push_back({{"scenario", caseName(r.file)},
                                {"seed", r.seed >= 0 ? json(r.seed) : json(nullptr)},
                                {"status", r.status},
                                {"contacts", r.metrics["contacts"]},
@@ -549,6 +564,7 @@ std::vector<std::string> constraintNames(const Constraints& k) {
   if (!std::isnan(k.min_gain_reduction_db)) n.push_back("min_gain_reduction_db");
   if (!std::isnan(k.min_phase_margin_deg)) n.push_back("min_phase_margin_deg");
   if (!std::isnan(k.min_delay_margin_ms)) n.push_back("min_delay_margin_ms");
+  if (!std::isnan(k.max_crossover_hz)) n.push_back("max_crossover_hz");
   if (k.no_contact) n.push_back("no_contact");
   if (!std::isnan(k.max_peak_current)) n.push_back("max_peak_current");
   for (const auto& m : k.metrics) n.push_back("max_" + m.metric);
@@ -610,11 +626,16 @@ class Tuner {
   };
 
   std::vector<double> toValues(const Candidate& c, const double* y) const {
+    // The start point is the scenario's own values exactly (not their scaled round trip).
+    if (const auto it = pinned_.find(cacheKey(c, y)); it != pinned_.end()) return it->second;
     std::vector<double> x(c.variables.size());
     for (std::size_t i = 0; i < x.size(); ++i) {
       const Variable& v = c.variables[i];
       const double t = std::clamp(y[i], 0.0, 1.0);
-      x[i] = v.log ? std::exp(std::log(v.lower) + t * (std::log(v.upper) - std::log(v.lower))) : v.lower + t * (v.upper - v.lower);
+      const double xi = v.log ? std::exp(std::log(v.lower) + t * (std::log(v.upper) - std::log(v.lower)))
+                              : v.lower + t * (v.upper - v.lower);
+      // exp(log(upper)) may round past the bound (and the key's valid range): clamp.
+      x[i] = std::clamp(xi, v.lower, v.upper);
     }
     return x;
   }
@@ -659,9 +680,9 @@ class Tuner {
         std::fprintf(stderr, "  %s %s #%lld: objective %.6g%s\n", c.name.c_str(), stage.c_str(), calls_[c.name],
                      it->second.objective, violation(it->second) > 0.0 ? " (infeasible)" : "");
       }
-    } else {
+    } else if (trace) {
       ++cached_evals_;
-      if (trace) ++calls_[c.name];
+      ++calls_[c.name];
     }
     if (trace) {
       const Evaluation& e = it->second;
@@ -672,41 +693,36 @@ class Tuner {
     return it->second;
   }
 
-  static double objectivePenalised(unsigned, const double* y, double*, void* data) {
-    auto* ctx = static_cast<Ctx*>(data);
+  /// Runs f inside an NLopt callback: any exception but NLopt's own forced stop is kept in ctx
+  /// (rethrown after NLopt returns) and stops NLopt.
+  template <class F>
+  static double guarded(Ctx* ctx, F&& f) {
     try {
-      const Evaluation& e = ctx->self->evaluate(*ctx->c, y, ctx->stage, true);
-      return e.objective + ctx->self->spec_.penalty * ctx->self->violation(e);
+      return f();
     } catch (const nlopt::forced_stop&) {
       throw;
     } catch (...) {
       ctx->error = std::current_exception();
       throw nlopt::forced_stop();
     }
+  }
+
+  static double objectivePenalised(unsigned, const double* y, double*, void* data) {
+    auto* ctx = static_cast<Ctx*>(data);
+    return guarded(ctx, [&] {
+      const Evaluation& e = ctx->self->evaluate(*ctx->c, y, ctx->stage, true);
+      return e.objective + ctx->self->spec_.penalty * ctx->self->violation(e);
+    });
   }
 
   static double objectivePlain(unsigned, const double* y, double*, void* data) {
     auto* ctx = static_cast<Ctx*>(data);
-    try {
-      return ctx->self->evaluate(*ctx->c, y, ctx->stage, true).objective;
-    } catch (const nlopt::forced_stop&) {
-      throw;
-    } catch (...) {
-      ctx->error = std::current_exception();
-      throw nlopt::forced_stop();
-    }
+    return guarded(ctx, [&] { return ctx->self->evaluate(*ctx->c, y, ctx->stage, true).objective; });
   }
 
   static double constraintFn(unsigned, const double* y, double*, void* data) {
     auto* cc = static_cast<CCtx*>(data);
-    try {
-      return cc->ctx->self->evaluate(*cc->ctx->c, y, cc->ctx->stage, false).constraints[cc->index];
-    } catch (const nlopt::forced_stop&) {
-      throw;
-    } catch (...) {
-      cc->ctx->error = std::current_exception();
-      throw nlopt::forced_stop();
-    }
+    return guarded(cc->ctx, [&] { return cc->ctx->self->evaluate(*cc->ctx->c, y, cc->ctx->stage, false).constraints[cc->index]; });
   }
 
   /// Runs one NLopt stage from y; false when it was stopped.
@@ -776,13 +792,21 @@ class Tuner {
     // The start: the scenario's own values (clamped into the bounds).
     const Scenario probe = candidateScenario(spec_, c, {}, spec_.scenarios.front(), -1);
     std::vector<double> x0;
-    for (const Variable& v : c.variables) x0.push_back(getValue(probe, v.key).get<double>());
+    for (const Variable& v : c.variables) {
+      double x = getValue(probe, v.key).get<double>();
+      // RobustPI's beta1 = 0 means "the design rule": start from the rule's value.
+      if (v.key == "controller.robustpi.beta1" && x == 0.0) x = analysis::resolvedBeta1(probe);
+      x0.push_back(std::clamp(x, v.lower, v.upper));
+    }
     std::vector<double> y = toScaled(c, x0);
+    pinned_[cacheKey(c, y.data())] = x0;
     try {
       const Evaluation& start = evaluate(c, y.data(), "start", true);
       cr.start = toValues(c, y.data());
       cr.start_objective = start.objective;
       cr.start_details = start.details;
+      cr.start_constraints = start.constraints;
+      cr.start_feasible = violation(start) <= 0.0;
       if (!stage(c, spec_.global, "global", y)) return;
       y = best(c.name)->y;
       if (!stage(c, spec_.local, "local", y)) return;
@@ -886,7 +910,15 @@ class Tuner {
     md += "\n\n| candidate | point | ";
     std::size_t nv = 0;
     for (const auto& c : spec_.candidates) nv = std::max(nv, c.variables.size());
-    md += "values | objective | feasible | worst constraint |\n|---|---|---|---|---|---|\n";
+    md += "values | objective | feasible | binding constraints (within 1 %) |\n|---|---|---|---|---|---|\n";
+    auto binding = [&](const std::vector<double>& c) {
+      std::string b;
+      for (std::size_t k = 0; k < names.size() && k < c.size(); ++k)
+        // no_contact counts contacts: binding only when violated.
+        if (names[k] == "no_contact" ? c[k] > 0.0 : c[k] > -0.01)
+          b += (b.empty() ? "" : ", ") + names[k] + (c[k] > 0.0 ? " (violated)" : "");
+      return b.empty() ? std::string("none") : b;
+    };
     for (std::size_t i = 0; i < res.candidates.size(); ++i) {
       const CandidateResult& cr = res.candidates[i];
       const Candidate& c = spec_.candidates[i];
@@ -902,12 +934,10 @@ class Tuner {
         sv += b;
         sets += " --set " + c.variables[k].key + "=" + exact(cr.best[k]);
       }
-      json cons = json::object();
-      double worst = -INFINITY;
-      for (std::size_t k = 0; k < names.size() && k < cr.best_constraints.size(); ++k) {
-        cons[names[k]] = cr.best_constraints[k];
-        worst = std::max(worst, cr.best_constraints[k]);
-      }
+      json cons = json::object(), start_cons = json::object();
+      for (std::size_t k = 0; k < names.size() && k < cr.best_constraints.size(); ++k) cons[names[k]] = cr.best_constraints[k];
+      for (std::size_t k = 0; k < names.size() && k < cr.start_constraints.size(); ++k)
+        start_cons[names[k]] = cr.start_constraints[k];
       cands.push_back({{"name", cr.name},
                        {"best", best},
                        {"best_objective", cr.best_objective},
@@ -915,15 +945,19 @@ class Tuner {
                        {"best_constraints", cons},
                        {"start", start},
                        {"start_objective", cr.start_objective},
+                       {"start_feasible", cr.start_feasible},
+                       {"start_constraints", start_cons},
                        {"evaluations", cr.evaluations},
                        {"set", sets},
                        {"best_details", cr.best_details},
                        {"start_details", cr.start_details}});
-      char row[256];
-      std::snprintf(row, sizeof row, " | %.6g | %s | %s |\n", cr.start_objective, "", "");
-      md += "| " + cr.name + " | start | " + sv + row;
-      std::snprintf(row, sizeof row, " | %.6g | %s | %.3g |\n", cr.best_objective, cr.best_feasible ? "yes" : "no", worst);
-      md += "| " + cr.name + " | best | " + bv + row;
+      char row[64];
+      std::snprintf(row, sizeof row, " | %.6g | ", cr.start_objective);
+      md += "| " + cr.name + " | start | " + sv + row + (cr.start_feasible ? "yes" : "no") + " | " +
+            binding(cr.start_constraints) + " |\n";
+      std::snprintf(row, sizeof row, " | %.6g | ", cr.best_objective);
+      md += "| " + cr.name + " | best | " + bv + row + (cr.best_feasible ? "yes" : "no") + " | " +
+            binding(cr.best_constraints) + " |\n";
     }
     md += "\nConstraints (normalised, <= 0 satisfied): ";
     for (std::size_t k = 0; k < names.size(); ++k) md += (k ? ", " : "") + names[k];
@@ -943,8 +977,13 @@ class Tuner {
           std::snprintf(b, sizeof b, " %.4f |", r["terms"][t.metric].get<double>());
           md += b;
         }
-        std::snprintf(b, sizeof b, " %s | %.2f | %lld |\n", r["W"].is_number() ? exact(r["W"].get<double>()).substr(0, 5).c_str() : "n/a",
-                      r["peak_current"].get<double>(), r["contacts"].get<long long>());
+        const std::string w = r["W"].is_number() ? [&] {
+          char wb[16];
+          std::snprintf(wb, sizeof wb, "%.3f", r["W"].get<double>());
+          return std::string(wb);
+        }() : std::string("n/a");
+        std::snprintf(b, sizeof b, " %s | %.2f | %lld |\n", w.c_str(), r["peak_current"].get<double>(),
+                      r["contacts"].get<long long>());
         md += b;
       }
     const json out = {{"tune", spec_.name},
@@ -967,6 +1006,7 @@ class Tuner {
   int jobs_ = 1;
   std::string hash_;
   std::map<std::string, Evaluation> cache_;
+  std::map<std::string, std::vector<double>> pinned_;  ///< scaled point -> exact values (the starts)
   std::map<std::string, long long> calls_;
   std::vector<TraceEntry> trace_;
   std::FILE* journal_ = nullptr;

@@ -58,6 +58,7 @@ struct Constraints {
   double min_gain_reduction_db = NAN;  ///< the loop must stay stable this far below nominal gain [dB]
   double min_phase_margin_deg = NAN;
   double min_delay_margin_ms = NAN;
+  double max_crossover_hz = NAN;     ///< the highest gain crossover of any unit's loop [Hz]
   // Simulated (worst over every run).
   bool no_contact = false;           ///< no contact in any metrics window, no diverged run
   double max_peak_current = NAN;     ///< [A], any unit
@@ -120,8 +121,8 @@ struct CandidateResult {
   std::string name;
   std::vector<double> start, best;
   double start_objective = NAN, best_objective = NAN;
-  bool best_feasible = false;
-  std::vector<double> best_constraints;
+  bool best_feasible = false, start_feasible = false;
+  std::vector<double> best_constraints, start_constraints;
   long long evaluations = 0;
   nlohmann::json start_details, best_details;
 };
