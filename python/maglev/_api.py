@@ -291,7 +291,7 @@ class Linearization:
         md = self.modes_discrete
         return (f"<maglev.Linearization: {len(self.plant.states)} plant states, closed loop "
                 f"{len(self.closed_loop_discrete.states)} states, discrete closed loop "
-                f"{'stable' if md['stable'] else 'UNSTABLE'} (spectral radius {md['spectral_radius']:.6f})>")
+                f"{'stable' if md['stable'] else 'UNSTABLE'} (spectral radius {md['spectral_radius']:.10g})>")
 
 
 def linearize(scenario, *, integrators="automatic", set=()):
