@@ -11,6 +11,7 @@ list of the figures with the pixel statistics of each file as read back from dis
 import json
 import math
 import os
+import tempfile
 import sys
 
 import matplotlib
@@ -668,8 +669,24 @@ def pixel_stats(path, fig, axes):
             "axes": out_axes}
 
 
+def temp_beside(path):
+    """A fresh temporary file beside `path` (unique per process and thread, as maglev's own
+    outputs: docs/reliability.md), opened for writing; the caller renames it over `path`."""
+    fd, tmp = tempfile.mkstemp(prefix=os.path.basename(path) + ".tmp.%d." % os.getpid(),
+                               dir=os.path.dirname(path) or ".")
+    os.fchmod(fd, 0o644)
+    return os.fdopen(fd, "wb"), tmp
+
+
 def save(fig, axes, path, fmt):
-    fig.savefig(path, format=fmt)
+    f, tmp = temp_beside(path)
+    try:
+        with f:
+            fig.savefig(f, format=fmt)
+        os.replace(tmp, path)  # a figure appears complete or not at all
+    except BaseException:
+        os.unlink(tmp)
+        raise
     if fmt == "png":
         stats = pixel_stats(path, fig, axes)
     else:
@@ -743,12 +760,15 @@ def main():
     for job in _spec["jobs"]:
         for r in job.get("runs", []):
             notes += [f"{r['dir']}: {n}" for n in r.get("notes", [])]
-    tmp = _spec["manifest"] + ".tmp"
-    with open(tmp, "w") as f:
-        json.dump({"format": _spec.get("format", "png"), "dpi": DPI, "figures": figures, "notes": notes}, f,
-                  indent=1)
-        f.write("\n")
-    os.replace(tmp, _spec["manifest"])
+    f, tmp = temp_beside(_spec["manifest"])
+    try:
+        with f:
+            f.write((json.dumps({"format": _spec.get("format", "png"), "dpi": DPI, "figures": figures,
+                                 "notes": notes}, indent=1) + "\n").encode())
+        os.replace(tmp, _spec["manifest"])
+    except BaseException:
+        os.unlink(tmp)
+        raise
 
 
 if __name__ == "__main__":

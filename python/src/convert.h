@@ -6,8 +6,12 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <atomic>
+#include <chrono>
+#include <future>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -35,6 +39,40 @@ py::array_t<double> toNumpy(std::vector<double>&& v);
 /// The track a run of `sc` builds (the same sampled range, hence the same random profile).
 track::Track runTrack(const Scenario& sc,
                       std::size_t whole_limit = track::Track::kWholeProfileNodes);
+
+/// Runs `work(stop)` on a worker thread while this one, every 50 ms, takes the GIL to let Python
+/// handle signals: a Ctrl-C (or any signal handler that raises) sets `stop`, waits for the worker
+/// and raises the Python exception here; otherwise returns work's result (or rethrows its
+/// exception). `work` must poll `stop` and return or throw soon after it is set.
+template <class T, class Work>
+T interruptible(Work&& work) {
+  std::atomic<bool> stop{false};
+  std::packaged_task<T()> task([&] { return work(&stop); });
+  std::future<T> done = task.get_future();
+  std::thread worker;
+  {
+    py::gil_scoped_release nogil;
+    worker = std::thread(std::move(task));
+  }
+  for (;;) {
+    std::future_status status;
+    {
+      py::gil_scoped_release nogil;
+      status = done.wait_for(std::chrono::milliseconds(50));
+    }
+    if (status == std::future_status::ready) break;
+    if (PyErr_CheckSignals() != 0) {
+      stop.store(true, std::memory_order_relaxed);
+      {
+        py::gil_scoped_release nogil;
+        worker.join();
+      }
+      throw py::error_already_set();
+    }
+  }
+  worker.join();
+  return done.get();  // rethrows the work's exception, if any
+}
 
 /// Registers the model functions (force law, Sperling index, track profiles) on `m`.
 void bindModels(py::module_& m);

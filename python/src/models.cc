@@ -39,6 +39,23 @@ std::span<const double> vector1d(const Array& a, const char* what) {
   return {a.data(), static_cast<std::size_t>(a.size())};
 }
 
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+/// True if every argument is finite. The model functions give NaN for a NaN or infinite argument
+/// (a position, a current or a limit read from infinity would be a plausible number that is not
+/// one), and the flag functions raise ValueError (docs/python.md).
+template <class... T>
+bool allFinite(T... x) {
+  return (std::isfinite(x) && ...);
+}
+
+/// ValueError naming the function when an argument of a flag function is not finite.
+template <class... T>
+void requireFinite(const char* who, T... x) {
+  if (!allFinite(x...))
+    throw py::value_error(std::string(who) + ": gap and current must be finite numbers");
+}
+
 metrics::SperlingMethod parseMethod(const std::string& name) {
   if (name == "single_fft") return metrics::SperlingMethod::single_fft;
   if (name == "segmented") return metrics::SperlingMethod::segmented;
@@ -83,23 +100,24 @@ Every method takes scalars or NumPy arrays (broadcast) and returns the same shap
            }),
            py::arg("scenario") = py::none(), py::arg("model") = py::none())
       .def("xi", py::vectorize([](const LevitationForce* f, double gap, double current) {
-             return f->xi(gap, current);
+             return allFinite(gap, current) ? f->xi(gap, current) : kNaN;
            }),
            py::arg("gap"), py::arg("current"),
            "Saturation factor xi(delta, I) of eq. (4), not clamped; gap [m], current [A].")
       .def("force",
            py::vectorize([](const LevitationForce* f, double gap, double current, double phi) {
-             return f->force(gap, current, phi);
+             return allFinite(gap, current, phi) ? f->force(gap, current, phi) : kNaN;
            }),
            py::arg("gap"), py::arg("current"), py::arg("phi") = 1.0,
            "Force [N] of one coil, eq. (6): xi phi k I^2 / delta^2 with the monotone envelope past "
            "the peak current, floored at 0; phi is the coil's eddy factor.")
       .def("peak_current", py::vectorize([](const LevitationForce* f, double gap) {
-             return f->peakCurrent(gap);
+             return std::isfinite(gap) ? f->peakCurrent(gap) : kNaN;
            }),
            py::arg("gap"), "I_peak(delta) [A], the current maximising xi I^2 (inf for classic).")
       .def("equilibrium_current",
            py::vectorize([](const LevitationForce* f, double gap, double load, double phi) {
+             if (!allFinite(gap, load, phi)) return kNaN;
              try {
                return f->equilibriumCurrent(gap, load, phi);
              } catch (const std::domain_error&) {
@@ -110,6 +128,7 @@ Every method takes scalars or NumPy arrays (broadcast) and returns the same shap
            "Current [A] at which force(gap, I, phi) = load [N] (bisection); NaN where the load "
            "cannot be carried.")
       .def("deep_saturation", py::vectorize([](const LevitationForce* f, double gap, double current) {
+             requireFinite("deep_saturation", gap, current);
              magnet::ForceFlags flags;
              f->force(gap, current, 1.0, &flags);
              return flags.deep_saturation;
@@ -118,6 +137,7 @@ Every method takes scalars or NumPy arrays (broadcast) and returns the same shap
            "True where the current is past I_peak(gap) (the envelope is used): a deep_saturation "
            "event.")
       .def("out_of_fit", py::vectorize([](const LevitationForce* f, double gap, double current) {
+             requireFinite("out_of_fit", gap, current);
              magnet::ForceFlags flags;
              f->force(gap, current, 1.0, &flags);
              return flags.out_of_fit;
@@ -132,7 +152,10 @@ Every method takes scalars or NumPy arrays (broadcast) and returns the same shap
         return std::string("<maglev.ForceLaw ") + modelName(f.model()) + ">";
       });
 
-  m.def("eddy_factor_lead", py::vectorize(&magnet::eddyFactorLead), py::arg("speed"),
+  m.def("eddy_factor_lead", py::vectorize([](double speed, double tau, double length) {
+          return allFinite(speed, tau, length) ? magnet::eddyFactorLead(speed, tau, length) : kNaN;
+        }),
+        py::arg("speed"),
         py::arg("time_constant") = 3.5e-3, py::arg("coil_length") = 0.7,
         "Eddy factor of the leading coil, phi_lead(v) = 1 - (v tau/L)(1 - exp(-L/(v tau))), "
         "phi_lead(0) = 1; speed [m/s], time_constant tau [s], coil_length L [m].");
@@ -199,26 +222,33 @@ Every method takes scalars or NumPy arrays (broadcast) and returns the same shap
       "random_profile",
       [](double s_begin, double s_end, double A_v, double Omega_c, double Omega_r,
          double lambda_min, double lambda_max, int bands, std::uint64_t seed, double grid,
-         double peak) {
+         double peak, double max_terms) {
         const track::RandomProfileSpec spec{A_v,   Omega_c, Omega_r, lambda_min, lambda_max,
                                             bands, seed,    grid,    peak};
-        track::SampledProfile p;
-        {
-          py::gil_scoped_release nogil;
-          p = track::synthesizeRandomProfile(spec, s_begin, s_end);
-        }
-        return p;
+        // Bounded as a run's track.irregularity.max_terms bounds its setup, and stopped by Ctrl-C.
+        const double terms = static_cast<double>(track::ProfileSynth::nodesFor(spec, s_begin, s_end)) *
+                             static_cast<double>(bands);
+        if (!(terms <= max_terms))
+          throw py::value_error("random_profile: " + std::to_string(terms) + " grid node x band terms, more "
+                                "than max_terms = " + std::to_string(max_terms) + "; raise max_terms to allow it");
+        return interruptible<track::SampledProfile>([&](const std::atomic<bool>* stop) {
+          return track::synthesizeRandomProfile(spec, s_begin, s_end, stop);
+        });
       },
       py::arg("s_begin"), py::arg("s_end"), py::kw_only(), py::arg("A_v") = d.A_v,
       py::arg("Omega_c") = d.Omega_c, py::arg("Omega_r") = d.Omega_r,
       py::arg("lambda_min") = d.lambda_min, py::arg("lambda_max") = d.lambda_max,
       py::arg("bands") = d.bands, py::arg("seed") = d.seed, py::arg("grid") = d.grid,
-      py::arg("peak") = d.peak,
+      py::arg("peak") = d.peak, py::arg("max_terms") = Scenario{}.track.irregularity.max_terms,
       "Random irregularity over [s_begin, s_end] m: German low-disturbance PSD by harmonic "
       "superposition (phases from std::mt19937_64(seed)), sampled on `grid` with its slope, "
       "scaled so max|z| = peak (peak <= 0: unscaled). As a run's track.irregularity.type = "
-      "\"random\" for the same range.");
-  m.def("german_low_psd", py::vectorize(&track::germanLowPsd), py::arg("Omega"),
+      "\"random\" for the same range. ValueError when grid nodes x bands exceeds max_terms; "
+      "Ctrl-C stops it.");
+  m.def("german_low_psd", py::vectorize([](double omega, double av, double oc, double orr) {
+          return allFinite(omega, av, oc, orr) ? track::germanLowPsd(omega, av, oc, orr) : kNaN;
+        }),
+        py::arg("Omega"),
         py::arg("A_v") = d.A_v, py::arg("Omega_c") = d.Omega_c, py::arg("Omega_r") = d.Omega_r,
         "S(Omega) = A_v Omega_c^2 / ((Omega^2 + Omega_r^2)(Omega^2 + Omega_c^2)) [m^2/(rad/m)].");
   m.def(
@@ -250,7 +280,9 @@ Every method takes scalars or NumPy arrays (broadcast) and returns the same shap
         double* zo = z.mutable_data();
         double* dzo = dz.mutable_data();
         for (py::ssize_t i = 0; i < s.size(); ++i) {
-          if (part == "rail") {
+          if (!std::isfinite(in[i])) {  // NaN, not "no irregularity there"
+            zo[i] = dzo[i] = kNaN;
+          } else if (part == "rail") {
             trk.rail(side_index, in[i], zo[i], dzo[i]);
           } else if (part == "irregularity") {
             trk.irregularity(side_index, in[i], zo[i], dzo[i]);

@@ -28,6 +28,7 @@
 #include "maglev/control/controller.h"
 #include "maglev/control/custom.h"
 #include "maglev/io/config.h"
+#include "maglev/io/files.h"
 #include "maglev/magnet/force.h"
 #include "maglev/plant/single_point.h"
 #include "maglev/plant/vehicle.h"
@@ -160,6 +161,9 @@ void translateErrors(std::exception_ptr p) {
   } catch (const sim::ColumnError& e) {
     // "key 'output.columns': unknown column ..." -> a ConfigError on that key.
     raiseConfigError(e.what(), "", 0, "output.columns", e.detail);
+  } catch (const io::IoError& e) {
+    // An output that cannot be written (the file and errno's reason): OSError, as open() raises.
+    PyErr_SetString(PyExc_OSError, e.what());
   }
 }
 
@@ -281,37 +285,12 @@ sim::RunResult runReleased(const Scenario& sc, const sim::RunOptions& opt) {
   return sim::runScenario(sc, opt);
 }
 
-/// A pure C++ run on a worker thread while this one, every 50 ms, takes the GIL to let Python
-/// handle signals: a Ctrl-C (or any signal handler that raises) stops the run through
-/// RunOptions::stop and the exception is raised here.
+/// A pure C++ run on a worker thread, stopped by a Ctrl-C (interruptible, convert.h).
 sim::RunResult runInterruptible(const Scenario& sc, sim::RunOptions opt) {
-  std::atomic<bool> stop{false};
-  opt.stop = &stop;
-  std::packaged_task<sim::RunResult()> task([&] { return sim::runScenario(sc, opt); });
-  std::future<sim::RunResult> done = task.get_future();
-  std::thread worker;
-  {
-    py::gil_scoped_release nogil;
-    worker = std::thread(std::move(task));
-  }
-  for (;;) {
-    std::future_status status;
-    {
-      py::gil_scoped_release nogil;
-      status = done.wait_for(std::chrono::milliseconds(50));
-    }
-    if (status == std::future_status::ready) break;
-    if (PyErr_CheckSignals() != 0) {
-      stop.store(true, std::memory_order_relaxed);
-      {
-        py::gil_scoped_release nogil;
-        worker.join();
-      }
-      throw py::error_already_set();
-    }
-  }
-  worker.join();
-  return done.get();  // rethrows the run's exception, if any
+  return interruptible<sim::RunResult>([&](const std::atomic<bool>* stop) {
+    opt.stop = stop;
+    return sim::runScenario(sc, opt);
+  });
 }
 
 /// _core.run(scenario, laws, out_dir, keep_series): `laws` maps unit indices to callables
@@ -462,12 +441,10 @@ validate() and before every run.)doc")
       .def("to_toml", &scenarioToToml, "A complete TOML file of the scenario (read back exactly).")
       .def(
           "save",
-          [](const Scenario& s, const std::string& path) {
-            std::ofstream out(path, std::ios::binary);
-            if (!out) throw py::value_error("cannot write '" + path + "'");
-            out << scenarioToToml(s);
-          },
-          py::arg("path"), "Writes to_toml() to `path`.")
+          [](const Scenario& s, const std::string& path) { io::writeFileAtomic(path, scenarioToToml(s)); },
+          py::arg("path"),
+          "Writes to_toml() to `path` (a temporary file beside it, renamed when complete; OSError "
+          "naming the file and the reason if it cannot be written).")
       .def("copy", [](const Scenario& s) { return s; })
       .def("__copy__", [](const Scenario& s) { return s; })
       .def("__deepcopy__", [](const Scenario& s, py::dict) { return s; }, py::arg("memo"))

@@ -127,6 +127,8 @@ TEST(Determinism, CliAndLibraryGiveTheSameNumbers) {
   json lib = r.report;
   cli["run"].erase("wall_time_s");
   lib["run"].erase("wall_time_s");
+  cli["run"].erase("timeseries");  // the record of the file written, which the library run has not
+  ASSERT_FALSE(lib["run"].contains("timeseries"));
   EXPECT_EQ(cli.dump(), lib.dump());
 }
 

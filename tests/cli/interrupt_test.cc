@@ -31,75 +31,15 @@ using Clock = std::chrono::steady_clock;
 
 using namespace maglev::test;
 
-/// True if any file below `dir` has ".tmp." in its name (an unfinished atomic write).
-std::vector<std::string> tempFiles(const fs::path& dir) {
-  std::vector<std::string> out;
-  if (!fs::exists(dir)) return out;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.path().filename().string().find(".tmp.") != std::string::npos) out.push_back(e.path().string());
-  return out;
-}
-
-struct Child {
-  pid_t pid = -1;
-  fs::path out, err;
-};
-
-/// Starts MAGLEV_BINARY with `args` in `cwd`, stdout/stderr to files beside `cwd`.
+/// Starts MAGLEV_BINARY with `args` in `cwd`, stdout/stderr to files in `logs`.
 Child start(const std::vector<std::string>& args, const fs::path& cwd, const fs::path& logs) {
-  Child c;
-  c.out = logs / "stdout.txt";
-  c.err = logs / "stderr.txt";
-  std::vector<std::string> argv_s = {MAGLEV_BINARY};
-  argv_s.insert(argv_s.end(), args.begin(), args.end());
-  c.pid = ::fork();
-  if (c.pid == 0) {
-    // Child: default signal dispositions (gtest's are not inherited by exec anyway).
-    if (::chdir(cwd.c_str()) != 0) ::_exit(126);
-    const int o = ::open(c.out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int e = ::open(c.err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (o < 0 || e < 0) ::_exit(126);
-    ::dup2(o, 1);
-    ::dup2(e, 2);
-    std::vector<char*> argv;
-    for (auto& a : argv_s) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  return c;
-}
-
-/// Waits for the child up to `timeout`; returns its raw wait status, or -1 on timeout (the child
-/// is then killed).
-int waitFor(pid_t pid, std::chrono::seconds timeout) {
-  const auto end = Clock::now() + timeout;
-  while (Clock::now() < end) {
-    int status = 0;
-    const pid_t r = ::waitpid(pid, &status, WNOHANG);
-    if (r == pid) return status;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  ::kill(pid, SIGKILL);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  return -1;
-}
-
-/// Waits until a file whose name starts with `prefix` exists somewhere below `dir` (the run has
-/// installed its signal handlers and started writing), up to `timeout`.
-bool waitForFile(const fs::path& dir, const std::string& prefix, std::chrono::seconds timeout) {
-  const auto end = Clock::now() + timeout;
-  while (Clock::now() < end) {
-    std::error_code ec;
-    if (fs::exists(dir, ec)) {
-      for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::recursive_directory_iterator();
-           it.increment(ec))
-        if (it->path().filename().string().rfind(prefix, 0) == 0) return true;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return false;
+  std::vector<std::string> argv = {MAGLEV_BINARY};
+  argv.insert(argv.end(), args.begin(), args.end());
+  SpawnOptions o;
+  o.cwd = cwd;
+  o.out = logs / "stdout.txt";
+  o.err = logs / "stderr.txt";
+  return spawn(argv, o);
 }
 
 std::string source(const std::string& rel) { return std::string(MAGLEV_SOURCE_DIR) + "/" + rel; }

@@ -67,8 +67,8 @@ TEST(Registry, EveryFieldOnceWithDocUnitAndRange) {
   RegistryChecker checker;
   visitScenario(s, checker);
   EXPECT_TRUE(checker.problems.empty()) << ::testing::PrintToString(checker.problems);
-  // 89 fields in scenario.h: a new field needs a line in params.h (and this count bumped).
-  EXPECT_EQ(checker.keys.size(), 89u);
+  // 90 fields in scenario.h: a new field needs a line in params.h (and this count bumped).
+  EXPECT_EQ(checker.keys.size(), 90u);
   EXPECT_EQ(std::set<std::string>(checker.keys.begin(), checker.keys.end()).size(),
             checker.keys.size());
   EXPECT_EQ(checker.keys, allKeys());
@@ -466,12 +466,13 @@ TEST(BadInputCount, AtLeastForty) { EXPECT_GE(kBadInputs.size(), 40u); }
 TEST(Errors, MissingFileAndDirectory) {
   TempDir dir;
   const std::string missing = (dir.path() / "missing.toml").string();
-  for (const std::string& path : {missing, dir.path().string()}) {
+  for (const auto& [path, why] : {std::pair{missing, std::string("No such file or directory")},
+                                  std::pair{dir.path().string(), std::string("is a directory, not a regular file")}}) {
     try {
       loadScenario(path);
       FAIL() << "accepted " << path;
     } catch (const ConfigError& e) {
-      EXPECT_EQ(std::string(e.what()), path + ": cannot open scenario file");
+      EXPECT_EQ(std::string(e.what()), path + ": cannot open scenario file: " + why);
       EXPECT_EQ(e.line, 0);
       EXPECT_EQ(e.key, "");
     }

@@ -1,4 +1,5 @@
 #include "maglev/metrics/sperling.h"
+#include "maglev/metrics/run_metrics.h"
 
 #include <gtest/gtest.h>
 
@@ -44,7 +45,9 @@ TEST(SperlingWeight, Bands) {
   EXPECT_DOUBLE_EQ(sperlingWeightVertical(10.0), 4.0);
   EXPECT_DOUBLE_EQ(sperlingWeightVertical(20.0), 1.0);
   EXPECT_DOUBLE_EQ(sperlingWeightVertical(300.0), 1.0);
-  EXPECT_EQ(sperlingWeightVertical(std::numeric_limits<double>::quiet_NaN()), 0.0);
+  // Not a frequency: propagated (issue 16), not read as "below the band".
+  EXPECT_TRUE(std::isnan(sperlingWeightVertical(std::numeric_limits<double>::quiet_NaN())));
+  EXPECT_TRUE(std::isnan(sperlingWeightVertical(std::numeric_limits<double>::infinity())));
 }
 
 TEST(AmplitudeSpectrum, OnBinSineAndLayout) {
@@ -316,7 +319,13 @@ TEST(Sperling, BandPathEqualsTheWholeDft) {
     const std::vector<double> x = noise(n, 7 * n);
     for (const auto& [lo, hi] : {std::pair{0.5, 40.0}, std::pair{0.0, 500.0},
                                 std::pair{13.0, 13.001}}) {
-      const double ref = sperlingIndex(x, kFs, lo, hi, none);
+      double ref = 0.0;
+      try {
+        ref = sperlingIndex(x, kFs, lo, hi, none);
+      } catch (const SperlingUndefined&) {  // no bin in the band: the band path says so too
+        EXPECT_THROW(sperlingIndex(x, kFs, lo, hi, 0), SperlingUndefined) << n << " [" << lo << ", " << hi << "]";
+        continue;
+      }
       const double band = sperlingIndex(x, kFs, lo, hi, 0);
       EXPECT_NEAR(band, ref, 1e-12 * ref + 1e-300) << n << " [" << lo << ", " << hi << "]";
     }
@@ -368,6 +377,63 @@ TEST(AmplitudeSpectrumUpTo, WholeAndBandPathsGiveAmplitudeSpectrumsBins) {
   EXPECT_THROW(amplitudeSpectrumUpTo(x, kFs, std::nan("")), std::invalid_argument);
   EXPECT_THROW(amplitudeSpectrumUpTo(x, -1.0, 10.0), std::invalid_argument);
   EXPECT_THROW(amplitudeSpectrumUpTo(std::vector<double>{1.0}, kFs, 10.0), std::invalid_argument);
+}
+
+// Issue 16, case 12: no bin in the band is "cannot be computed", with the reason, on every path
+// (never W = 0, "excellent").
+TEST(Sperling, NoBinInTheBandIsUndefinedWithTheReason) {
+  const std::vector<double> four = {0.1, -0.2, 0.3, 0.0};
+  try {
+    sperlingIndex(four, 1e6);
+    ADD_FAILURE() << "computed";
+  } catch (const SperlingUndefined& e) {
+    EXPECT_NE(std::string(e.what()).find("no spectral bin lies in the band 0.5-40 Hz: 4 samples at 1e+06 Hz"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("a longer record is needed"), std::string::npos) << e.what();
+  }
+  const auto shortrec = sine(1.0, 30.0, 1.0);  // 1 s at 1 kHz: df = 1 Hz, a band of 0.2-0.3 Hz has no bin
+  EXPECT_THROW(sperlingIndex(shortrec, kFs, 0.2, 0.3), SperlingUndefined);
+  EXPECT_THROW(sperlingIndex(shortrec, kFs, 0.2, 0.3, 0), SperlingUndefined);  // the band path
+  EXPECT_THROW(sperlingIndex(shortrec, kFs, SperlingMethod::segmented, 0.2, 0.3), SperlingUndefined);
+  EXPECT_NO_THROW(sperlingIndex(shortrec, kFs));
+}
+
+// Issue 16, case 11: finite but extreme records give the exactly scaled index, never inf or NaN;
+// records inside [2^-300, 2^300] keep the plain path (the same bits as before).
+TEST(Sperling, ExtremeRecordsAreScaledExactly) {
+  const auto x = sine(1.0, 10.0, 10.0);
+  const double w = sperlingIndex(x, kFs);
+  for (double c : {1e-310, 1e-200, 1e200, 1e300, 1.7e308}) {
+    std::vector<double> y(x.size());
+    for (std::size_t i = 0; i < x.size(); ++i) y[i] = c * x[i];
+    for (SperlingMethod m : {SperlingMethod::single_fft, SperlingMethod::segmented}) {
+      const double wy = sperlingIndex(y, kFs, m);
+      ASSERT_TRUE(std::isfinite(wy)) << c;
+      EXPECT_NEAR(wy / std::pow(c, 0.3), sperlingIndex(x, kFs, m), 1e-9 * w) << c;
+    }
+    EXPECT_NEAR(sperlingIndex(y, kFs, 0.5, 40.0, 0) / std::pow(c, 0.3), w, 1e-9 * w) << c;  // band path
+    if (c < 1e300) {
+      const Spectrum sx = amplitudeSpectrum(x, kFs), sy = amplitudeSpectrum(y, kFs);
+      EXPECT_NEAR(sy.amplitude[99] / c, sx.amplitude[99], 1e-12) << c;  // the 10 Hz bin
+    }
+  }
+  // Scaled by 2^k inside the plain range: the index scales by 2^(0.3 k) to rounding.
+  std::vector<double> z(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) z[i] = std::ldexp(x[i], 200);
+  EXPECT_NEAR(sperlingIndex(z, kFs) / std::exp2(60.0), w, 1e-12 * w);
+  // Amplitudes past the largest double are an error, not inf.
+  std::vector<double> huge(64, 1.7e308);
+  for (std::size_t i = 0; i < huge.size(); i += 2) huge[i] = -1.7e308;
+  EXPECT_NO_THROW(amplitudeSpectrum(huge, kFs));  // the Nyquist amplitude is 1.7e308: it fits
+  std::vector<double> step(64, 1.7e308);
+  for (std::size_t i = 0; i < 32; ++i) step[i] = -1.7e308;  // a square wave: 4/pi 1.7e308 > DBL_MAX
+  EXPECT_THROW(amplitudeSpectrum(step, kFs), std::invalid_argument);
+}
+
+TEST(Sperling, RatingOfNaNIsAnError) {
+  EXPECT_STREQ(sperlingRating(std::numeric_limits<double>::infinity()), "fail");
+  EXPECT_THROW(sperlingRating(std::nan("")), std::invalid_argument);
 }
 
 }  // namespace

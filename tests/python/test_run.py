@@ -20,8 +20,11 @@ CASES = [
 
 
 def without_wall_time(report):
+    """The report without the wall time and without the record of a file written (run.timeseries:
+    only a run with out_dir has one)."""
     report = json.loads(json.dumps(report))
     report["run"].pop("wall_time_s")
+    report["run"].pop("timeseries", None)
     return report
 
 

@@ -4,6 +4,9 @@
 
 #pragma once
 
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -18,6 +21,7 @@
 #include <sstream>
 #include <string>
 #include <system_error>
+#include <thread>
 #include <vector>
 
 namespace maglev::test {
@@ -119,5 +123,91 @@ inline std::string maglevCommand(const std::string& args) {
   return quote(MAGLEV_BINARY) + " " + args;
 }
 #endif
+
+/// A child process started by spawn(), with the files its stdout and stderr go to.
+struct Child {
+  pid_t pid = -1;
+  std::filesystem::path out, err;
+};
+
+/// How spawn() starts a child.
+struct SpawnOptions {
+  std::filesystem::path cwd = ".";
+  std::filesystem::path out, err;  ///< stdout and stderr files (created, truncated)
+  long long file_size_limit = -1;  ///< RLIMIT_FSIZE in bytes for the child (-1: unchanged)
+};
+
+/// Starts `argv` (argv[0] the program) with fork/exec, so that a signal goes to it alone and its
+/// exit status is its own; the child has default signal dispositions (SIGXFSZ included).
+inline Child spawn(const std::vector<std::string>& argv_in, const SpawnOptions& o) {
+  Child c;
+  c.out = o.out;
+  c.err = o.err;
+  std::vector<std::string> argv_s = argv_in;
+  c.pid = ::fork();
+  if (c.pid == 0) {
+    ::signal(SIGXFSZ, SIG_DFL);
+    ::signal(SIGPIPE, SIG_DFL);
+    if (::chdir(o.cwd.c_str()) != 0) ::_exit(126);
+    const int fo = ::open(o.out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int fe = ::open(o.err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fo < 0 || fe < 0) ::_exit(126);
+    ::dup2(fo, 1);
+    ::dup2(fe, 2);
+    if (o.file_size_limit >= 0) {
+      const rlimit lim{static_cast<rlim_t>(o.file_size_limit), static_cast<rlim_t>(o.file_size_limit)};
+      if (::setrlimit(RLIMIT_FSIZE, &lim) != 0) ::_exit(125);
+    }
+    std::vector<char*> argv;
+    for (auto& a : argv_s) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  return c;
+}
+
+/// Waits for the child up to `timeout`; returns its raw wait status, or -1 on timeout (the child
+/// is then killed).
+inline int waitFor(pid_t pid, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    int status = 0;
+    const pid_t r = ::waitpid(pid, &status, WNOHANG);
+    if (r == pid) return status;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return -1;
+}
+
+/// Waits until a file whose name starts with `prefix` exists somewhere below `dir`, up to
+/// `timeout`.
+inline bool waitForFile(const std::filesystem::path& dir, const std::string& prefix,
+                        std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    std::error_code ec;
+    if (std::filesystem::exists(dir, ec)) {
+      for (auto it = std::filesystem::recursive_directory_iterator(dir, ec);
+           !ec && it != std::filesystem::recursive_directory_iterator(); it.increment(ec))
+        if (it->path().filename().string().rfind(prefix, 0) == 0) return true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return false;
+}
+
+/// The files below `dir` with ".tmp." in their name (unfinished atomic writes).
+inline std::vector<std::string> tempFiles(const std::filesystem::path& dir) {
+  std::vector<std::string> out;
+  std::error_code ec;
+  if (!std::filesystem::exists(dir, ec)) return out;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    if (e.path().filename().string().find(".tmp.") != std::string::npos) out.push_back(e.path().string());
+  return out;
+}
 
 }  // namespace maglev::test

@@ -69,6 +69,35 @@ TEST(Sweep, ExpandsGridWithStableIds) {
   EXPECT_EQ(sweep::expandRuns(sweep::loadSweep(d.file))[4].id, runs[4].id);  // stable
 }
 
+// Issue 16: a run's id is its resolved scenario's content: the same base content under another
+// path (and another sweep file) gives the same ids; an edit of the base gives other ids.
+TEST(Sweep, IdsComeFromTheResolvedContentNotThePath) {
+  SweepDir d("ids");
+  const auto ids = [](const sweep::SweepSpec& sp) {
+    std::vector<std::string> v;
+    for (const auto& r : sp.runs) v.push_back(r.id);
+    return v;
+  };
+  const auto want = ids(sweep::loadSweep(d.file));
+  const std::string base_text = slurp(std::string(MAGLEV_SOURCE_DIR) + "/scenarios/single_point_pid_sine.toml");
+  fs::create_directories(d.dir / "copy");
+  std::ofstream(d.dir / "copy" / "base.toml") << base_text;
+  std::string sweep_text = slurp(d.file);
+  const std::string from = std::string(MAGLEV_SOURCE_DIR) + "/scenarios/single_point_pid_sine.toml";
+  sweep_text.replace(sweep_text.find(from), from.size(), (d.dir / "copy" / "base.toml").string());
+  std::ofstream(d.dir / "copy" / "s.toml") << sweep_text;
+  EXPECT_EQ(ids(sweep::loadSweep((d.dir / "copy" / "s.toml").string())), want);
+  std::string edited = base_text;
+  edited.replace(edited.find("kd = 60.0"), 9, "kd = 61.0");
+  std::ofstream(d.dir / "copy" / "base.toml") << edited;
+  const auto other = ids(sweep::loadSweep((d.dir / "copy" / "s.toml").string()));
+  for (std::size_t i = 0; i < want.size(); ++i) EXPECT_NE(other[i], want[i]) << i;
+  // The runs start from the content read at load time: an edit during the sweep changes nothing.
+  const auto spec = sweep::loadSweep((d.dir / "copy" / "s.toml").string());
+  std::ofstream(d.dir / "copy" / "base.toml") << base_text;
+  EXPECT_EQ(sweep::scenarioOf(spec, spec.runs[0]).controller.pidsat.kd, 61.0);
+}
+
 TEST(Sweep, ShardsUnionEqualsUnshardedAndJobsDoNotMatter) {
   SweepDir d("shards");
   const auto all = run(d, "all", 2);

@@ -196,7 +196,9 @@ TEST(SampledProfile, HermiteNodesExactAndC1) {
   d = 1.0;
   EXPECT_EQ(a.eval(a.s0 + static_cast<double>(n - 1) * a.ds + 1e-9, &d), 0.0);
   EXPECT_EQ(d, 0.0);
-  EXPECT_EQ(a.eval(std::nan(""), nullptr), 0.0);
+  EXPECT_TRUE(std::isnan(a.eval(std::nan(""), nullptr)));  // not a position: propagated (issue 16)
+  EXPECT_TRUE(std::isnan(a.eval(std::numeric_limits<double>::infinity(), &d)));
+  EXPECT_TRUE(std::isnan(d));
   EXPECT_EQ(SampledProfile{}.eval(0.0, &d), 0.0);
 }
 

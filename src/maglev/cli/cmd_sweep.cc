@@ -7,7 +7,9 @@
 #include <CLI/CLI.hpp>
 
 #include "maglev/cli/commands.h"
+#include "maglev/cli/process.h"
 #include "maglev/io/config.h"
+#include "maglev/io/files.h"
 #include "maglev/sweep/sweep.h"
 
 namespace maglev::cli {
@@ -52,14 +54,30 @@ int doSweep(const SweepArgs& a, const std::atomic<bool>* stop) {
                   static_cast<long long>(r.skipped), static_cast<long long>(r.ran),
                   static_cast<long long>(r.failed), r.wall_time,
                   r.wall_time > 0 ? static_cast<double>(r.ran) / r.wall_time : 0.0, a.out.c_str());
+    // Exit 0 only when every run of the shard is recorded and the files are written.
+    if (r.unwritten > 0) {
+      std::fprintf(stderr,
+                   "maglev sweep: %lld run(s) could not be written (first: %s); they are not recorded "
+                   "and run again when the same command is started again\n",
+                   static_cast<long long>(r.unwritten), r.first_write_error.c_str());
+      return kExitError;
+    }
     if (r.interrupted) {
-      std::fprintf(stderr, "maglev sweep: interrupted; run the same command again to resume\n");
+      std::fprintf(stderr, "maglev sweep: interrupted%s; run the same command again to resume\n",
+                   stoppedBy().c_str());
       return kExitInterrupted;
+    }
+    if (!r.complete) {
+      std::fprintf(stderr, "maglev sweep: not every run was recorded; run the same command again\n");
+      return kExitError;
     }
     return kExitOk;
   } catch (const sweep::SweepError& e) {
     std::fprintf(stderr, "maglev sweep: %s\n", e.what());
     return kExitBadInput;
+  } catch (const io::IoError& e) {
+    std::fprintf(stderr, "maglev sweep: error: %s\n", e.what());
+    return kExitError;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "maglev sweep: error: %s\n", e.what());
     return kExitError;
@@ -71,6 +89,9 @@ int doMerge(const MergeArgs& a) {
     sweep::mergeShards(a.dirs, a.out);
     std::printf("merged %zu folders into %s/results.csv\n", a.dirs.size(), a.out.c_str());
     return kExitOk;
+  } catch (const io::IoError& e) {
+    std::fprintf(stderr, "maglev merge: error: %s\n", e.what());
+    return kExitError;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "maglev merge: %s\n", e.what());
     return kExitBadInput;
@@ -79,7 +100,7 @@ int doMerge(const MergeArgs& a) {
 
 int doSummarize(const SummarizeArgs& a) {
   try {
-    const auto table = sweep::readResults(a.dir + "/results.csv");
+    const auto table = sweep::readResultsDir(a.dir);
     const auto s = sweep::summarize(table, a.by);
     if (a.json) std::cout << s.dump(2) << "\n";
     else std::cout << sweep::summaryText(s);

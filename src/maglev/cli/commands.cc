@@ -12,9 +12,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "maglev/cli/process.h"
 #include "maglev/control/design.h"
 #include "maglev/io/config.h"
 #include "maglev/io/csv_reader.h"
+#include "maglev/io/files.h"
 #include "maglev/metrics/run_metrics.h"
 #include "maglev/metrics/sperling.h"
 #include "maglev/report/progress.h"
@@ -23,6 +25,9 @@
 namespace maglev::cli {
 
 namespace {
+
+/// A stop signal while a command reads its input.
+struct Stopped {};
 
 int statusExit(const sim::RunResult& r) {
   if (r.status == sim::RunStatus::diverged) return kExitDiverged;
@@ -85,6 +90,10 @@ int cmdRun(const RunArgs& a, const std::atomic<bool>* stop) {
     sc = loadScenario(a.scenario, a.sets);
     sim::resolveColumns(sc);
     if (out.empty()) out = "out/" + std::filesystem::path(a.scenario).stem().string();
+    io::refuseOutputAsInput(a.scenario, {out + "/timeseries.csv", out + "/metrics.json"});
+  } catch (const io::InputError& e) {
+    std::fprintf(stderr, "maglev run: %s\n", e.what());
+    return kExitBadInput;
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "maglev run: %s\n", e.what());
     return kExitBadInput;
@@ -126,15 +135,21 @@ int cmdRun(const RunArgs& a, const std::atomic<bool>* stop) {
     }();
     if (!a.quiet) printSummary(sc, r, out);
     if (r.status == sim::RunStatus::interrupted)
-      std::fprintf(stderr, "maglev run: interrupted at t = %g s; complete files written up to then\n",
-                   r.report["run"]["t_end"].get<double>());
+      std::fprintf(stderr, "maglev run: interrupted at t = %g s%s; complete files written up to then\n",
+                   r.report["run"]["t_end"].get<double>(), stoppedBy().c_str());
     if (r.status == sim::RunStatus::diverged)
       std::fprintf(stderr, "maglev run: the run diverged at t = %g s (non-finite state); results up to then written\n",
                    r.report["run"]["t_end"].get<double>());
     return statusExit(r);
+  } catch (const sim::SetupInterrupted& e) {
+    std::fprintf(stderr, "maglev run: %s%s\n", e.what(), stoppedBy().c_str());
+    return kExitInterrupted;
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "maglev run: %s: %s\n", a.scenario.c_str(), e.what());
     return kExitBadInput;
+  } catch (const io::IoError& e) {
+    std::fprintf(stderr, "maglev run: error: %s\n", e.what());
+    return kExitError;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "maglev run: error: %s\n", e.what());
     return kExitError;
@@ -153,6 +168,7 @@ int cmdSperling(const SperlingArgs& a) {
           x_col = io::columnIndex(names, a.column);
         },
         [&](std::span<const double> row) {
+          if (stopFlag()->load(std::memory_order_relaxed)) throw Stopped();
           t_rows.push_back(row[t_col]);
           x_rows.push_back(row[x_col]);
         });
@@ -167,7 +183,20 @@ int cmdSperling(const SperlingArgs& a) {
     const double fs = io::sampleRateFromTime(t.subspan(i0, i1 - i0));
     const auto method = a.method == "segmented" ? metrics::SperlingMethod::segmented
                                                 : metrics::SperlingMethod::single_fft;
-    const double w = metrics::sperlingIndex(x.subspan(i0, i1 - i0), fs, method);
+    double w = 0.0;
+    try {
+      w = metrics::sperlingIndex(x.subspan(i0, i1 - i0), fs, method);
+    } catch (const metrics::SperlingUndefined& e) {
+      // Not a number, and not 0 ("excellent"): null with the reason, status 2.
+      if (a.json)
+        std::cout << nlohmann::json{{"file", a.file}, {"column", a.column}, {"W", nullptr},
+                                    {"rating", nullptr}, {"W_not_computed", e.what()},
+                                    {"rows", i1 - i0}, {"sample_rate", fs}, {"method", a.method}}
+                         .dump()
+                  << "\n";
+      std::fprintf(stderr, "maglev sperling: %s: W cannot be computed: %s\n", a.file.c_str(), e.what());
+      return kExitBadInput;
+    }
     if (a.json) {
       std::cout << nlohmann::json{{"file", a.file}, {"column", a.column}, {"W", w},
                                   {"rating", metrics::sperlingRating(w)}, {"rows", i1 - i0},
@@ -180,6 +209,10 @@ int cmdSperling(const SperlingArgs& a) {
                   t[i0], t[i1 - 1], a.method.c_str());
     }
     return kExitOk;
+  } catch (const Stopped&) {
+    std::fprintf(stderr, "maglev sperling: interrupted%s while reading %s; nothing computed\n",
+                 stoppedBy().c_str(), a.file.c_str());
+    return kExitInterrupted;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "maglev sperling: %s\n", e.what());
     return kExitBadInput;

@@ -1,21 +1,14 @@
 /// The `maglev` command line: run, sperling, keys, design, reproduce.
 
-#include <atomic>
-#include <csignal>
 #include <cstdio>
-#include <filesystem>
-#include <iostream>
+#include <cstring>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "maglev/cli/commands.h"
-
-namespace {
-std::atomic<bool> g_stop{false};
-extern "C" void onSignal(int) { g_stop.store(true); }
-}  // namespace
+#include "maglev/cli/process.h"
 
 int main(int argc, char** argv) {
   using namespace maglev::cli;
@@ -63,25 +56,40 @@ int main(int argc, char** argv) {
 
   // Commands that live in their own files register themselves here (commands.h).
   CommandRegistry reg;
-  reg.stop = &g_stop;
-  reg.add(c_run, [&] { return cmdRun(run, &g_stop); });
+  reg.stop = stopFlag();
+  reg.add(c_run, [&] { return cmdRun(run, reg.stop); });
   reg.add(c_sp, [&] { return cmdSperling(sp); });
   reg.add(c_keys, [&] { return cmdKeys(keys); });
   reg.add(c_design, [&] { return cmdDesign(design); });
-  reg.add(c_rep, [&] { return cmdReproduce(rep, &g_stop); });
+  reg.add(c_rep, [&] { return cmdReproduce(rep, reg.stop); });
   addSweepCommands(app, reg);
   addPlotCommand(app, reg);
 
+  // Handlers first: a signal while the arguments are parsed is then already handled.
+  installSignalHandlers();
+  bufferStandardOutput();
+  // A first argument that is neither an option nor a command: say so and list the commands
+  // (CLI11 would only say that a subcommand is required).
+  if (argc > 1 && argv[1][0] != '-') {
+    bool known = false;
+    std::string names;
+    for (const auto& [cmd, action] : reg.commands) {
+      known = known || cmd->get_name() == argv[1];
+      names += (names.empty() ? "" : ", ") + cmd->get_name();
+    }
+    if (!known) {
+      std::fprintf(stderr, "maglev: unknown command '%s' (commands: %s; maglev --help lists them)\n",
+                   argv[1], names.c_str());
+      return kExitBadInput;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
-    return code == 0 ? 0 : kExitBadInput;
+    return finishStandardOutput(argc > 1 ? argv[1] : "", code == 0 ? kExitOk : kExitBadInput);
   }
-
-  std::signal(SIGINT, onSignal);
-  std::signal(SIGTERM, onSignal);
   for (auto& [cmd, action] : reg.commands)
-    if (cmd->parsed()) return action();
+    if (cmd->parsed()) return finishStandardOutput(cmd->get_name(), action());
   return kExitBadInput;
 }

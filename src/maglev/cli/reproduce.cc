@@ -16,9 +16,10 @@
 #include <nlohmann/json.hpp>
 
 #include "maglev/cli/commands.h"
+#include "maglev/cli/process.h"
 #include "maglev/metrics/table4.h"
 #include "maglev/io/config.h"
-#include "maglev/io/csv_writer.h"
+#include "maglev/io/files.h"
 #include "maglev/report/figures.h"
 #include "maglev/report/progress.h"
 #include "maglev/report/report.h"
@@ -138,11 +139,19 @@ int reproduceChecked(const ReproduceArgs& a, const std::atomic<bool>* stop) {
     std::fprintf(stderr, "maglev reproduce: %s\n", e.what());
     return kExitBadInput;
   }
-  fs::create_directories(a.out);
+  io::createFolder(a.out);
+  {
+    // An output that cannot be written (a directory named table4.json) fails now, not at the end.
+    std::vector<std::string> targets = {a.out + "/table4.json", a.out + "/table4.md", a.out + "/report.html"};
+    for (const auto& c : cases)
+      for (const char* f : {"/timeseries.csv", "/metrics.json"}) targets.push_back(a.out + "/" + c.file + f);
+    io::checkOutputTargets(targets);
+  }
   const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
   const unsigned jobs = a.jobs > 0 ? static_cast<unsigned>(a.jobs) : hw;
   std::vector<sim::RunResult> results(cases.size());
   std::vector<std::string> errors(cases.size());
+  std::vector<char> stopped_in_setup(cases.size(), 0);
   std::atomic<std::size_t> next{0};
   // Progress on a terminal: a status line with the cases done and those running.
   report::StatusLine status(!a.quiet);
@@ -170,6 +179,8 @@ int reproduceChecked(const ReproduceArgs& a, const std::atomic<bool>* stop) {
                         sim::statusName(results[i].status), results[i].wall_time);
           status.print(line);
         }
+      } catch (const sim::SetupInterrupted&) {
+        stopped_in_setup[i] = 1;  // stopped before its first step: no files, as interrupted
       } catch (const std::exception& e) {
         errors[i] = e.what();
       }
@@ -222,21 +233,28 @@ int reproduceChecked(const ReproduceArgs& a, const std::atomic<bool>* stop) {
       std::fprintf(stderr, "maglev reproduce: %s: %s\n", cases[i].file.c_str(), errors[i].c_str());
       return kExitError;
     }
-  bool interrupted = false, diverged = false;
+  bool interrupted = std::find(stopped_in_setup.begin(), stopped_in_setup.end(), 1) != stopped_in_setup.end();
+  bool diverged = false;
   for (const auto& r : results) {
     interrupted = interrupted || r.status == sim::RunStatus::interrupted;
     diverged = diverged || r.status == sim::RunStatus::diverged;
   }
   if (interrupted) {
-    std::fprintf(stderr, "maglev reproduce: interrupted; the case folders hold complete files up to then, no table written\n");
+    std::fprintf(stderr, "maglev reproduce: interrupted; the case folders hold complete files up to then, no table written%s\n",
+                 stoppedBy().c_str());
     return kExitInterrupted;
   }
   std::vector<nlohmann::json> reports;
   for (const auto& r : results) reports.push_back(r.report);
   const auto table = buildTable4(reports);
-  io::writeFileAtomic(a.out + "/table4.json", table.dump(2) + "\n");
   const std::string md = table4Markdown(table, wall, threads);
-  io::writeFileAtomic(a.out + "/table4.md", md);
+  {
+    // The two tables are one result: written together, table4.json last (io/files.h).
+    io::PendingFile md_file(a.out + "/table4.md"), json_file(a.out + "/table4.json");
+    md_file.write(md);
+    json_file.write(table.dump(2) + "\n");
+    io::commitTogether({&md_file, &json_file});
+  }
   const int fig_rc = a.no_figures ? kExitOk : figuresAndReport(a, scs, table, wall, jobs, threads, status, stop);
   if (!a.quiet) {
     std::cout << md;

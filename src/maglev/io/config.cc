@@ -1,5 +1,7 @@
 #include "maglev/io/config.h"
 
+#include "maglev/io/files.h"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -513,7 +515,19 @@ std::string applyOne(Scenario& s, const std::string& key_eq_value) {
   std::vector<Param> params = bind(s);
   const Param* p = findParam(params, key);
   if (!p) throw ConfigError(where.file, 0, key, unknownKeyMessage(key));
-  const toml::table value = overrideValue(*p, trim(std::string_view(key_eq_value).substr(eq + 1)));
+  const std::string raw = trim(std::string_view(key_eq_value).substr(eq + 1));
+  if (p->kind == Kind::real || p->kind == Kind::integer) {
+    // A number too large (or too small) for a double: say so, not "got string".
+    double x = 0.0;
+    const auto res = std::from_chars(raw.data(), raw.data() + raw.size(), x);
+    if (res.ec == std::errc::result_out_of_range && res.ptr == raw.data() + raw.size()) {
+      const std::size_t e = raw.find_first_of("eE");
+      const bool tiny = e != std::string::npos && e + 1 < raw.size() && raw[e + 1] == '-';
+      raise(*p, where, "value " + raw + (tiny ? " underflows" : " overflows") +
+                           " a double; valid range " + validRange(*p) + unitSuffix(*p));
+    }
+  }
+  const toml::table value = overrideValue(*p, raw);
   assign(*p, *value.get("v"), where);
   return key;
 }
@@ -529,6 +543,13 @@ struct Violation {
 /// "sim.dt = 0.0001 s".
 std::string show(std::string_view key, double x, std::string_view unit = "") {
   return std::string(key) + " = " + formatReal(x) + (unit.empty() ? "" : " " + std::string(unit));
+}
+
+/// A count to 3 significant digits ("1.5e+13"), for sizes in messages.
+std::string roughly(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", x);
+  return b;
 }
 
 /// True if a is n * b for an integer n >= 1, within 1e-9 relative.
@@ -635,6 +656,25 @@ std::optional<Violation> firstViolation(const Scenario& s) {
                  show("track.irregularity.wavelength_min", irr.wavelength_min, "m") +
                  " (two samples per shortest wave)"};
   }
+  if (irr.type == "random") {
+    // The setup's work, bounded as sim.max_steps bounds the loop's: the synthesis sums every band
+    // at every grid node the run's track spans (at least speed x duration; a second rail with
+    // "independent" doubles it).
+    const double nodes = std::ceil(s.track.speed * sim.duration / irr.grid) + 1.0;
+    const double terms = nodes * static_cast<double>(irr.bands) * (irr.rails == "independent" ? 2.0 : 1.0);
+    if (terms > irr.max_terms) {
+      return V{{"track.irregularity.bands", "track.irregularity.grid", "sim.duration", "track.speed",
+                "track.irregularity.max_terms"},
+               "the random profile needs about " + roughly(terms) + " terms to make (" +
+                   roughly(nodes) + " grid nodes of track.speed x sim.duration / " +
+                   show("track.irregularity.grid", irr.grid, "m") + ", x " +
+                   std::to_string(irr.bands) + " bands" +
+                   (irr.rails == "independent" ? ", x 2 rails" : "") + "), more than " +
+                   show("track.irregularity.max_terms", irr.max_terms) +
+                   "; raise track.irregularity.max_terms to allow it (docs/reliability.md, "
+                   "resource limits)"};
+    }
+  }
   if (curve.type == "vertical" && curve.transition_length / curve.radius > 0.2) {
     return V{{"track.curve.transition_length", "track.curve.radius"},
              "the grade track.curve.transition_length / track.curve.radius = " +
@@ -676,6 +716,26 @@ Scenario scenarioFromToml(const toml::table& table, const std::string& source_na
   return readScenario(table, source_name, origins);
 }
 
+std::string tomlErrorMessage(const toml::parse_error& e, std::string_view text) {
+  std::string what(e.description());
+  const auto redefine = what.find("cannot redefine existing");
+  if (redefine == std::string::npos) return what;
+  // toml++ 3.3 garbles a quoted key here ('"sisim.duration" '): name the key as the line writes it.
+  std::size_t begin = 0;
+  for (std::size_t line = 1; line < e.source().begin.line && begin != std::string_view::npos; ++line) {
+    begin = text.find('\n', begin);
+    if (begin != std::string_view::npos) ++begin;
+  }
+  if (begin == std::string_view::npos) return what;
+  std::string_view row = text.substr(begin, text.find('\n', begin) - begin);
+  row = row.substr(0, row.find('='));
+  const std::string key = trim(row);
+  if (key.empty()) return what;
+  return what.substr(0, redefine) + "the key " + key +
+         " is already set above (a TOML key may be given once; write it once, or once quoted and "
+         "never also in its table)";
+}
+
 Scenario parseScenario(const std::string& toml_text, const std::string& source_name,
                        const std::vector<std::string>& overrides) {
   toml::table table;
@@ -683,7 +743,7 @@ Scenario parseScenario(const std::string& toml_text, const std::string& source_n
     table = toml::parse(toml_text, source_name);
   } catch (const toml::parse_error& e) {
     throw ConfigError(source_name, static_cast<int>(e.source().begin.line), "",
-                      std::string(e.description()));
+                      tomlErrorMessage(e, toml_text));
   }
   Origins origins;
   Scenario s = readScenario(table, source_name, origins);
@@ -701,14 +761,14 @@ Scenario parseScenario(const std::string& toml_text, const std::string& source_n
 }
 
 Scenario loadScenario(const std::string& path, const std::vector<std::string>& overrides) {
-  std::error_code ec;
-  std::ifstream in(path, std::ios::binary);
-  if (!in || std::filesystem::is_directory(path, ec)) {
-    throw ConfigError(path, 0, "", "cannot open scenario file");
+  std::string text;
+  try {
+    text = io::readRegularFile(path);  // a regular file only: never a directory or a FIFO
+  } catch (const io::InputError& e) {
+    const std::string why = e.reason.rfind("cannot open: ", 0) == 0 ? e.reason.substr(13) : e.reason;
+    throw ConfigError(path, 0, "", "cannot open scenario file: " + why);
   }
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parseScenario(text.str(), path, overrides);
+  return parseScenario(text, path, overrides);
 }
 
 ConfigError keyError(const std::string& path, const std::vector<std::string>& overrides,

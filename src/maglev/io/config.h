@@ -30,6 +30,10 @@ struct ConfigError : std::runtime_error {
 ConfigError keyError(const std::string& path, const std::vector<std::string>& overrides,
                      const std::string& key, const std::string& message);
 
+/// A toml++ parse error's message; for a key given twice, the key as its line writes it (toml++
+/// 3.3 garbles quoted keys there). `text` is the parsed text.
+std::string tomlErrorMessage(const toml::parse_error& e, std::string_view text);
+
 /// Reads a TOML scenario file, applies `overrides` ("KEY=VALUE", in order), validates; throws
 /// ConfigError.
 Scenario loadScenario(const std::string& path, const std::vector<std::string>& overrides = {});

@@ -1,5 +1,12 @@
 #include "maglev/io/csv_reader.h"
 
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include "maglev/io/files.h"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -198,21 +205,27 @@ CsvError::CsvError(const std::string& path, std::size_t line, const std::string&
 
 void streamCsv(const std::string& path, const CsvHeaderFn& on_header, const CsvRowFn& on_row,
                std::size_t block_bytes) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw CsvError(path, 0, "is a directory, not a CSV file");
+  // A regular file only (io/files.h): a directory or device is refused, a FIFO never blocks.
+  int fd = -1;
+  try {
+    fd = openRegularFile(path);
+  } catch (const InputError& e) {
+    throw CsvError(path, 0, e.reason);
   }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw CsvError(path, 0, "cannot open file for reading (missing or unreadable)");
+  struct Close {
+    int fd;
+    ~Close() { ::close(fd); }
+  } close_at_end{fd};
   CsvParser parser(path, on_header, on_row);
   LineSplitter lines(parser);
   std::vector<char> block(std::max<std::size_t>(block_bytes, 1));
-  while (in) {
-    in.read(block.data(), static_cast<std::streamsize>(block.size()));
-    const auto got = static_cast<std::size_t>(in.gcount());
-    if (got > 0) lines.piece(std::string_view(block.data(), got));
+  for (;;) {
+    const ssize_t got = ::read(fd, block.data(), block.size());
+    if (got < 0 && errno == EINTR) continue;
+    if (got < 0) throw CsvError(path, 0, std::string("read error: ") + std::strerror(errno));
+    if (got == 0) break;
+    lines.piece(std::string_view(block.data(), static_cast<std::size_t>(got)));
   }
-  if (in.bad()) throw CsvError(path, 0, "read error");
   lines.end();
 }
 

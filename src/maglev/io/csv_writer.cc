@@ -1,20 +1,9 @@
 #include "maglev/io/csv_writer.h"
 
-#include <unistd.h>
-
 #include <charconv>
-#include <cstring>
-#include <filesystem>
 #include <stdexcept>
-#include <system_error>
 
 namespace maglev::io {
-
-namespace {
-std::string tempName(const std::string& path) {
-  return path + ".tmp." + std::to_string(static_cast<long>(::getpid()));
-}
-}  // namespace
 
 void appendNumber(std::string& out, double v) {
   char buf[32];
@@ -22,28 +11,8 @@ void appendNumber(std::string& out, double v) {
   out.append(buf, res.ptr);
 }
 
-void writeFileAtomic(const std::string& path, const std::string& content) {
-  const std::string tmp = tempName(path);
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) throw std::runtime_error("cannot write " + tmp + ": " + std::strerror(errno));
-  const bool ok = std::fwrite(content.data(), 1, content.size(), f) == content.size();
-  const bool closed = std::fclose(f) == 0;
-  if (!ok || !closed) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write " + path);
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot rename " + tmp + " to " + path + ": " + ec.message());
-  }
-}
-
 CsvWriter::CsvWriter(std::string path, const std::vector<std::string>& header)
-    : path_(std::move(path)), tmp_(tempName(path_)), columns_(header.size()) {
-  file_ = std::fopen(tmp_.c_str(), "wb");
-  if (!file_) throw std::runtime_error("cannot write " + tmp_ + ": " + std::strerror(errno));
+    : file_(std::move(path)), columns_(header.size()) {
   buf_.reserve(1 << 16);
   for (std::size_t i = 0; i < header.size(); ++i) {
     if (i) buf_ += ',';
@@ -52,14 +21,9 @@ CsvWriter::CsvWriter(std::string path, const std::vector<std::string>& header)
   buf_ += '\n';
 }
 
-CsvWriter::~CsvWriter() {
-  if (!done_) abandon();
-}
-
 void CsvWriter::flushBuffer() {
   if (buf_.empty()) return;
-  if (std::fwrite(buf_.data(), 1, buf_.size(), file_) != buf_.size())
-    throw std::runtime_error("write error on " + tmp_);
+  file_.write(buf_);
   buf_.clear();
 }
 
@@ -74,22 +38,14 @@ void CsvWriter::row(const double* values, std::size_t n) {
   if (buf_.size() > (1 << 16) - 4096) flushBuffer();
 }
 
-void CsvWriter::commit() {
+void CsvWriter::finish() {
   flushBuffer();
-  const bool closed = std::fclose(file_) == 0;
-  file_ = nullptr;
-  if (!closed) throw std::runtime_error("cannot close " + tmp_);
-  std::error_code ec;
-  std::filesystem::rename(tmp_, path_, ec);
-  if (ec) throw std::runtime_error("cannot rename " + tmp_ + ": " + ec.message());
-  done_ = true;
+  file_.finish();
 }
 
-void CsvWriter::abandon() {
-  if (file_) std::fclose(file_);
-  file_ = nullptr;
-  std::remove(tmp_.c_str());
-  done_ = true;
+void CsvWriter::commit() {
+  finish();
+  file_.commit();
 }
 
 }  // namespace maglev::io

@@ -167,6 +167,8 @@ void visitScenario(Scenario& s, V& v) {
             "seed of the random phases (same seed, same profile)");
   v.real("track.irregularity.grid", irr.grid, "m", 1e-4, 1.0,
          "sampling grid of the random profile");
+  v.real("track.irregularity.max_terms", irr.max_terms, "-", 1.0, 1e15,
+         "refuse random profiles whose synthesis sums more grid node x band terms than this");
   v.choice("track.irregularity.rails", irr.rails, {"same", "independent"},
            "left and right rails: one profile or independent ones");
   v.real("track.irregularity.onset_length", irr.onset_length, "m", 0.0, 1000.0,

@@ -102,6 +102,7 @@ struct IrregularityParams {
   std::int64_t bands = 2000;     ///< harmonics N [-]
   std::int64_t seed = 1;         ///< seed of the phases [-]
   double grid = 0.01;            ///< sampling grid of the profile [m]
+  double max_terms = 1e12;       ///< bound on grid nodes x bands of the profile's synthesis [-]
   std::string rails = "same";    ///< same | independent (left/right)
   double onset_length = 10.0;    ///< raised-cosine fade-in length L_on [m], 0 = off
 };

@@ -46,10 +46,11 @@ class LevitationForce {
   }
 
   /// eq. (6) from xi's parts, with xi = N/D folded into one division: N phi k I^2 / (D delta^2),
-  /// floored at 0 (d floored at the minimum gap, cur limited to the envelope).
+  /// floored at 0 (d floored at the minimum gap, cur limited to the envelope); a NaN (from a NaN
+  /// gap, current or phi) stays NaN instead of being floored to a plausible 0 N.
   static double saturatedFrom(double num, double den, double d, double cur, double phi, double k) {
     const double f = num * phi * k * cur * cur / (den * (d * d));
-    return f > 0.0 ? f : 0.0;
+    return f > 0.0 ? f : (f == f ? 0.0 : f);
   }
 
   /// Force [N] of one coil, eq. (6): lambda k I^2 / delta^2 with lambda = xi * phi
@@ -106,9 +107,9 @@ class LevitationForce {
                bool* deep = nullptr, bool* out_of_fit = nullptr) const;
 
   /// Current I_peak(delta) [A] maximising xi(delta, I) I^2 (the saturation envelope), or
-  /// +inf for `classic`.
+  /// +inf for `classic`; NaN for a NaN gap.
   double peakCurrent(double gap) const {
-    if (model_ == ForceModel::classic) return kInf;
+    if (model_ == ForceModel::classic) return gap == gap ? kInf : gap;
     // Values, not references (std::clamp / std::min), so that the batch loop has no branches.
     double x = (gap - table_gap0_) * table_inv_dgap_;
     x = x > 0.0 ? x : 0.0;
@@ -119,7 +120,8 @@ class LevitationForce {
     const double a = peak_table_[i], b = peak_table_[i + 1];
     const double v = a + f * (b - a);
     // No peak below the search limit at either node: no envelope (inf, never NaN from inf - inf).
-    return (a == kInf || b == kInf) ? kInf : v;
+    // A NaN gap gives NaN (a select, not a branch), not the table's first node.
+    return gap != gap ? gap : (a == kInf || b == kInf) ? kInf : v;
   }
 
   /// Current [A] at which `force(gap, I, phi)` equals `load` [N] (bisection; the envelope

@@ -31,7 +31,8 @@ struct UnitStats {
   long long steps_at_limit = 0;
 };
 
-/// Sperling rating of GB/T 5599: excellent < 2.5 <= good < 2.75 <= pass < 3 <= fail.
+/// Sperling rating of GB/T 5599: excellent < 2.5 <= good < 2.75 <= pass < 3 <= fail (+inf:
+/// fail). Throws std::invalid_argument for a NaN W (no rating, rather than "fail").
 const char* sperlingRating(double w);
 
 }  // namespace maglev::metrics

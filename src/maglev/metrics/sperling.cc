@@ -4,6 +4,8 @@
 #include <cmath>
 #include <complex>
 #include <cstddef>
+#include <cstdio>
+#include <limits>
 #include <cstdint>
 #include <memory>
 #include <numbers>
@@ -259,16 +261,59 @@ Spectrum spectrumOf(const std::vector<double>& buf, double fs, double gain) {
   return sp;
 }
 
-/// sum over f_min <= f_i <= f_max of A_i^3 / f_i * F(f_i)  (= sum (W_i / 3.57)^10).
-double weightedSum(const Spectrum& sp, double f_min, double f_max) {
+/// Why W cannot be computed: no bin of an n-sample record at fs lies in [f_min, f_max].
+[[noreturn]] void throwNoBin(std::size_t n, double fs, double f_min, double f_max) {
+  char b[320];
+  const double df = fs / static_cast<double>(n);
+  std::snprintf(b, sizeof b,
+                "no spectral bin lies in the band %g-%g Hz: %zu samples at %g Hz (%g s) have bins at "
+                "multiples of %g Hz up to %g Hz%s",
+                f_min, f_max, n, fs, static_cast<double>(n) / fs, df, df * static_cast<double>(n / 2),
+                df > f_max ? "; a longer record is needed" : "");
+  throw SperlingUndefined(b);
+}
+
+/// sum over f_min <= f_i <= f_max of A_i^3 / f_i * F(f_i)  (= sum (W_i / 3.57)^10); the bins
+/// summed are counted in `bins`.
+double weightedSum(const Spectrum& sp, double f_min, double f_max, std::size_t& bins) {
   double sum = 0.0;
+  bins = 0;
   for (std::size_t i = 0; i < sp.freq.size(); ++i) {
     const double f = sp.freq[i];
     if (f < f_min || f > f_max) continue;
     const double a = sp.amplitude[i];
     sum += a * a * a / f * sperlingWeightVertical(f);
+    ++bins;
   }
   return sum;
+}
+
+/// 0 if the largest magnitude of x lies in [2^-300, 2^300] (or x is all zeros), else the e for
+/// which ldexp(x, e) has its largest magnitude in [0.5, 1) (the scaling described in
+/// sperling.h, above SperlingUndefined).
+int rangeExponent(std::span<const double> x) {
+  double peak = 0.0;
+  for (double v : x) peak = std::max(peak, std::abs(v));
+  if (peak == 0.0 || (peak >= 0x1p-300 && peak <= 0x1p300)) return 0;
+  return -std::ilogb(peak) - 1;
+}
+
+/// ldexp(x_i, e) for every sample (exact where the result is a normal number).
+std::vector<double> scaledCopy(std::span<const double> x, int e) {
+  std::vector<double> y(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) y[i] = std::ldexp(x[i], e);
+  return y;
+}
+
+/// A spectrum of a record scaled by 2^e, scaled back; throws if an amplitude overflows.
+Spectrum unscaled(Spectrum sp, int e, const char* who) {
+  for (double& a : sp.amplitude) {
+    a = std::ldexp(a, -e);
+    if (!std::isfinite(a))
+      throw std::invalid_argument(std::string(who) + ": the amplitudes exceed the largest double "
+                                  "(the samples are too large to give a finite spectrum)");
+  }
+  return sp;
 }
 
 double meanOf(std::span<const double> x) {
@@ -280,6 +325,7 @@ double meanOf(std::span<const double> x) {
 }  // namespace
 
 double sperlingWeightVertical(double f_hz) {
+  if (!std::isfinite(f_hz)) return std::numeric_limits<double>::quiet_NaN();  // not "below the band"
   if (!(f_hz >= 0.5)) return 0.0;
   if (f_hz < 5.9) return 0.325 * f_hz * f_hz;
   if (f_hz < 20.0) return 400.0 / (f_hz * f_hz);
@@ -288,6 +334,8 @@ double sperlingWeightVertical(double f_hz) {
 
 Spectrum amplitudeSpectrum(std::span<const double> x, double fs) {
   checkInput(x, fs, "amplitudeSpectrum");
+  if (const int e = rangeExponent(x); e != 0)
+    return unscaled(amplitudeSpectrum(scaledCopy(x, e), fs), e, "amplitudeSpectrum");
   const double m = meanOf(x);
   std::vector<double> buf(x.size());
   for (std::size_t i = 0; i < x.size(); ++i) buf[i] = x[i] - m;
@@ -329,6 +377,9 @@ Spectrum amplitudeSpectrumUpTo(std::span<const double> x, double fs, double f_ma
     throw std::invalid_argument("amplitudeSpectrumUpTo: f_max must be > 0 Hz, got " +
                                 std::to_string(f_max));
   }
+  if (const int e = rangeExponent(x); e != 0)
+    return unscaled(amplitudeSpectrumUpTo(scaledCopy(x, e), fs, f_max, band_above), e,
+                    "amplitudeSpectrumUpTo");
   const std::size_t n = x.size();
   const double df = fs / static_cast<double>(n);
   const std::size_t hi = lastBinAtMost(f_max, df, n / 2, 1);
@@ -348,6 +399,8 @@ double sperlingIndex(std::span<const double> accel, double fs, double f_min, dou
   }
   checkInput(accel, fs, "sperlingIndex");
   checkBand(f_min, f_max);
+  if (const int e = rangeExponent(accel); e != 0)
+    return sperlingIndex(scaledCopy(accel, e), fs, f_min, f_max, band_above) * std::exp2(-0.3 * e);
   // The bins amplitudeSpectrum + weightedSum would use: i = 1..N/2 with f_min <= i df <= f_max
   // (i df is monotone in i, so they are a contiguous range), each from dftBand.
   const std::size_t n = accel.size(), half = n / 2;
@@ -358,19 +411,25 @@ double sperlingIndex(std::span<const double> accel, double fs, double f_min, dou
                                                                        : static_cast<std::size_t>(below);
   while (lo <= half && freq(lo) < f_min) ++lo;
   const std::size_t hi = lastBinAtMost(f_max, df, half, lo);
-  if (lo > half || hi < lo) return 0.0;  // no bin in the band: W = 3.57 * 0^(1/10)
-  return 3.57 * std::pow(weightedSum(bandSpectrum(accel, df, lo, hi), f_min, f_max), 0.1);
+  if (lo > half || hi < lo) throwNoBin(n, fs, f_min, f_max);
+  std::size_t bins = 0;
+  return 3.57 * std::pow(weightedSum(bandSpectrum(accel, df, lo, hi), f_min, f_max, bins), 0.1);
 }
 
 double sperlingIndex(std::span<const double> accel, double fs, SperlingMethod method,
                      double f_min, double f_max) {
   checkInput(accel, fs, "sperlingIndex");
   checkBand(f_min, f_max);
+  if (const int e = rangeExponent(accel); e != 0)
+    return sperlingIndex(scaledCopy(accel, e), fs, method, f_min, f_max) * std::exp2(-0.3 * e);
+  std::size_t bins = 0;
   if (method == SperlingMethod::single_fft) {
     // Long records through the band path, as in every caller (metrics.json, `maglev sperling`,
     // Python), so that they all give the same bits.
     if (accel.size() > kSperlingBandAbove) return sperlingIndex(accel, fs, f_min, f_max);
-    return 3.57 * std::pow(weightedSum(amplitudeSpectrum(accel, fs), f_min, f_max), 0.1);
+    const double sum = weightedSum(amplitudeSpectrum(accel, fs), f_min, f_max, bins);
+    if (bins == 0) throwNoBin(accel.size(), fs, f_min, f_max);
+    return 3.57 * std::pow(sum, 0.1);
   }
 
   // Segmented (GB/T 5599 style): 5-s periodic-Hann segments, 50 % overlap, power mean.
@@ -392,7 +451,8 @@ double sperlingIndex(std::span<const double> accel, double fs, SperlingMethod me
     const auto seg = accel.subspan(start, len);
     const double m = meanOf(seg);
     for (std::size_t k = 0; k < len; ++k) buf[k] = (seg[k] - m) * window[k];
-    sum_w10 += weightedSum(spectrumOf(buf, fs, gain), f_min, f_max);
+    sum_w10 += weightedSum(spectrumOf(buf, fs, gain), f_min, f_max, bins);
+    if (bins == 0) throwNoBin(len, fs, f_min, f_max);
     ++count;
   }
   return 3.57 * std::pow(sum_w10 / static_cast<double>(count), 0.1);

@@ -24,9 +24,26 @@
 #include <complex>
 #include <cstddef>
 #include <span>
+#include <stdexcept>
 #include <vector>
 
 namespace maglev::metrics {
+
+/// W cannot be computed for a record: no spectral bin lies inside the band (a record too short
+/// for f_min, or too coarse a bin spacing for the band); what() says why, with the record's
+/// length, sample rate and bin spacing. Callers report W as not computable (metrics.json: null
+/// with the reason in metrics.not_computed), never as 0.
+struct SperlingUndefined : std::domain_error {
+  using std::domain_error::domain_error;
+};
+
+/// Records of finite but extreme values are analysed exactly scaled: a record whose largest
+/// magnitude lies outside [2^-300, 2^300] is multiplied by a power of two (exact) before the
+/// transform and W is scaled back by that power to the 3/10 (W of c x is c^0.3 W of x), so that
+/// no sum of cubes overflows (1e200 samples give W of about 1e61, "fail", not inf) and no tiny
+/// record underflows to W = 0. Records inside the range take the plain path (the same bits as
+/// before). The amplitude spectrum is scaled back the same way and throws std::invalid_argument
+/// if an amplitude does not fit in a double.
 
 /// Bins k = 0..N/2 of the forward DFT X_k = sum_j x_j exp(-2 pi i j k / N) of a real record
 /// (N = x.size() >= 1): Eigen's mixed-radix FFT (kissfft) when N's prime factors are small,
@@ -57,7 +74,7 @@ struct Spectrum {
 
 /// Amplitude spectrum of x sampled at fs [Hz]: mean removed, one FFT over the whole record,
 /// rectangular window, A_i = 2|X_i|/N for bins i = 1..N/2 (SPEC 7). Throws std::invalid_argument
-/// for fs <= 0, fewer than 2 samples or a non-finite sample.
+/// for fs <= 0, fewer than 2 samples, a non-finite sample, or amplitudes past the largest double.
 Spectrum amplitudeSpectrum(std::span<const double> x, double fs);
 
 /// Spectral method of the Sperling index (see the file comment).
@@ -83,11 +100,12 @@ Spectrum amplitudeSpectrumUpTo(std::span<const double> x, double fs, double f_ma
 /// f_min <= f_i <= f_max, single-FFT method (SPEC 7, GB/T 5599). accel [m/s^2], fs [Hz].
 /// Records of more than `band_above` samples take dftBand (see kSperlingBandAbove).
 /// Throws std::invalid_argument for fs <= 0, fewer than 2 samples, a non-finite sample, or a
-/// band that is not 0 <= f_min < f_max.
+/// band that is not 0 <= f_min < f_max; SperlingUndefined when no bin lies in the band.
 double sperlingIndex(std::span<const double> accel, double fs, double f_min = 0.5,
                      double f_max = 40.0, std::size_t band_above = kSperlingBandAbove);
 
-/// Sperling index with the chosen spectral method (SPEC 7, GB/T 5599); same checks as above.
+/// Sperling index with the chosen spectral method (SPEC 7, GB/T 5599); same checks as above
+/// (segmented: SperlingUndefined when a segment has no bin in the band).
 double sperlingIndex(std::span<const double> accel, double fs, SperlingMethod method,
                      double f_min = 0.5, double f_max = 40.0);
 

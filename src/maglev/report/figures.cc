@@ -23,6 +23,7 @@
 #include "maglev/io/config.h"
 #include "maglev/io/csv_reader.h"
 #include "maglev/io/csv_writer.h"
+#include "maglev/io/files.h"
 #include "maglev/magnet/force.h"
 #include "maglev/metrics/sperling.h"
 #include "maglev/report/envelope.h"
@@ -237,6 +238,19 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
   }
   if (!report.contains("scenario") || !report.contains("metrics"))
     throw PlotInputError(mj.string() + ": no \"scenario\" or \"metrics\" object (not a maglev metrics.json?)");
+  // The pair must be one run's (io::commitTogether): the series' size and digest as recorded.
+  if (const json* rec = report.contains("run") ? &report["run"] : nullptr; rec && rec->contains("timeseries")) {
+    io::Digest d;
+    try {
+      d = io::fileDigest(csv.string());
+    } catch (const io::InputError& e) {
+      throw PlotInputError(e.what());
+    }
+    const json& ts = (*rec)["timeseries"];
+    if (ts.value("digest", "") != d.hex() || ts.value("bytes", std::uint64_t{0}) != d.bytes())
+      throw PlotInputError(dir + ": timeseries.csv does not belong to metrics.json (its size or digest differs "
+                           "from what metrics.json records: two runs wrote the folder); run it again");
+  }
   Scenario sc;
   try {
     sc = scenarioFromJson(report["scenario"]);

@@ -12,6 +12,7 @@
 #include "maglev/control/robust_pi.h"
 #include "maglev/io/config.h"
 #include "maglev/io/csv_writer.h"
+#include "maglev/io/files.h"
 #include "maglev/io/text.h"
 #include "maglev/magnet/force.h"
 #include "maglev/metrics/sperling.h"
@@ -45,11 +46,12 @@ struct Rig {
   magnet::LevitationForce force;
   track::Track track;
   Plant plant;
-  explicit Rig(const Scenario& sc)
+  Rig(const Scenario& sc, const std::atomic<bool>* stop)
       : force(sc.force),
         track(sc.track,
               sc.track.speed * (0.0 - sc.track.start_time) - Plant::reach(sc),
-              sc.track.speed * (sc.sim.duration - sc.track.start_time) + Plant::reach(sc)),
+              sc.track.speed * (sc.sim.duration - sc.track.start_time) + Plant::reach(sc),
+              track::Track::kWholeProfileNodes, stop),
         plant(sc, force, track) {}
 };
 
@@ -153,12 +155,22 @@ std::array<Ctrl, Plant::kUnits> makeControllers(std::index_sequence<I...>, Make&
   return {(static_cast<void>(I), make(static_cast<int>(I)))...};
 }
 
-double sperlingOrNull(const std::vector<double>& a, double fs, bool& ok) {
-  ok = a.size() >= 4;
-  if (!ok) return 0.0;
-  const double w = metrics::sperlingIndex(a, fs);
-  ok = std::isfinite(w);  // never rate (or write) an index that is not a number
-  return ok ? w : 0.0;
+/// The Sperling index of a window's record, or null with the reason under `name` in
+/// `not_computed` (metrics.not_computed): fewer than 4 rows, or no spectral bin in the band.
+nlohmann::json sperlingOrNull(const std::vector<double>& a, double fs, const char* name,
+                              nlohmann::json& not_computed) {
+  if (a.size() < 4) {
+    not_computed[name] = "fewer than 4 rows in the metrics window (" + std::to_string(a.size()) + ")";
+    return nullptr;
+  }
+  try {
+    const double w = metrics::sperlingIndex(a, fs);
+    if (std::isfinite(w)) return w;  // never rate (or write) an index that is not a number
+    not_computed[name] = "the index is not a finite number";
+  } catch (const metrics::SperlingUndefined& e) {
+    not_computed[name] = e.what();
+  }
+  return nullptr;
 }
 
 /// Safety net of metrics.json (docs/reliability.md): every number in `j` that is not finite
@@ -190,7 +202,7 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
 
   std::unique_ptr<io::CsvWriter> csv;
   if (!opt.out_dir.empty()) {
-    std::filesystem::create_directories(opt.out_dir);
+    io::createFolder(opt.out_dir);
     csv = std::make_unique<io::CsvWriter>(opt.out_dir + "/timeseries.csv", res.columns);
   }
   if (opt.keep_series) res.series.assign(res.columns.size(), {});
@@ -257,22 +269,20 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   m["a_m_rms"] = acc.magnet_accel.rms();
   m["a_m_rms_raw"] = acc.magnet_accel_raw.rms();
   m["W_signal"] = Plant::kSperlingSignal;
-  bool ok = false;
-  const double w = sperlingOrNull(acc.body[0], fs, ok);
-  m["W"] = ok ? json(w) : json(nullptr);
-  m["W_rating"] = ok ? json(metrics::sperlingRating(w)) : json(nullptr);
+  json not_computed = json::object();
+  m["W"] = sperlingOrNull(acc.body[0], fs, "W", not_computed);
+  m["W_rating"] = m["W"].is_number() ? json(metrics::sperlingRating(m["W"].get<double>())) : json(nullptr);
   if (Plant::kHasBody) {
-    const double wf = sperlingOrNull(acc.body[1], fs, ok);
-    m["W_front_end"] = ok ? json(wf) : json(nullptr);
-    const double wr = sperlingOrNull(acc.body[2], fs, ok);
-    m["W_rear_end"] = ok ? json(wr) : json(nullptr);
+    m["W_front_end"] = sperlingOrNull(acc.body[1], fs, "W_front_end", not_computed);
+    m["W_rear_end"] = sperlingOrNull(acc.body[2], fs, "W_rear_end", not_computed);
   }
   if (plant.hasCurve()) {
-    const double wraw = sperlingOrNull(acc.body_raw[0], fs, ok);
-    m["W_raw"] = ok ? json(wraw) : json(nullptr);
+    m["W_raw"] = sperlingOrNull(acc.body_raw[0], fs, "W_raw", not_computed);
   } else {
     m["W_raw"] = m["W"];
+    if (not_computed.contains("W")) not_computed["W_raw"] = not_computed["W"];
   }
+  m["not_computed"] = not_computed;  // {} unless an index could not be computed, with why
   const std::int64_t contacts_window = events.countInWindow(EventKind::skid_contact) +
                                        events.countInWindow(EventKind::rail_contact);
   m["contacts"] = contacts_window;
@@ -310,13 +320,17 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   res.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   res.report["run"]["wall_time_s"] = res.wall_time;
   if (csv) {
-    // The text first, so that nothing but I/O can fail between the two renames.
+    // The pair is one result (io/files.h): both files are complete under their temporary names
+    // before either is renamed, metrics.json records the series' size and digest (so a reader can
+    // tell the pair belongs together), and the two are committed as a set, metrics.json last.
+    csv->finish();
+    const io::Digest& d = csv->file().digest();
+    res.report["run"]["timeseries"] = {{"file", "timeseries.csv"}, {"bytes", d.bytes()}, {"digest", d.hex()}};
     // error_handler_t::replace: a text key set to bytes that are not UTF-8 (`--set name=...`)
     // becomes U+FFFD instead of an exception that would lose metrics.json after the run.
-    const std::string metrics_text =
-        res.report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
-    csv->commit();
-    io::writeFileAtomic(opt.out_dir + "/metrics.json", metrics_text);
+    io::PendingFile metrics_file(opt.out_dir + "/metrics.json");
+    metrics_file.write(res.report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+    io::commitTogether({&csv->file(), &metrics_file});
   }
   return res;
 }
@@ -342,7 +356,15 @@ RunResult runControllers(const Scenario& sc, const Rig<Plant>& rig, const RunOpt
 template <class Plant>
 RunResult runPlant(const Scenario& sc, const RunOptions& opt) {
   resolveColumnsOf<Plant>(sc);  // fail on bad columns before building anything
-  const auto rig = std::make_unique<Rig<Plant>>(sc);
+  // An output that cannot be written (metrics.json a directory) fails now, not after the run.
+  if (!opt.out_dir.empty())
+    io::checkOutputTargets({opt.out_dir + "/timeseries.csv", opt.out_dir + "/metrics.json"});
+  std::unique_ptr<Rig<Plant>> rig;
+  try {
+    rig = std::make_unique<Rig<Plant>>(sc, opt.stop);
+  } catch (const track::SynthesisStopped&) {
+    throw SetupInterrupted();
+  }
   const Plant& plant = rig->plant;
   try {
     (void)plant.feedforwardCurrent();  // the static load must be carriable at the target gap

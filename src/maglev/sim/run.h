@@ -24,6 +24,14 @@ struct ColumnError : std::invalid_argument {
   std::string detail;  ///< the message without the key
 };
 
+/// The run was stopped (RunOptions::stop) during its setup, before its first step: nothing was
+/// simulated or written.
+struct SetupInterrupted : std::runtime_error {
+  SetupInterrupted()
+      : std::runtime_error("interrupted during the run's setup (making the random track profile); "
+                           "nothing simulated or written") {}
+};
+
 struct RunOptions {
   std::string out_dir;        ///< write timeseries.csv and metrics.json here ("" = no files)
   bool keep_series = false;   ///< keep the recorded columns in memory (RunResult::series)
@@ -44,7 +52,9 @@ struct RunResult {
 };
 
 /// Runs the scenario. Throws ColumnError / std::invalid_argument for bad setups before any
-/// file is created; files are written atomically (temporary name, then rename).
+/// file is created, SetupInterrupted when stopped before the first step, io::IoError when an
+/// output cannot be written; timeseries.csv and metrics.json are written under temporary names
+/// and committed together, metrics.json last (io::commitTogether).
 RunResult runScenario(const Scenario& sc, const RunOptions& opt);
 
 /// The columns a scenario would record (t first), resolved from output.columns.

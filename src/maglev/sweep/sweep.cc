@@ -1,9 +1,15 @@
 #include "maglev/sweep/sweep.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <charconv>
 #include <chrono>
+#include <cstring>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -17,6 +23,7 @@
 
 #include "maglev/io/config.h"
 #include "maglev/io/csv_writer.h"
+#include "maglev/io/files.h"
 #include "maglev/sim/run.h"
 
 namespace maglev::sweep {
@@ -114,15 +121,88 @@ std::string joinCsv(const std::vector<std::string>& cells) {
   return s;
 }
 
-std::string specHash(const SweepSpec& spec) {
-  std::string text = "base=" + spec.base + "\nmode=" + spec.mode + "\n";
-  for (const auto& a : spec.axes) {
-    text += "axis " + a.key + ":";
-    for (const auto& v : a.values) text += v + ";";
-    text += "\n";
+/// What identifies a sweep, as stored in sweep.json's "spec": the mode, the axes with their
+/// values, the fixed sets, and every base scenario by its resolved content (path -> hash), so
+/// that an edited base is another sweep.
+json specJson(const SweepSpec& spec) {
+  json axes = json::array();
+  for (const auto& a : spec.axes) axes.push_back({{"key", a.key}, {"values", a.values}});
+  json bases = json::object();
+  for (const auto& b : spec.bases) bases[b.path] = b.hash;
+  return {{"mode", spec.mode}, {"axes", axes}, {"sets", spec.sets}, {"bases", bases}};
+}
+
+std::string specHash(const json& spec_json) { return hex16(fnv1a(spec_json.dump())); }
+
+/// The digest of the ids of all runs in index order (sweep.json's ids_digest; merge checks it).
+std::string idsDigest(const std::vector<std::string>& ids_in_order) {
+  io::Digest d;
+  for (const auto& id : ids_in_order) d.add(id + "\n");
+  return d.hex();
+}
+
+/// The content hash of a resolved scenario: FNV-1a 64 of its JSON (every key's value).
+std::string contentHash(const Scenario& sc) { return hex16(fnv1a(scenarioToJson(sc).dump())); }
+
+/// A run index cell: a whole decimal number, or SweepError "WHERE: ..." naming it.
+std::int64_t parseIndex(const std::string& cell, const std::string& where_text) {
+  std::int64_t v = 0;
+  const auto r = std::from_chars(cell.data(), cell.data() + cell.size(), v);
+  if (cell.empty() || r.ec != std::errc() || r.ptr != cell.data() + cell.size())
+    throw SweepError(where_text + ": run index '" + cell + "' is not a whole number");
+  return v;
+}
+
+/// A JSON file read whole: SweepError naming the file on any problem (missing, not a regular
+/// file, not JSON).
+json readJsonFile(const std::string& path) {
+  std::string text;
+  try {
+    text = io::readRegularFile(path);
+  } catch (const io::InputError& e) {
+    throw SweepError(e.what());
   }
-  for (const auto& s : spec.sets) text += "set " + s + "\n";
-  return hex16(fnv1a(text));
+  try {
+    return json::parse(text);
+  } catch (const json::exception& e) {
+    throw SweepError(path + ": not valid JSON (" + std::string(e.what()) + ")");
+  }
+}
+
+/// A key of a sweep.json, with the type the sweep writes; SweepError naming file and key.
+const json& manifestField(const json& m, const std::string& path, const char* key, json::value_t type) {
+  if (!m.is_object() || !m.contains(key))
+    throw SweepError(path + ": no \"" + std::string(key) + "\" (not a sweep.json written by maglev sweep?)");
+  const json& v = m.at(key);
+  const bool ok = v.type() == type || (type == json::value_t::number_integer && v.is_number_unsigned());
+  if (!ok) throw SweepError(path + ": \"" + std::string(key) + "\" has the wrong type (" + v.type_name() + ")");
+  return v;
+}
+
+/// The base a run starts from: spec.bases[0] is `base` (if any), then the scenario axis' files.
+const BaseScenario& baseOf(const SweepSpec& spec, const std::vector<std::pair<std::string, std::string>>& params) {
+  std::string path = spec.base;
+  for (const auto& [k, v] : params)
+    if (k == "scenario") path = unquote(v);
+  for (const auto& b : spec.bases)
+    if (b.path == path) return b;
+  throw SweepError(spec.file + ": base scenario " + path + " was not loaded");
+}
+
+/// The run's scenario from its base and params (type, range and cross-field checks).
+Scenario resolveRun(const SweepSpec& spec, const std::vector<std::pair<std::string, std::string>>& params) {
+  Scenario sc = baseOf(spec, params).scenario;
+  for (const auto& [k, v] : params)
+    if (k != "scenario") applyOverride(sc, k + "=" + v);
+  validateScenario(sc, spec.file);
+  return sc;
+}
+
+/// "vary.a = 1, vary.b = 2" of a run, for messages.
+std::string paramsText(const std::vector<std::pair<std::string, std::string>>& params) {
+  std::string t;
+  for (const auto& [k, v] : params) t += (t.empty() ? "" : ", ") + k + " = " + v;
+  return t.empty() ? std::string("(no varied keys)") : t;
 }
 
 std::vector<std::string> headerOf(const SweepSpec& spec) {
@@ -174,12 +254,17 @@ SweepSpec loadSweep(const std::string& path) {
   SweepSpec spec;
   spec.file = path;
   spec.name = fs::path(path).stem().string();
+  std::string text;
+  try {
+    text = io::readRegularFile(path);  // a regular file only: never a directory or a FIFO
+  } catch (const io::InputError& e) {
+    throw SweepError(path + ": cannot read the sweep file: " + e.reason);
+  }
   toml::table t;
   try {
-    t = toml::parse_file(path);
+    t = toml::parse(text, path);
   } catch (const toml::parse_error& e) {
-    throw SweepError(path + ":" + std::to_string(e.source().begin.line) + ": " +
-                     std::string(e.description()));
+    throw SweepError(path + ":" + std::to_string(e.source().begin.line) + ": " + tomlErrorMessage(e, text));
   }
   const fs::path dir = fs::path(path).parent_path();
   auto resolve = [&](const std::string& p) {
@@ -255,15 +340,30 @@ SweepSpec loadSweep(const std::string& path) {
     for (const auto& a : spec.axes)
       if (a.values.size() != spec.axes.front().values.size())
         throw SweepError(path + ": key 'vary." + a.key + "': mode zip needs lists of equal length");
-  // Type-check every value of every axis on the base scenario now, not at run time.
-  Scenario base = spec.base.empty() ? Scenario{} : loadScenario(spec.base, spec.sets);
-  for (const auto& a : spec.axes) {
-    if (a.key == "scenario") {
-      for (const auto& v : a.values)
-        if (!fs::exists(unquote(v)))
-          throw SweepError(path + ": key 'vary.scenario': no such file " + unquote(v));
-      continue;
+  runCount(spec);  // a grid past 1e7 runs is refused before its values are checked one by one
+  // Every base file is read once, now (with the fixed sets): the runs start from this content.
+  auto addBase = [&](const std::string& file, const std::string& key) {
+    for (const auto& b : spec.bases)
+      if (b.path == file) return;
+    BaseScenario b;
+    b.path = file;
+    try {
+      b.scenario = loadScenario(file, spec.sets);
+    } catch (const ConfigError& e) {
+      throw SweepError(path + ": key '" + key + "': " + e.what());
     }
+    b.hash = contentHash(b.scenario);
+    spec.bases.push_back(std::move(b));
+  };
+  if (!spec.base.empty()) addBase(spec.base, "base");
+  for (const auto& a : spec.axes)
+    if (a.key == "scenario")
+      for (const auto& v : a.values) addBase(unquote(v), "vary.scenario");
+  // Type- and range-check every value of every axis on the base scenario now, not at run time
+  // (the first bad value is named with its key).
+  const Scenario& base = spec.bases.front().scenario;
+  for (const auto& a : spec.axes) {
+    if (a.key == "scenario") continue;
     for (const auto& v : a.values) {
       Scenario probe = base;
       try {
@@ -273,55 +373,78 @@ SweepSpec loadSweep(const std::string& path) {
       }
     }
   }
+  // Then every run, resolved: cross-field checks, columns, ids, and no run twice.
+  spec.runs = expandRuns(spec);
   return spec;
 }
 
-std::vector<RunSpec> expandRuns(const SweepSpec& spec) {
-  std::vector<RunSpec> runs;
-  if (spec.axes.empty()) {
-    runs.push_back({0, "", {}});
-  } else if (spec.mode == "zip") {
-    for (std::size_t i = 0; i < spec.axes.front().values.size(); ++i) {
-      RunSpec r;
-      for (const auto& a : spec.axes) r.params.emplace_back(a.key, a.values[i]);
-      runs.push_back(r);
-    }
-  } else {
-    std::size_t total = 1;
-    for (const auto& a : spec.axes) total *= a.values.size();
-    if (total > 10000000) throw SweepError(spec.file + ": more than 1e7 runs in the grid");
-    for (std::size_t i = 0; i < total; ++i) {
-      // Mixed-radix digits of i, the last axis varying fastest.
-      RunSpec r;
-      r.params.resize(spec.axes.size());
-      std::size_t rest = i;
-      for (std::size_t a = spec.axes.size(); a-- > 0;) {
-        const std::size_t n = spec.axes[a].values.size();
-        r.params[a] = {spec.axes[a].key, spec.axes[a].values[rest % n]};
-        rest /= n;
-      }
-      runs.push_back(std::move(r));
-    }
+std::int64_t runCount(const SweepSpec& spec) {
+  if (spec.axes.empty()) return 1;
+  if (spec.mode == "zip") return static_cast<std::int64_t>(spec.axes.front().values.size());
+  std::int64_t total = 1;
+  for (const auto& a : spec.axes) {
+    const auto n = static_cast<std::int64_t>(a.values.size());
+    // total * n > kMaxRuns, without forming the product (four axes of 65,536 overflow 64 bits).
+    if (n > kMaxRuns / total)
+      throw SweepError(spec.file + ": the grid has more than 1e7 runs (the product of the axes' lengths); "
+                       "split it into several sweeps or use mode = \"zip\"");
+    total *= n;
   }
-  for (std::size_t i = 0; i < runs.size(); ++i) {
-    runs[i].index = static_cast<std::int64_t>(i);
-    std::string text = "base=" + spec.base + "\n";
-    for (const auto& s : spec.sets) text += "set " + s + "\n";
-    for (const auto& [k, v] : runs[i].params) text += k + "=" + v + "\n";
-    runs[i].id = hex16(fnv1a(text));
+  return total;
+}
+
+std::vector<std::pair<std::string, std::string>> paramsAt(const SweepSpec& spec, std::int64_t index) {
+  std::vector<std::pair<std::string, std::string>> params(spec.axes.size());
+  if (spec.mode == "zip") {
+    for (std::size_t a = 0; a < spec.axes.size(); ++a)
+      params[a] = {spec.axes[a].key, spec.axes[a].values[static_cast<std::size_t>(index)]};
+    return params;
+  }
+  // Mixed-radix digits of the index, the last axis varying fastest.
+  auto rest = static_cast<std::size_t>(index);
+  for (std::size_t a = spec.axes.size(); a-- > 0;) {
+    const std::size_t n = spec.axes[a].values.size();
+    params[a] = {spec.axes[a].key, spec.axes[a].values[rest % n]};
+    rest /= n;
+  }
+  return params;
+}
+
+std::vector<RunSpec> expandRuns(const SweepSpec& spec) {
+  const std::int64_t total = runCount(spec);
+  std::vector<RunSpec> runs(static_cast<std::size_t>(total));
+  std::map<std::string, std::int64_t> seen;  // id -> first run with it
+  for (std::int64_t i = 0; i < total; ++i) {
+    RunSpec& r = runs[static_cast<std::size_t>(i)];
+    r.index = i;
+    r.params = paramsAt(spec, i);
+    Scenario sc;
+    try {
+      sc = resolveRun(spec, r.params);
+      sim::resolveColumns(sc);
+    } catch (const ConfigError& e) {
+      throw SweepError(spec.file + ": run " + std::to_string(i) + " (" + paramsText(r.params) + "): " +
+                       e.message + (e.key.empty() ? "" : " (key '" + e.key + "')"));
+    } catch (const std::invalid_argument& e) {  // a column the run's controller does not record
+      throw SweepError(spec.file + ": run " + std::to_string(i) + " (" + paramsText(r.params) + "): " + e.what());
+    }
+    // The id is the run's resolved content: equal ids are equal scenarios, the same results.
+    r.id = contentHash(sc);
+    const auto [it, fresh] = seen.emplace(r.id, i);
+    if (!fresh) {
+      const RunSpec& other = runs[static_cast<std::size_t>(it->second)];
+      std::string keys;
+      for (const auto& [k, v] : r.params) keys += (keys.empty() ? "" : ", ") + std::string("'vary.") + k + "'";
+      throw SweepError(spec.file + ": runs " + std::to_string(it->second) + " (" + paramsText(other.params) +
+                       ") and " + std::to_string(i) + " (" + paramsText(r.params) +
+                       ") resolve to the same scenario: they would share one id, one row and one folder; "
+                       "remove the repeated value from " + (keys.empty() ? std::string("the sweep") : keys));
+    }
   }
   return runs;
 }
 
-Scenario scenarioOf(const SweepSpec& spec, const RunSpec& run) {
-  std::string base = spec.base;
-  std::vector<std::string> sets = spec.sets;
-  for (const auto& [k, v] : run.params) {
-    if (k == "scenario") base = unquote(v);
-    else sets.push_back(k + "=" + v);
-  }
-  return loadScenario(base, sets);
-}
+Scenario scenarioOf(const SweepSpec& spec, const RunSpec& run) { return resolveRun(spec, run.params); }
 
 std::pair<int, int> parseShard(const std::string& text) {
   int k = 0, n = 0;
@@ -331,49 +454,119 @@ std::pair<int, int> parseShard(const std::string& text) {
   return {k, n};
 }
 
+namespace {
+
+/// The sweep's append-only journal, DIR/results.journal.csv: one complete line per finished run,
+/// each written with one checked write (io::IoError naming the file and errno's reason), held
+/// under an exclusive flock for the sweep's life so that two sweeps never write one folder.
+class Journal {
+ public:
+  explicit Journal(std::string path) : path_(std::move(path)) {
+    fd_ = ::open(path_.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0666);
+    if (fd_ < 0) throw io::IoError(io::ioMessage(path_, "cannot open the journal", errno));
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK) {
+      ::close(fd_);
+      throw SweepError(path_ + ": another maglev sweep is writing into this folder; wait for it or use another --out");
+    }
+  }
+  ~Journal() { ::close(fd_); }
+  Journal(const Journal&) = delete;
+  Journal& operator=(const Journal&) = delete;
+  bool empty() const {
+    struct stat st {};
+    return ::fstat(fd_, &st) == 0 && st.st_size == 0;
+  }
+  void append(std::string_view line) {
+    while (!line.empty()) {
+      const ssize_t w = ::write(fd_, line.data(), line.size());
+      if (w < 0 && errno == EINTR) continue;
+      if (w <= 0) throw io::IoError(io::ioMessage(path_, "cannot write", w < 0 ? errno : EIO));
+      line.remove_prefix(static_cast<std::size_t>(w));
+    }
+  }
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+};
+
+/// The rows of an existing journal: the complete lines (a line cut short by a kill is dropped and
+/// cut off the file), each checked against this sweep and this shard.
+std::map<std::int64_t, std::vector<std::string>> readJournal(const std::string& journal, const std::string& header_line,
+                                                             std::size_t columns, const std::vector<RunSpec>& all,
+                                                             const SweepOptions& opt) {
+  std::map<std::int64_t, std::vector<std::string>> done;
+  std::error_code ec;
+  if (!fs::exists(journal, ec)) return done;
+  std::string text;
+  try {
+    text = io::readRegularFile(journal);
+  } catch (const io::InputError& e) {
+    throw SweepError(e.what());
+  }
+  const std::size_t complete = text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1;
+  if (complete < text.size()) {
+    fs::resize_file(journal, complete, ec);
+    if (ec) throw io::IoError(journal + ": cannot cut the incomplete last line: " + ec.message());
+  }
+  std::istringstream lines(text.substr(0, complete));
+  std::string line;
+  std::size_t n = 0;
+  while (std::getline(lines, line)) {
+    ++n;
+    const std::string at = journal + ":" + std::to_string(n);
+    if (n == 1) {
+      if (line != header_line)
+        throw SweepError(at + ": belongs to a different sweep (its header differs from this sweep's columns); use another --out");
+      continue;
+    }
+    auto cells = splitCsvLine(line);
+    if (cells.size() != columns)
+      throw SweepError(at + ": " + std::to_string(cells.size()) + " cells, expected " + std::to_string(columns) +
+                       " (the journal was edited or is not this sweep's); use another --out");
+    const std::int64_t index = parseIndex(cells[0], at);
+    const auto total = static_cast<std::int64_t>(all.size());
+    if (index < 0 || index >= total)
+      throw SweepError(at + ": run index " + cells[0] + " is outside this sweep's 0.." + std::to_string(total - 1) +
+                       "; use another --out");
+    if (all[index].id != cells[1])
+      throw SweepError(at + ": run " + cells[0] + " has id " + cells[1] + ", but this sweep's run " + cells[0] +
+                       " is " + all[index].id + ": the base scenario, its fixed sets or the values changed since "
+                       "(its results would be stale); use another --out");
+    if (index % opt.shard_n != opt.shard_k - 1)
+      throw SweepError(at + ": run " + cells[0] + " is not in shard " + std::to_string(opt.shard_k) + "/" +
+                       std::to_string(opt.shard_n) + ": this folder holds another shard's runs; give each shard its own --out");
+    done[index] = std::move(cells);
+  }
+  return done;
+}
+
+}  // namespace
+
 SweepResult runSweep(const SweepSpec& spec, const SweepOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
-  fs::create_directories(opt.out_dir);
-  const auto all = expandRuns(spec);
+  const std::vector<RunSpec> all = spec.runs.empty() ? expandRuns(spec) : spec.runs;
+  const std::string journal = opt.out_dir + "/results.journal.csv";
+  const std::string results = opt.out_dir + "/results.csv", manifest_path = opt.out_dir + "/sweep.json";
+  // No input may be one of the outputs (a sweep file named results.csv in --out).
+  const std::vector<std::string> outputs = {journal, results, manifest_path};
+  try {
+    io::refuseOutputAsInput(spec.file, outputs);
+    for (const auto& b : spec.bases) io::refuseOutputAsInput(b.path, outputs);
+  } catch (const io::InputError& e) {
+    throw SweepError(e.what());
+  }
+  io::createFolder(opt.out_dir);
+  io::checkOutputTargets({results, manifest_path});  // fails now, not after every run
   std::vector<RunSpec> mine;
   for (const auto& r : all)
     if (r.index % opt.shard_n == opt.shard_k - 1) mine.push_back(r);
   const auto header = headerOf(spec);
   const std::string header_line = joinCsv(header);
 
-  // The journal: one complete line per finished run. A line cut short by a kill is dropped.
-  const std::string journal = opt.out_dir + "/results.journal.csv";
-  std::map<std::int64_t, std::vector<std::string>> done;
-  if (fs::exists(journal)) {
-    std::ifstream in(journal, std::ios::binary);
-    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const std::size_t complete = text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1;
-    if (complete < text.size()) fs::resize_file(journal, complete);
-    std::istringstream lines(text.substr(0, complete));
-    std::string line;
-    bool first = true;
-    while (std::getline(lines, line)) {
-      if (first) {
-        if (line != header_line)
-          throw SweepError(journal + ": belongs to a different sweep (header differs); use another --out");
-        first = false;
-        continue;
-      }
-      auto cells = splitCsvLine(line);
-      if (cells.size() != header.size()) continue;
-      const std::int64_t index = std::stoll(cells[0]);
-      if (index < 0 || index >= static_cast<std::int64_t>(all.size()) || all[index].id != cells[1])
-        throw SweepError(journal + ": run " + cells[0] + " does not match this sweep; use another --out");
-      done[index] = std::move(cells);
-    }
-  }
-  std::FILE* jf = std::fopen(journal.c_str(), "ab");
-  if (!jf) throw SweepError("cannot write " + journal);
-  if (std::ftell(jf) == 0) {
-    const std::string h = header_line + "\n";
-    std::fwrite(h.data(), 1, h.size(), jf);
-    std::fflush(jf);
-  }
+  Journal jf(journal);  // locked first: no other sweep reads or cuts it meanwhile
+  std::map<std::int64_t, std::vector<std::string>> done = readJournal(journal, header_line, header.size(), all, opt);
+  if (jf.empty()) jf.append(header_line + "\n");
 
   SweepResult res;
   res.total = static_cast<std::int64_t>(mine.size());
@@ -383,11 +576,16 @@ SweepResult runSweep(const SweepSpec& spec, const SweepOptions& opt) {
     else todo.push_back(&r);
   }
   std::mutex mu;
+  std::exception_ptr journal_error;  // a journal that cannot be written stops the sweep
   std::atomic<std::size_t> next{0};
   const bool tty = !opt.quiet && ::isatty(STDERR_FILENO);
   auto worker = [&] {
     for (;;) {
       if (opt.stop && opt.stop->load()) return;
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        if (journal_error) return;
+      }
       const std::size_t i = next.fetch_add(1);
       if (i >= todo.size()) return;
       const RunSpec& r = *todo[i];
@@ -405,15 +603,31 @@ SweepResult runSweep(const SweepSpec& spec, const SweepOptions& opt) {
                    : out.report.at("failure").get<bool>() ? "failed"
                                                           : "ok";
         metrics = metricCells(out.report);
-      } catch (const std::exception& e) {
+      } catch (const sim::SetupInterrupted&) {
+        return;  // stopped before its first step: not recorded
+      } catch (const std::invalid_argument& e) {
+        // The run cannot be set up (an unliftable load): a result of its scenario, recorded.
         cells[2] = "error";
         cells[3] = e.what();
+      } catch (const std::domain_error& e) {
+        cells[2] = "error";
+        cells[3] = e.what();
+      } catch (const std::exception& e) {
+        // Anything else (a full disk, no memory) says nothing about the scenario: not recorded,
+        // so that the resumed sweep runs it again.
+        std::lock_guard<std::mutex> lock(mu);
+        if (res.unwritten++ == 0) res.first_write_error = e.what();
+        continue;
       }
       cells.insert(cells.end(), metrics.begin(), metrics.end());
       const std::string line = joinCsv(cells) + "\n";
       std::lock_guard<std::mutex> lock(mu);
-      std::fwrite(line.data(), 1, line.size(), jf);
-      std::fflush(jf);
+      try {
+        jf.append(line);
+      } catch (...) {
+        journal_error = std::current_exception();
+        return;
+      }
       ++res.ran;
       if (cells[2] != "ok") ++res.failed;
       done[r.index] = std::move(cells);
@@ -428,75 +642,190 @@ SweepResult runSweep(const SweepSpec& spec, const SweepOptions& opt) {
   for (unsigned k = 0; k < std::min<std::size_t>(jobs, std::max<std::size_t>(todo.size(), 1)); ++k)
     pool.emplace_back(worker);
   for (auto& th : pool) th.join();
-  std::fclose(jf);
   if (tty) std::fprintf(stderr, "\n");
-  res.interrupted = static_cast<std::int64_t>(done.size()) < res.total;
+  if (journal_error) std::rethrow_exception(journal_error);
+  // Complete: every run of this shard recorded (done holds this shard's runs only).
+  res.complete = static_cast<std::int64_t>(done.size()) == res.total;
+  res.interrupted = !res.complete && opt.stop && opt.stop->load();
 
-  // results.csv: every finished run of the shard, sorted by index, written atomically.
-  std::string csv = header_line + "\n";
-  for (const auto& [idx, cells] : done) csv += joinCsv(cells) + "\n";
-  io::writeFileAtomic(opt.out_dir + "/results.csv", csv);
+  // results.csv and sweep.json: one set, sweep.json last, recording results.csv's digest.
+  io::PendingFile csv(results);
+  csv.write(header_line + "\n");
+  for (const auto& [idx, cells] : done) csv.write(joinCsv(cells) + "\n");
+  csv.finish();
+  std::vector<std::string> ids;
+  for (const auto& r : all) ids.push_back(r.id);
+  const json sj = specJson(spec);
   json manifest = {{"name", spec.name},
                    {"sweep_file", spec.file},
-                   {"spec_hash", specHash(spec)},
+                   {"spec_hash", specHash(sj)},
+                   {"spec", sj},
+                   {"ids_digest", idsDigest(ids)},
                    {"total_runs", all.size()},
                    {"shard", {opt.shard_k, opt.shard_n}},
                    {"runs_in_shard", res.total},
                    {"runs_done", done.size()},
-                   {"complete", !res.interrupted},
-                   {"columns", header}};
-  io::writeFileAtomic(opt.out_dir + "/sweep.json", manifest.dump(2) + "\n");
+                   {"complete", res.complete},
+                   {"columns", header},
+                   {"results", {{"file", "results.csv"}, {"bytes", csv.digest().bytes()}, {"digest", csv.digest().hex()}}}};
+  io::PendingFile mf(manifest_path);
+  mf.write(manifest.dump(2) + "\n");
+  io::commitTogether({&csv, &mf});
   res.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }
 
 Table readResults(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw SweepError(path + ": cannot open results");
+  std::string text;
+  try {
+    text = io::readRegularFile(path);
+  } catch (const io::InputError& e) {
+    throw SweepError(path + ": cannot read the results: " + e.reason);
+  }
   Table t;
+  std::istringstream in(text);
   std::string line;
   int n = 0;
+  std::vector<int> metric_col;
   while (std::getline(in, line)) {
     ++n;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
     auto cells = splitCsvLine(line);
+    const std::string at = path + ":" + std::to_string(n);
     if (t.header.empty()) {
+      const std::vector<std::string> lead = {"index", "id", "status", "error"};
+      if (cells.size() < lead.size() || !std::equal(lead.begin(), lead.end(), cells.begin()))
+        throw SweepError(at + ": not a maglev results.csv: the header must begin with index,id,status,error "
+                         "(it begins " + joinCsv(std::vector<std::string>(cells.begin(), cells.begin() +
+                                                     static_cast<std::ptrdiff_t>(std::min<std::size_t>(cells.size(), 4)))) + ")");
+      for (const auto& m : metricColumns()) {
+        const auto it = std::find(cells.begin(), cells.end(), m);
+        if (it == cells.end()) throw SweepError(at + ": not a maglev results.csv: no metric column '" + m + "'");
+        metric_col.push_back(static_cast<int>(it - cells.begin()));
+      }
       t.header = std::move(cells);
-    } else {
-      if (cells.size() != t.header.size())
-        throw SweepError(path + ":" + std::to_string(n) + ": expected " +
-                         std::to_string(t.header.size()) + " cells, got " + std::to_string(cells.size()));
-      t.rows.push_back(std::move(cells));
+      continue;
     }
+    if (cells.size() != t.header.size())
+      throw SweepError(at + ": expected " + std::to_string(t.header.size()) + " cells, got " + std::to_string(cells.size()));
+    parseIndex(cells[0], at);
+    for (int c : metric_col) {
+      const std::string& cell = cells[c];
+      if (cell.empty()) continue;  // not computed (null in metrics.json)
+      double x = 0.0;
+      const auto r = std::from_chars(cell.data(), cell.data() + cell.size(), x);
+      if (r.ec != std::errc() || r.ptr != cell.data() + cell.size() || !std::isfinite(x))
+        throw SweepError(at + ": column '" + t.header[c] + "': '" + cell +
+                         "' is not a finite number (a metric cell is a number or empty)");
+    }
+    t.rows.push_back(std::move(cells));
   }
-  if (t.header.empty()) throw SweepError(path + ": empty results file");
+  if (t.header.empty()) throw SweepError(path + ": empty results file (no header)");
   return t;
 }
 
+namespace {
+
+/// results.csv of `dir` checked against the size and digest its sweep.json records.
+void checkResultsPair(const std::string& dir, const json& manifest) {
+  if (!manifest.contains("results")) return;  // written before digests were recorded
+  const json& rec = manifest.at("results");
+  io::Digest d;
+  try {
+    d = io::fileDigest(dir + "/results.csv");
+  } catch (const io::InputError& e) {
+    throw SweepError(std::string(e.what()));
+  }
+  if (!rec.is_object() || rec.value("digest", "") != d.hex() || rec.value("bytes", std::uint64_t{0}) != d.bytes())
+    throw SweepError(dir + "/results.csv does not belong to " + dir + "/sweep.json (its size or digest differs from "
+                     "what sweep.json records): the folder mixes two writes; run the sweep again");
+}
+
+}  // namespace
+
+Table readResultsDir(const std::string& dir) {
+  std::error_code ec;
+  if (fs::exists(dir + "/sweep.json", ec)) checkResultsPair(dir, readJsonFile(dir + "/sweep.json"));
+  return readResults(dir + "/results.csv");
+}
+
 void mergeShards(const std::vector<std::string>& dirs, const std::string& out_dir) {
-  if (dirs.empty()) throw SweepError("merge: no shard folders given");
+  if (dirs.empty()) throw SweepError("no shard folders given");
+  const std::string out_csv = out_dir + "/results.csv", out_json = out_dir + "/sweep.json";
   json first;
+  std::string first_path;
   std::map<std::int64_t, std::vector<std::string>> rows;
   std::vector<std::string> header;
-  std::set<int> shards_seen;
+  SweepSpec spec;  // the axes, to check each row's parameters against its index
+  std::int64_t total = 0;
   for (const auto& d : dirs) {
-    std::ifstream in(d + "/sweep.json");
-    if (!in) throw SweepError(d + ": no sweep.json (not a sweep output folder)");
-    const json m = json::parse(in);
-    if (first.is_null()) first = m;
-    if (m.at("spec_hash") != first.at("spec_hash") || m.at("total_runs") != first.at("total_runs"))
-      throw SweepError(d + ": belongs to a different sweep than " + dirs.front());
-    const Table t = readResults(d + "/results.csv");
+    const std::string mpath = d + "/sweep.json", rpath = d + "/results.csv";
+    try {
+      io::refuseOutputAsInput(mpath, {out_csv, out_json});
+      io::refuseOutputAsInput(rpath, {out_csv, out_json});
+    } catch (const io::InputError& e) {
+      throw SweepError(std::string(e.what()) + " (merge into a new folder)");
+    }
+    std::error_code ec;
+    if (!fs::exists(mpath, ec)) throw SweepError(d + ": no sweep.json (not a sweep output folder)");
+    const json m = readJsonFile(mpath);
+    const std::string hash = manifestField(m, mpath, "spec_hash", json::value_t::string).get<std::string>();
+    const std::int64_t runs = manifestField(m, mpath, "total_runs", json::value_t::number_integer).get<std::int64_t>();
+    const json& shard = manifestField(m, mpath, "shard", json::value_t::array);
+    if (shard.size() != 2 || !shard[0].is_number_integer() || !shard[1].is_number_integer() ||
+        shard[1].get<int>() < 1 || shard[0].get<int>() < 1 || shard[0].get<int>() > shard[1].get<int>())
+      throw SweepError(mpath + ": \"shard\" must be [K, N] with 1 <= K <= N");
+    const int k = shard[0].get<int>(), n = shard[1].get<int>();
+    if (first.is_null()) {
+      first = m, first_path = mpath;
+      // The spec the manifest records must hash to its spec_hash and give its total_runs.
+      if (m.contains("spec")) {
+        const json& sj = m.at("spec");
+        if (specHash(sj) != hash)
+          throw SweepError(mpath + ": \"spec\" does not match \"spec_hash\" (the file was edited)");
+        try {
+          spec.file = mpath;
+          spec.mode = sj.at("mode").get<std::string>();
+          for (const auto& a : sj.at("axes")) spec.axes.push_back({a.at("key").get<std::string>(), a.at("values").get<std::vector<std::string>>()});
+          total = runCount(spec);
+        } catch (const json::exception& e) {
+          throw SweepError(mpath + ": \"spec\" is not a sweep spec (" + std::string(e.what()) + ")");
+        }
+        if (total != runs)
+          throw SweepError(mpath + ": \"total_runs\" is " + std::to_string(runs) + ", but its spec has " +
+                           std::to_string(total) + " runs (the file was edited)");
+      } else {
+        total = runs;
+      }
+    }
+    if (hash != first.at("spec_hash").get<std::string>() || runs != total)
+      throw SweepError(d + ": belongs to a different sweep than " + dirs.front() +
+                       " (spec hash or run count differ: another sweep file, or a base scenario edited between the shards)");
+    checkResultsPair(d, m);
+    const Table t = readResults(rpath);
     if (header.empty()) header = t.header;
-    if (t.header != header) throw SweepError(d + "/results.csv: columns differ from " + dirs.front());
-    for (const auto& r : t.rows) {
-      const std::int64_t idx = std::stoll(r.at(0));
-      if (!rows.emplace(idx, r).second)
-        throw SweepError("merge: run " + r.at(0) + " (id " + r.at(1) + ") appears twice (again in " + d + ")");
+    if (t.header != header) throw SweepError(rpath + ": columns differ from " + dirs.front());
+    for (std::size_t r = 0; r < t.rows.size(); ++r) {
+      const auto& row = t.rows[r];
+      const std::string at = rpath + ": row " + std::to_string(r + 1);
+      const std::int64_t idx = parseIndex(row.at(0), at);
+      if (idx < 0 || idx >= total)
+        throw SweepError(at + ": run index " + row[0] + " is outside the sweep's 0.." + std::to_string(total - 1));
+      if (idx % n != k - 1)
+        throw SweepError(at + ": run " + row[0] + " is not in this folder's shard " + std::to_string(k) + "/" +
+                         std::to_string(n));
+      if (!spec.axes.empty()) {
+        const auto params = paramsAt(spec, idx);
+        for (std::size_t a = 0; a < params.size(); ++a)
+          if (unquote(params[a].second) != row.at(4 + a))
+            throw SweepError(at + ": run " + row[0] + " has " + params[a].first + " = " + row.at(4 + a) +
+                             ", but the sweep's run " + row[0] + " has " + unquote(params[a].second));
+      }
+      if (!rows.emplace(idx, row).second)
+        throw SweepError("run " + row[0] + " (id " + row.at(1) + ") appears twice (again in " + d + ")");
     }
   }
-  const std::int64_t total = first.at("total_runs").get<std::int64_t>();
   std::vector<std::int64_t> missing;
   for (std::int64_t i = 0; i < total; ++i)
     if (!rows.count(i)) missing.push_back(i);
@@ -504,23 +833,38 @@ void mergeShards(const std::vector<std::string>& dirs, const std::string& out_di
     std::string list;
     for (std::size_t i = 0; i < std::min<std::size_t>(missing.size(), 10); ++i)
       list += (i ? ", " : "") + std::to_string(missing[i]);
-    throw SweepError("merge: " + std::to_string(missing.size()) + " of " + std::to_string(total) +
+    throw SweepError(std::to_string(missing.size()) + " of " + std::to_string(total) +
                      " runs are missing (indices " + list + (missing.size() > 10 ? ", ..." : "") + ")");
   }
-  fs::create_directories(out_dir);
-  std::string csv = joinCsv(header) + "\n";
-  for (const auto& [idx, r] : rows) csv += joinCsv(r) + "\n";
-  io::writeFileAtomic(out_dir + "/results.csv", csv);
+  if (first.contains("ids_digest")) {
+    std::vector<std::string> ids;
+    for (const auto& [idx, r] : rows) ids.push_back(r.at(1));
+    if (idsDigest(ids) != first.at("ids_digest").get<std::string>())
+      throw SweepError("the runs' ids do not match the sweep's (" + first_path +
+                       " ids_digest): a row was edited or comes from another sweep");
+  }
+  io::createFolder(out_dir);
+  io::PendingFile csv(out_csv);
+  csv.write(joinCsv(header) + "\n");
+  for (const auto& [idx, r] : rows) csv.write(joinCsv(r) + "\n");
+  csv.finish();
   json m = first;
   m["shard"] = {1, 1};
   m["runs_in_shard"] = total;
   m["runs_done"] = total;
   m["complete"] = true;
   m["merged_from"] = dirs;
-  io::writeFileAtomic(out_dir + "/sweep.json", m.dump(2) + "\n");
+  m["results"] = {{"file", "results.csv"}, {"bytes", csv.digest().bytes()}, {"digest", csv.digest().hex()}};
+  io::PendingFile mf(out_json);
+  mf.write(m.dump(2) + "\n");
+  io::commitTogether({&csv, &mf});
 }
 
 json summarize(const Table& results, const std::vector<std::string>& by) {
+  if (results.header.size() < 4 || results.header[2] != "status")
+    throw SweepError("summarize: not a results table (its third column is not 'status')");
+  for (const auto& r : results.rows)
+    if (r.size() != results.header.size()) throw SweepError("summarize: a row has another length than the header");
   std::vector<int> by_col;
   for (const auto& k : by) {
     const auto it = std::find(results.header.begin(), results.header.end(), k);

@@ -1,8 +1,8 @@
 #pragma once
 /// Parameter sweeps and Monte Carlo runs (issue 8): a sweep file names a base scenario and the
-/// keys to vary; every run gets a stable id from its parameters; results stream to a journal so
-/// a killed sweep resumes without losing or duplicating a row; shards split a sweep across
-/// machines.
+/// keys to vary; every run gets a stable id from its resolved scenario (what determines its
+/// results, not file paths), unique within the sweep; results stream to a journal so a killed
+/// sweep resumes without losing or duplicating a row; shards split a sweep across machines.
 
 #include <atomic>
 #include <cstdint>
@@ -27,6 +27,22 @@ struct Axis {
   std::vector<std::string> values;  ///< TOML literal of each value
 };
 
+/// A base scenario of the sweep (the `base` file, or a value of the `scenario` axis), read once
+/// when the sweep is loaded, with the fixed `set` overrides applied: every run starts from this
+/// content, so a file edited while the sweep runs changes nothing.
+struct BaseScenario {
+  std::string path;     ///< as resolved against the sweep file
+  Scenario scenario;    ///< the file with the sweep's fixed `set` applied, validated
+  std::string hash;     ///< 16 hex digits of its resolved content (FNV-1a 64 of its JSON)
+};
+
+/// One run of a sweep: its index in the full sweep, its stable id, and its parameter values.
+struct RunSpec {
+  std::int64_t index = 0;
+  std::string id;  ///< 16 hex digits: FNV-1a 64 of the run's resolved scenario (scenarioToJson)
+  std::vector<std::pair<std::string, std::string>> params;  ///< (key, TOML literal), axis order
+};
+
 /// The parsed sweep file.
 struct SweepSpec {
   std::string file;                 ///< the sweep file's path
@@ -36,22 +52,33 @@ struct SweepSpec {
   std::vector<Axis> axes;           ///< in file order
   std::vector<std::string> sets;    ///< fixed overrides applied to every run ("KEY=VALUE")
   bool keep_runs = false;           ///< write a per-run folder (timeseries.csv, metrics.json)
+  std::vector<BaseScenario> bases;  ///< `base` and the `scenario` axis' files, read by loadSweep
+  std::vector<RunSpec> runs;        ///< every run (expandRuns), filled by loadSweep
 };
 
-/// One run of a sweep: its index in the full sweep, its stable id, and its parameter values.
-struct RunSpec {
-  std::int64_t index = 0;
-  std::string id;                                      ///< 16 hex digits, FNV-1a of the params
-  std::vector<std::pair<std::string, std::string>> params;  ///< (key, TOML literal), axis order
-};
+/// At most this many runs in a sweep (the grid's size is checked without overflow).
+inline constexpr std::int64_t kMaxRuns = 10000000;
 
-/// Reads and checks a sweep file (keys exist, values type-check on the base scenario).
+/// Reads and checks a sweep file: keys exist; every base scenario is read (a regular file);
+/// every run's scenario is resolved and passes the type, range and cross-field checks and the
+/// column check before anything runs; no two runs resolve to the same scenario (a repeated value
+/// would give two runs one id and one folder). Throws SweepError / ConfigError (exit status 2).
 SweepSpec loadSweep(const std::string& path);
 
-/// Every run of the sweep in a fixed order (grid: the last axis varies fastest).
+/// Every run of the sweep in a fixed order (grid: the last axis varies fastest), ids included;
+/// the spec's `bases` must be loaded. Throws SweepError for a bad run or two equal runs.
 std::vector<RunSpec> expandRuns(const SweepSpec& spec);
 
-/// The scenario of one run: base (or the run's "scenario" file) + fixed sets + the run's params.
+/// The parameters of run `index` (grid: mixed-radix digits, the last axis fastest; zip: the
+/// index-th value of every axis), without resolving anything.
+std::vector<std::pair<std::string, std::string>> paramsAt(const SweepSpec& spec, std::int64_t index);
+
+/// The number of runs of the spec's axes (grid: the product; zip: the common length); throws
+/// SweepError above kMaxRuns (no overflow).
+std::int64_t runCount(const SweepSpec& spec);
+
+/// The scenario of one run: its base (spec.bases, or the run's "scenario" value) + the run's
+/// params, validated.
 Scenario scenarioOf(const SweepSpec& spec, const RunSpec& run);
 
 /// Parses "K/N" (1 <= K <= N); throws SweepError.
@@ -74,12 +101,19 @@ struct SweepResult {
   std::int64_t skipped = 0;   ///< already in the journal (resumed)
   std::int64_t ran = 0;
   std::int64_t failed = 0;    ///< status other than ok (recorded, not fatal)
+  std::int64_t unwritten = 0; ///< runs whose files could not be written: not recorded, rerun on resume
+  std::string first_write_error;  ///< the first of those errors (file and reason)
   bool interrupted = false;
+  bool complete = false;      ///< every run of the shard is recorded
   double wall_time = 0.0;
 };
 
 /// Runs (the shard of) a sweep: appends one journal line per finished run, then writes
-/// results.csv sorted by run index and sweep.json (the manifest) atomically.
+/// results.csv sorted by run index and sweep.json (the manifest) as one set (io::commitTogether,
+/// sweep.json last, with results.csv's size and digest). A run whose files cannot be written
+/// (a full disk) is not recorded: it runs again on resume. Throws SweepError for an --out that
+/// holds another sweep, another shard, or a run whose id no longer matches (an edited base), or
+/// that another sweep is writing; io::IoError when the journal or the results cannot be written.
 SweepResult runSweep(const SweepSpec& spec, const SweepOptions& opt);
 
 /// A results table: header and rows of text cells.
@@ -88,12 +122,21 @@ struct Table {
   std::vector<std::vector<std::string>> rows;
 };
 
-/// Reads a results.csv written by runSweep (quoted cells allowed).
+/// Reads a results.csv written by runSweep (quoted cells allowed), strictly: a regular file; a
+/// header that begins index, id, status, error and names every metric column; every row of as
+/// many cells, an integer index, and each metric cell empty or a finite number. Throws
+/// SweepError "FILE:LINE: what" naming the cell.
 Table readResults(const std::string& path);
 
+/// Reads DIR/results.csv and checks it against DIR/sweep.json when that exists (the size and
+/// digest sweep.json records): a pair from two different commits is refused.
+Table readResultsDir(const std::string& dir);
+
 /// Combines shard folders into `out_dir`: checks every shard's manifest belongs to the same
-/// sweep, that every run index appears exactly once, writes the merged results.csv and
-/// sweep.json. Throws SweepError naming what is missing or duplicated.
+/// sweep (spec hash, and the spec's own run count against total_runs), each results.csv against
+/// its sweep.json, every row's index inside the sweep and in its shard, its parameters those of
+/// its index, every run index exactly once, and the ids against the sweep's ids digest; writes
+/// the merged results.csv and sweep.json. Throws SweepError naming the file and what is wrong.
 void mergeShards(const std::vector<std::string>& dirs, const std::string& out_dir);
 
 /// Mean, standard deviation and 5/50/95 % percentiles of every metric per group of `by` keys.

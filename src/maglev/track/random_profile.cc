@@ -125,6 +125,10 @@ double hermite(double s, double s0, double ds, double inv_ds, std::size_t n, con
 }  // namespace
 
 double SampledProfile::eval(double s, double* dz_ds) const {
+  if (!std::isfinite(s)) {  // propagated: not "outside the grid, 0"
+    if (dz_ds) *dz_ds = std::numeric_limits<double>::quiet_NaN();
+    return std::numeric_limits<double>::quiet_NaN();
+  }
   const std::size_t n = dz.size() == z.size() ? z.size() : 0;
   return hermite(
       s, s0, ds, inv_ds, n,
@@ -411,7 +415,7 @@ void applyScale(double scale, double* z, double* dz, std::size_t count) {
 }
 
 SampledProfile synthesizeRandomProfile(const RandomProfileSpec& spec, double s_begin,
-                                       double s_end) {
+                                       double s_end, const std::atomic<bool>* stop) {
   ProfileSynth synth(spec, s_begin, s_end);
   const std::size_t n = synth.nodes();
   SampledProfile out;
@@ -420,8 +424,10 @@ SampledProfile synthesizeRandomProfile(const RandomProfileSpec& spec, double s_b
   out.inv_ds = 1.0 / spec.grid;
   out.z.resize(n);
   out.dz.resize(n);
-  for (std::size_t b = 0; b < synth.blocks(); ++b)
+  for (std::size_t b = 0; b < synth.blocks(); ++b) {
+    if (stop && stop->load(std::memory_order_relaxed)) throw SynthesisStopped();
     synth.block(b, out.z.data() + b * ProfileSynth::kBlock, out.dz.data() + b * ProfileSynth::kBlock);
+  }
 
   double zmax = 0.0;
   for (double v : out.z) zmax = std::max(zmax, std::abs(v));
@@ -430,7 +436,7 @@ SampledProfile synthesizeRandomProfile(const RandomProfileSpec& spec, double s_b
 }
 
 double profileScale(const RandomProfileSpec& spec, double s_begin, double s_end,
-                    unsigned threads) {
+                    unsigned threads, const std::atomic<bool>* stop) {
   ProfileSynth synth(spec, s_begin, s_end);
   if (!(spec.peak > 0.0)) return 1.0;
   const std::size_t nblk = synth.blocks();
@@ -441,6 +447,7 @@ double profileScale(const RandomProfileSpec& spec, double s_begin, double s_end,
     std::vector<double> z(ProfileSynth::kBlock), dz(ProfileSynth::kBlock);
     double mx = 0.0;  // a local, not zmax[t]: no stores into a line other threads write
     for (std::size_t b = t; b < nblk; b += nt) {
+      if (stop && stop->load(std::memory_order_relaxed)) return;  // checked after the join
       const std::size_t c = sy.block(b, z.data(), dz.data());
       for (std::size_t j = 0; j < c; ++j) mx = std::max(mx, std::abs(z[j]));
     }
@@ -456,6 +463,7 @@ double profileScale(const RandomProfileSpec& spec, double s_begin, double s_end,
       work(0, synth);
     }
   }
+  if (stop && stop->load()) throw SynthesisStopped();
   return scaleFor(spec.peak, *std::max_element(zmax.begin(), zmax.end()));
 }
 

@@ -3,8 +3,10 @@
 /// superposition, held on a uniform grid with its exact slope and read by cubic Hermite
 /// interpolation.
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <stdexcept>
 #include <vector>
 
 // The interleaved profile read needs GCC 12's __builtin_shufflevector (other compilers read z
@@ -50,6 +52,11 @@ struct SampledProfile {
               double* dz_out) const;
 };
 
+/// The synthesis was stopped through its `stop` flag (a signal during a run's setup).
+struct SynthesisStopped : std::runtime_error {
+  SynthesisStopped() : std::runtime_error("stopped while the random track profile was made") {}
+};
+
 /// Parameters of a random profile; defaults are SPEC 6's.
 struct RandomProfileSpec {
   double A_v = 4.032e-7;      ///< PSD roughness constant [m^2 rad/m]
@@ -68,9 +75,10 @@ struct RandomProfileSpec {
 /// dOmega, phi_k = 2 pi (x_k >> 11) 2^-53 with x_k the k-th output of std::mt19937_64(seed);
 /// z and dz/ds sampled at s_i = s_begin + i grid, i = 0..n-1, n = max(2, ceil((s_end -
 /// s_begin)/grid) + 1) (the last node reaches at least s_end), then both scaled so that
-/// max_i |z_i| = peak (peak <= 0: unscaled). Throws std::invalid_argument for a bad spec/range.
+/// max_i |z_i| = peak (peak <= 0: unscaled). Throws std::invalid_argument for a bad spec/range,
+/// SynthesisStopped when `stop` (polled between blocks of ProfileSynth::kBlock nodes) is set.
 SampledProfile synthesizeRandomProfile(const RandomProfileSpec& spec, double s_begin,
-                                       double s_end);
+                                       double s_end, const std::atomic<bool>* stop = nullptr);
 
 /// The harmonic superposition of a RandomProfileSpec over the nodes s_j = s_begin + j grid,
 /// j = 0..n-1 (n as in synthesizeRandomProfile), unscaled, made block by block: block b holds
@@ -106,8 +114,9 @@ class ProfileSynth {
 /// The factor synthesizeRandomProfile scales a profile by: peak / max_j |z_j| over the unscaled
 /// nodes (1 when peak <= 0 or every node is 0). One pass over all blocks, none kept; split over
 /// up to `threads` threads (the maximum does not depend on the split).
+/// Throws SynthesisStopped when `stop` (polled between blocks) is set.
 double profileScale(const RandomProfileSpec& spec, double s_begin, double s_end,
-                    unsigned threads = 1);
+                    unsigned threads = 1, const std::atomic<bool>* stop = nullptr);
 
 /// The profile synthesizeRandomProfile(spec, s_begin, s_end) would return, read through the
 /// same interpolation (eval and evalAt give the same bits), but made block by block as it is

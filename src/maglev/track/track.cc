@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <deque>
 #include <exception>
 #include <future>
@@ -49,7 +50,8 @@ namespace {
 /// sweeps build the same profile for several runs; the result is identical either way. A value
 /// being made by one thread is waited for by the others, not made twice.
 template <class T, class Make>
-T cached(const RandomProfileSpec& spec, double lo, double hi, const Make& make) {
+T cached(const RandomProfileSpec& spec, double lo, double hi, const std::atomic<bool>* stop,
+         const Make& make) {
   using Key = std::vector<double>;
   using Entry = std::shared_future<T>;
   const Key key{spec.A_v,  spec.Omega_c, spec.Omega_r, spec.lambda_min,
@@ -58,43 +60,65 @@ T cached(const RandomProfileSpec& spec, double lo, double hi, const Make& make) 
                 spec.grid, spec.peak, lo, hi};
   static std::mutex mu;
   static std::deque<std::pair<Key, Entry>> cache;
-  std::promise<T> promise;
-  Entry entry;
-  bool mine = false;
-  {
-    std::lock_guard<std::mutex> lock(mu);
-    for (const auto& e : cache)
-      if (e.first == key) entry = e.second;
-    if (!entry.valid()) {
-      entry = promise.get_future().share();
-      cache.emplace_back(key, entry);
-      if (cache.size() > 8) cache.pop_front();
-      mine = true;
+  for (;;) {
+    std::promise<T> promise;
+    Entry entry;
+    bool mine = false;
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      for (const auto& e : cache)
+        if (e.first == key) entry = e.second;
+      if (!entry.valid()) {
+        entry = promise.get_future().share();
+        cache.emplace_back(key, entry);
+        if (cache.size() > 8) cache.pop_front();
+        mine = true;
+      }
     }
-  }
-  if (!mine) return entry.get();  // made (or being made) by another run; rethrows its error
-  try {
-    T value = make();
-    promise.set_value(value);
-    return value;
-  } catch (...) {
-    promise.set_exception(std::current_exception());
-    throw;
+    if (!mine) {
+      try {
+        return entry.get();  // made (or being made) by another run; rethrows its error
+      } catch (const SynthesisStopped&) {
+        if (stop && stop->load()) throw;
+        continue;  // the run making it was stopped, not this one: make it here
+      }
+    }
+    try {
+      T value = make();
+      promise.set_value(value);
+      return value;
+    } catch (const SynthesisStopped&) {
+      // Not remembered: a stopped synthesis is no result (the next run makes it again).
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        for (auto it = cache.begin(); it != cache.end(); ++it)
+          if (it->first == key) {
+            cache.erase(it);
+            break;
+          }
+      }
+      promise.set_exception(std::current_exception());
+      throw;
+    } catch (...) {
+      promise.set_exception(std::current_exception());
+      throw;
+    }
   }
 }
 
 std::shared_ptr<const SampledProfile> cachedProfile(const RandomProfileSpec& spec, double lo,
-                                                    double hi) {
-  return cached<std::shared_ptr<const SampledProfile>>(spec, lo, hi, [&] {
-    SampledProfile p = synthesizeRandomProfile(spec, lo, hi);
+                                                    double hi, const std::atomic<bool>* stop) {
+  return cached<std::shared_ptr<const SampledProfile>>(spec, lo, hi, stop, [&] {
+    SampledProfile p = synthesizeRandomProfile(spec, lo, hi, stop);
     p.interleave();  // the vehicle's probe reads it with one load per coil position
     return std::make_shared<const SampledProfile>(std::move(p));
   });
 }
 
 /// A streamed profile's scale: one synthesis pass over the whole track, on all cores.
-double cachedScale(const RandomProfileSpec& spec, double lo, double hi) {
-  return cached<double>(spec, lo, hi, [&] {
+double cachedScale(const RandomProfileSpec& spec, double lo, double hi,
+                   const std::atomic<bool>* stop) {
+  return cached<double>(spec, lo, hi, stop, [&] {
     // The pass uses the cores, shared among the passes running at once (sweep and reproduce
     // workers building different long tracks), so that k passes start hw threads between them,
     // not k x hw. The scale does not depend on the number of threads (the same bits).
@@ -105,13 +129,14 @@ double cachedScale(const RandomProfileSpec& spec, double lo, double hi) {
       std::atomic<unsigned>& n;
       ~Leave() { n.fetch_sub(1); }
     } leave{running};
-    return profileScale(spec, lo, hi, std::max(1u, hw / now));
+    return profileScale(spec, lo, hi, std::max(1u, hw / now), stop);
   });
 }
 
 }  // namespace
 
-Track::Track(const TrackParams& p, double s_min, double s_max, std::size_t whole_limit)
+Track::Track(const TrackParams& p, double s_min, double s_max, std::size_t whole_limit,
+             const std::atomic<bool>* stop)
     : speed_(p.speed),
       start_time_(p.start_time),
       amplitude_(p.irregularity.amplitude),
@@ -137,9 +162,9 @@ Track::Track(const TrackParams& p, double s_min, double s_max, std::size_t whole
     const bool whole = ProfileSynth::nodesFor(spec, lo, hi) <= whole_limit;
     auto make = [&](int side) {
       if (whole) {
-        profile_[side] = cachedProfile(spec, lo, hi);
+        profile_[side] = cachedProfile(spec, lo, hi, stop);
       } else {
-        stream_[side].emplace(spec, lo, hi, cachedScale(spec, lo, hi));
+        stream_[side].emplace(spec, lo, hi, cachedScale(spec, lo, hi, stop));
       }
     };
     make(0);
@@ -154,6 +179,10 @@ Track::Track(const TrackParams& p, double s_min, double s_max, std::size_t whole
 }
 
 void Track::irregularity(int side, double s, double& z, double& dz_ds) const {
+  if (!std::isfinite(s)) {  // propagated, not read as a position without irregularity
+    z = dz_ds = std::numeric_limits<double>::quiet_NaN();
+    return;
+  }
   if (s < 0.0 || kind_ == Kind::none) {
     z = dz_ds = 0.0;
     return;

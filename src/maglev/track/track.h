@@ -60,9 +60,10 @@ class Track {
   /// 128 KB per rail, one more synthesis pass for the scale).
   static constexpr std::size_t kWholeProfileNodes = std::size_t{1} << 20;
   /// `s_min`, `s_max`: the track positions the run's coils traverse (for the random profile).
-  /// `whole_limit`: see kWholeProfileNodes (tests lower it).
+  /// `whole_limit`: see kWholeProfileNodes (tests lower it). `stop` (optional) is polled while
+  /// the random profile is made: set, the constructor throws SynthesisStopped.
   Track(const TrackParams& p, double s_min, double s_max,
-        std::size_t whole_limit = kWholeProfileNodes);
+        std::size_t whole_limit = kWholeProfileNodes, const std::atomic<bool>* stop = nullptr);
   /// Whether side's random profile is streamed rather than held whole.
   bool streamed(int side) const { return stream_[independent_ ? side : 0].has_value(); }
 
