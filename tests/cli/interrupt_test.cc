@@ -31,17 +31,6 @@ using Clock = std::chrono::steady_clock;
 
 using namespace maglev::test;
 
-/// Starts MAGLEV_BINARY with `args` in `cwd`, stdout/stderr to files in `logs`.
-Child start(const std::vector<std::string>& args, const fs::path& cwd, const fs::path& logs) {
-  std::vector<std::string> argv = {MAGLEV_BINARY};
-  argv.insert(argv.end(), args.begin(), args.end());
-  SpawnOptions o;
-  o.cwd = cwd;
-  o.out = logs / "stdout.txt";
-  o.err = logs / "stderr.txt";
-  return spawn(argv, o);
-}
-
 std::string source(const std::string& rel) { return std::string(MAGLEV_SOURCE_DIR) + "/" + rel; }
 
 /// Checks one output folder of an interrupted run: complete files or none, never a temporary
@@ -100,7 +89,7 @@ TEST_P(InterruptRun, ExitFourCompleteFilesNoTemporary) {
   fs::create_directories(work);
   // 240 s simulated: several seconds of wall time even at the fastest, so the signal lands
   // mid-run.
-  const Child c = start({"run", source("scenarios/paper/vcurve_random_robustpi.toml"), "--out", "res",
+  const Child c = startMaglev({"run", source("scenarios/paper/vcurve_random_robustpi.toml"), "--out", "res",
                          "--set", "sim.duration=240"},
                         work, tmp.path());
   ASSERT_GT(c.pid, 0);
@@ -142,7 +131,7 @@ TEST(InterruptReproduce, ExitFourNoTableCompleteCaseFolders) {
   const TempDir tmp;
   const fs::path work = tmp.path() / "work";
   fs::create_directories(work);
-  const Child c = start({"reproduce", "--out", "rep", "--jobs", "2", "--quiet", "--no-figures", "--set", "sim.duration=60"},
+  const Child c = startMaglev({"reproduce", "--out", "rep", "--jobs", "2", "--quiet", "--no-figures", "--set", "sim.duration=60"},
                         work, tmp.path());
   ASSERT_GT(c.pid, 0);
   const bool started = waitForFile(work / "rep", "timeseries.csv.tmp.", std::chrono::seconds(120));
@@ -175,7 +164,7 @@ TEST(InterruptRun, SigkillLeavesNoPartialResultFile) {
   fs::create_directories(work);
   // 240 s simulated: several seconds of wall time even at the fastest, so the signal lands
   // mid-run.
-  const Child c = start({"run", source("scenarios/paper/vcurve_random_robustpi.toml"), "--out", "res",
+  const Child c = startMaglev({"run", source("scenarios/paper/vcurve_random_robustpi.toml"), "--out", "res",
                          "--set", "sim.duration=240"},
                         work, tmp.path());
   ASSERT_GT(c.pid, 0);

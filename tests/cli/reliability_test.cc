@@ -413,12 +413,7 @@ TEST(Case9Shards, AnInterruptedSweepIsExitFourAndNotComplete) {
   const fs::path sw = writeSweep(tmp.path(), "s.toml",
                                  "[vary]\n\"track.irregularity.amplitude\" = {from = 0.001, to = 0.004, steps = 40}\n",
                                  kSinglePoint, "\"sim.duration=20\"");
-  std::vector<std::string> argv = {MAGLEV_BINARY, "sweep", sw.string(), "--out", "o", "--jobs", "1", "--quiet"};
-  SpawnOptions o;
-  o.cwd = tmp.path();
-  o.out = tmp.path() / "out.txt";
-  o.err = tmp.path() / "err.txt";
-  const Child c = spawn(argv, o);
+  const Child c = startMaglev({"sweep", sw.string(), "--out", "o", "--jobs", "1", "--quiet"}, tmp.path(), tmp.path());
   ASSERT_TRUE(waitForFile(tmp.path() / "o", "results.journal.csv", 30s));
   std::this_thread::sleep_for(300ms);
   ::kill(c.pid, SIGINT);
@@ -507,15 +502,11 @@ TEST(Case13Setup, AHugeProfileIsRefusedAtOnce) {
 TEST(Case13Setup, ASignalStopsTheSetup) {
   const TempDir tmp;
   // About 3e10 terms (under the bound): tens of seconds of synthesis; SIGTERM after 0.5 s.
-  std::vector<std::string> argv = {MAGLEV_BINARY, "run", kSinglePoint, "--out", "res", "--quiet",
-                                   "--set", "track.irregularity.type=random", "--set", "track.irregularity.bands=100000",
-                                   "--set", "track.irregularity.grid=0.001", "--set", "track.irregularity.wavelength_min=0.01",
-                                   "--set", "sim.duration=5", "--set", "track.speed=60"};
-  SpawnOptions o;
-  o.cwd = tmp.path();
-  o.out = tmp.path() / "out.txt";
-  o.err = tmp.path() / "err.txt";
-  const Child c = spawn(argv, o);
+  const Child c = startMaglev({"run", kSinglePoint, "--out", "res", "--quiet", "--set", "track.irregularity.type=random",
+                               "--set", "track.irregularity.bands=100000", "--set", "track.irregularity.grid=0.001",
+                               "--set", "track.irregularity.wavelength_min=0.01", "--set", "sim.duration=5",
+                               "--set", "track.speed=60"},
+                              tmp.path(), tmp.path());
   std::this_thread::sleep_for(500ms);
   ::kill(c.pid, SIGTERM);
   const auto t0 = std::chrono::steady_clock::now();
@@ -565,12 +556,8 @@ class Case15Signals : public ::testing::TestWithParam<int> {};
 TEST_P(Case15Signals, StopTheRunLikeSigterm) {
   const TempDir tmp;
   // 2000 s simulated of the single point: seconds of wall time.
-  std::vector<std::string> argv = {MAGLEV_BINARY, "run", kSinglePoint, "--out", "res", "--quiet", "--set", "sim.duration=2000"};
-  SpawnOptions o;
-  o.cwd = tmp.path();
-  o.out = tmp.path() / "out.txt";
-  o.err = tmp.path() / "err.txt";
-  const Child c = spawn(argv, o);
+  const Child c = startMaglev({"run", kSinglePoint, "--out", "res", "--quiet", "--set", "sim.duration=2000"}, tmp.path(),
+                              tmp.path());
   ASSERT_TRUE(waitForFile(tmp.path() / "res", "timeseries.csv.tmp.", 60s));
   std::this_thread::sleep_for(200ms);
   ::kill(c.pid, GetParam());

@@ -9,6 +9,7 @@
 #include <sys/stat.h>
 
 #include <filesystem>
+#include <memory>
 #include <fstream>
 #include <mutex>
 #include <set>
@@ -60,34 +61,40 @@ TEST(PendingFile, CommitReplacesTheTargetAndDiscardLeavesIt) {
   EXPECT_EQ(tmp.entries(), std::vector<std::string>{"a.txt"});
 }
 
+/// A folder with an old pair and a new pair written under temporary names, not yet committed.
+struct TwoPairs {
+  TempDir tmp;
+  std::string ts = (tmp.path() / "timeseries.csv").string(), mj = (tmp.path() / "metrics.json").string();
+  std::unique_ptr<io::PendingFile> a, b;
+  TwoPairs() {
+    io::writeFileAtomic(ts, "old series");
+    io::writeFileAtomic(mj, "old metrics");
+    a = std::make_unique<io::PendingFile>(ts);
+    b = std::make_unique<io::PendingFile>(mj);
+    a->write("new series");
+    b->write("new metrics");
+  }
+};
+
 TEST(CommitTogether, TheSetReplacesTheOldSetMarkerLast) {
-  const TempDir tmp;
-  const std::string ts = (tmp.path() / "timeseries.csv").string(), mj = (tmp.path() / "metrics.json").string();
-  io::writeFileAtomic(ts, "old series");
-  io::writeFileAtomic(mj, "old metrics");
-  io::PendingFile a(ts), b(mj);
-  a.write("new series");
-  b.write("new metrics");
-  io::commitTogether({&a, &b});
+  TwoPairs p;
+  const TempDir& tmp = p.tmp;
+  const std::string &ts = p.ts, &mj = p.mj;
+  io::commitTogether({p.a.get(), p.b.get()});
   EXPECT_EQ(slurp(ts), "new series");
   EXPECT_EQ(slurp(mj), "new metrics");
   EXPECT_EQ(tmp.entries(), (std::vector<std::string>{"metrics.json", "timeseries.csv"}));
 }
 
 TEST(CommitTogether, AFailureBetweenTheRenamesLeavesNoneOfTheSet) {
-  const TempDir tmp;
-  const std::string ts = (tmp.path() / "timeseries.csv").string(), mj = (tmp.path() / "metrics.json").string();
-  io::writeFileAtomic(ts, "old series");
-  io::writeFileAtomic(mj, "old metrics");
-  io::PendingFile a(ts), b(mj);
-  a.write("new series");
-  b.write("new metrics");
+  TwoPairs p;
+  const TempDir& tmp = p.tmp;
   // The marker's temporary file vanishes (as if removed by someone): its rename fails after the
   // series was renamed. The folder must not hold the new series beside the old metrics.
-  b.finish();
-  fs::remove(b.tempPath());
+  p.b->finish();
+  fs::remove(p.b->tempPath());
   try {
-    io::commitTogether({&a, &b});
+    io::commitTogether({p.a.get(), p.b.get()});
     ADD_FAILURE() << "committed";
   } catch (const io::IoError& e) {
     EXPECT_NE(std::string(e.what()).find("metrics.json: cannot rename"), std::string::npos) << e.what();

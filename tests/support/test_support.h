@@ -167,6 +167,21 @@ inline Child spawn(const std::vector<std::string>& argv_in, const SpawnOptions& 
   return c;
 }
 
+#ifdef MAGLEV_BINARY
+/// Starts `maglev ARGS` (MAGLEV_BINARY) in `cwd`, stdout and stderr to logs/stdout.txt and
+/// logs/stderr.txt.
+inline Child startMaglev(const std::vector<std::string>& args, const std::filesystem::path& cwd,
+                         const std::filesystem::path& logs) {
+  std::vector<std::string> argv = {MAGLEV_BINARY};
+  argv.insert(argv.end(), args.begin(), args.end());
+  SpawnOptions o;
+  o.cwd = cwd;
+  o.out = logs / "stdout.txt";
+  o.err = logs / "stderr.txt";
+  return spawn(argv, o);
+}
+#endif
+
 /// Waits for the child up to `timeout`; returns its raw wait status, or -1 on timeout (the child
 /// is then killed).
 inline int waitFor(pid_t pid, std::chrono::milliseconds timeout) {

@@ -1,10 +1,5 @@
 #include "maglev/io/csv_reader.h"
 
-#include <unistd.h>
-
-#include <cerrno>
-#include <cstring>
-
 #include "maglev/io/files.h"
 
 #include <algorithm>
@@ -206,25 +201,12 @@ CsvError::CsvError(const std::string& path, std::size_t line, const std::string&
 void streamCsv(const std::string& path, const CsvHeaderFn& on_header, const CsvRowFn& on_row,
                std::size_t block_bytes) {
   // A regular file only (io/files.h): a directory or device is refused, a FIFO never blocks.
-  int fd = -1;
-  try {
-    fd = openRegularFile(path);
-  } catch (const InputError& e) {
-    throw CsvError(path, 0, e.reason);
-  }
-  struct Close {
-    int fd;
-    ~Close() { ::close(fd); }
-  } close_at_end{fd};
   CsvParser parser(path, on_header, on_row);
   LineSplitter lines(parser);
-  std::vector<char> block(std::max<std::size_t>(block_bytes, 1));
-  for (;;) {
-    const ssize_t got = ::read(fd, block.data(), block.size());
-    if (got < 0 && errno == EINTR) continue;
-    if (got < 0) throw CsvError(path, 0, std::string("read error: ") + std::strerror(errno));
-    if (got == 0) break;
-    lines.piece(std::string_view(block.data(), static_cast<std::size_t>(got)));
+  try {
+    readRegularFileBlocks(path, [&](std::string_view block) { lines.piece(block); }, block_bytes);
+  } catch (const InputError& e) {
+    throw CsvError(path, 0, e.reason);
   }
   lines.end();
 }

@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cerrno>
@@ -141,21 +142,8 @@ std::string Digest::hex() const {
 }
 
 Digest fileDigest(const std::string& path) {
-  const int fd = openRegularFile(path);
   Digest d;
-  std::string buf(1 << 20, '\0');
-  for (;;) {
-    const ssize_t n = ::read(fd, buf.data(), buf.size());
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      const int e = errno;
-      ::close(fd);
-      throw InputError(path, std::string("read error: ") + std::strerror(e));
-    }
-    if (n == 0) break;
-    d.add(std::string_view(buf.data(), static_cast<std::size_t>(n)));
-  }
-  ::close(fd);
+  readRegularFileBlocks(path, [&](std::string_view block) { d.add(block); });
   return d;
 }
 
@@ -273,22 +261,26 @@ int openRegularFile(const std::string& path) {
   return fd;
 }
 
-std::string readRegularFile(const std::string& path) {
+void readRegularFileBlocks(const std::string& path, const std::function<void(std::string_view)>& on_block,
+                           std::size_t block_bytes) {
   const int fd = openRegularFile(path);
-  std::string text;
-  char buf[1 << 16];
+  struct Close {
+    int fd;
+    ~Close() { ::close(fd); }
+  } close_at_end{fd};
+  std::vector<char> buf(std::max<std::size_t>(block_bytes, 1));
   for (;;) {
-    const ssize_t n = ::read(fd, buf, sizeof buf);
+    const ssize_t n = ::read(fd, buf.data(), buf.size());
     if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      const int e = errno;
-      ::close(fd);
-      throw InputError(path, std::string("read error: ") + std::strerror(e));
-    }
-    if (n == 0) break;
-    text.append(buf, static_cast<std::size_t>(n));
+    if (n < 0) throw InputError(path, std::string("read error: ") + std::strerror(errno));
+    if (n == 0) return;
+    on_block(std::string_view(buf.data(), static_cast<std::size_t>(n)));
   }
-  ::close(fd);
+}
+
+std::string readRegularFile(const std::string& path) {
+  std::string text;
+  readRegularFileBlocks(path, [&](std::string_view block) { text.append(block); }, std::size_t{1} << 16);
   return text;
 }
 

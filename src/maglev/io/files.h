@@ -16,6 +16,7 @@
 ///    a FIFO never blocks) and must not be one of the command's outputs.
 
 #include <cstdint>
+#include <functional>
 #include <initializer_list>
 #include <stdexcept>
 #include <string>
@@ -119,6 +120,11 @@ std::string readRegularFile(const std::string& path);
 /// An open file descriptor of the regular file `path`, checked as readRegularFile does (the
 /// caller closes it).
 int openRegularFile(const std::string& path);
+
+/// Reads the regular file `path` (checked as readRegularFile) `block_bytes` at a time, handing
+/// each block to `on_block`; InputError on a read error (or what on_block throws).
+void readRegularFileBlocks(const std::string& path, const std::function<void(std::string_view)>& on_block,
+                           std::size_t block_bytes = std::size_t{1} << 20);
 
 /// InputError "is also an output of this command (OUTPUT)" if `input` is the same file (device
 /// and inode, so through links too) as an existing one of `outputs`.

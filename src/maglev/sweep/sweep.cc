@@ -153,15 +153,19 @@ std::int64_t parseIndex(const std::string& cell, const std::string& where_text) 
   return v;
 }
 
+/// The whole regular file `path`, or SweepError "PATH: cannot read WHAT: reason".
+std::string readInput(const std::string& path, const std::string& what) {
+  try {
+    return io::readRegularFile(path);
+  } catch (const io::InputError& e) {
+    throw SweepError(path + ": cannot read " + what + ": " + e.reason);
+  }
+}
+
 /// A JSON file read whole: SweepError naming the file on any problem (missing, not a regular
 /// file, not JSON).
 json readJsonFile(const std::string& path) {
-  std::string text;
-  try {
-    text = io::readRegularFile(path);
-  } catch (const io::InputError& e) {
-    throw SweepError(e.what());
-  }
+  const std::string text = readInput(path, "the manifest");
   try {
     return json::parse(text);
   } catch (const json::exception& e) {
@@ -254,12 +258,7 @@ SweepSpec loadSweep(const std::string& path) {
   SweepSpec spec;
   spec.file = path;
   spec.name = fs::path(path).stem().string();
-  std::string text;
-  try {
-    text = io::readRegularFile(path);  // a regular file only: never a directory or a FIFO
-  } catch (const io::InputError& e) {
-    throw SweepError(path + ": cannot read the sweep file: " + e.reason);
-  }
+  const std::string text = readInput(path, "the sweep file");  // never a directory or a FIFO
   toml::table t;
   try {
     t = toml::parse(text, path);
@@ -498,12 +497,7 @@ std::map<std::int64_t, std::vector<std::string>> readJournal(const std::string& 
   std::map<std::int64_t, std::vector<std::string>> done;
   std::error_code ec;
   if (!fs::exists(journal, ec)) return done;
-  std::string text;
-  try {
-    text = io::readRegularFile(journal);
-  } catch (const io::InputError& e) {
-    throw SweepError(e.what());
-  }
+  const std::string text = readInput(journal, "the journal");
   const std::size_t complete = text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1;
   if (complete < text.size()) {
     fs::resize_file(journal, complete, ec);
@@ -676,12 +670,7 @@ SweepResult runSweep(const SweepSpec& spec, const SweepOptions& opt) {
 }
 
 Table readResults(const std::string& path) {
-  std::string text;
-  try {
-    text = io::readRegularFile(path);
-  } catch (const io::InputError& e) {
-    throw SweepError(path + ": cannot read the results: " + e.reason);
-  }
+  const std::string text = readInput(path, "the results");
   Table t;
   std::istringstream in(text);
   std::string line;
