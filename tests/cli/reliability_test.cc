@@ -669,4 +669,23 @@ TEST(Inputs, AnInputThatIsAnOutputIsRefused) {
   EXPECT_NE(r.err.find("is also an output of this command"), std::string::npos) << r.err;
 }
 
+// ---- a pair that is not one commit's is refused by its readers ---------------------------------
+
+TEST(ResultPair, ReadersRefuseAPairThatDoesNotMatch) {
+  const TempDir tmp;
+  ASSERT_EQ(maglev(shortRun("res"), tmp.path()).status, 0);
+  std::ofstream(tmp.path() / "res/timeseries.csv", std::ios::app) << "0.3,1,2,3,4,5,6\n";  // another run's bytes
+  Result r = maglev({"plot", "res", "--out", "fig", "--quiet"}, tmp.path(), 120s);
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("res: timeseries.csv does not belong to metrics.json"), std::string::npos) << r.err;
+  const fs::path sw = writeSweep(tmp.path(), "s.toml", "[vary]\n\"track.speed\" = [30.0, 31.0]\n");
+  ASSERT_EQ(maglev({"sweep", sw.string(), "--out", "o", "--quiet"}, tmp.path()).status, 0);
+  std::string csv = slurp(tmp.path() / "o/results.csv");
+  csv.replace(csv.find(",ok,"), 4, ",failed,");
+  std::ofstream(tmp.path() / "o/results.csv", std::ios::binary) << csv;
+  r = maglev({"summarize", "o"}, tmp.path());
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("o/results.csv does not belong to o/sweep.json"), std::string::npos) << r.err;
+}
+
 }  // namespace
