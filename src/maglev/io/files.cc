@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <chrono>
 #include <cerrno>
 #include <cstdio>
@@ -121,8 +122,12 @@ void Digest::add(std::string_view bytes) {
   }
   for (; i + 8 <= bytes.size(); i += 8) {
     std::uint64_t w = 0;
-    for (unsigned k = 0; k < 8; ++k)
-      w |= static_cast<std::uint64_t>(static_cast<unsigned char>(bytes[i + k])) << (8 * k);
+    if constexpr (std::endian::native == std::endian::little) {
+      std::memcpy(&w, bytes.data() + i, 8);  // one load: the same word as below
+    } else {
+      for (unsigned k = 0; k < 8; ++k)
+        w |= static_cast<std::uint64_t>(static_cast<unsigned char>(bytes[i + k])) << (8 * k);
+    }
     h_ = (h_ ^ w) * kFnvPrime;
   }
   for (; i < bytes.size(); ++i)
