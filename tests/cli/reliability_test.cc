@@ -11,7 +11,6 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -507,7 +506,8 @@ TEST(Case13Setup, ASignalStopsTheSetup) {
                                "--set", "track.irregularity.wavelength_min=0.01", "--set", "sim.duration=5",
                                "--set", "track.speed=60"},
                               tmp.path(), tmp.path());
-  std::this_thread::sleep_for(500ms);
+  ASSERT_TRUE(waitForHandler(c.pid, SIGTERM, 30s));
+  std::this_thread::sleep_for(400ms);  // into the profile's synthesis
   ::kill(c.pid, SIGTERM);
   const auto t0 = std::chrono::steady_clock::now();
   const int st = waitFor(c.pid, 20s);
@@ -601,7 +601,9 @@ TEST(Messages, NameTheFileTheKeyAndTheCause) {
   }
   Result r = maglev({"sweep", sw.string(), "--out", "o", "--quiet"}, tmp.path());
   EXPECT_EQ(r.status, 2);
-  EXPECT_TRUE(std::regex_search(r.err, std::regex("o/results.journal.csv:[23]: run index 'x' is not a whole number")))
+  // (line 2 or 3: the journal's lines are in the order the runs finished)
+  EXPECT_TRUE(r.err.find("o/results.journal.csv:2: run index 'x' is not a whole number") != std::string::npos ||
+              r.err.find("o/results.journal.csv:3: run index 'x' is not a whole number") != std::string::npos)
       << r.err;
   // A quoted vary key given twice: the key as written, not toml++'s garbled text.
   std::ofstream(tmp.path() / "dup.toml") << "base = \"" << kSinglePoint << "\"\n[vary]\n\"track.speed\" = [30.0]\n\"track.speed\" = [40.0]\n";

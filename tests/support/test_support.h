@@ -198,6 +198,23 @@ inline int waitFor(pid_t pid, std::chrono::milliseconds timeout) {
   return -1;
 }
 
+/// Waits until process `pid` has a handler installed for `sig` (the SigCgt mask of
+/// /proc/PID/status), up to `timeout`: a signal sent earlier would meet the default action, the
+/// more so under the sanitizers' slow start.
+inline bool waitForHandler(pid_t pid, int sig, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+    for (std::string line; std::getline(status, line);) {
+      if (line.rfind("SigCgt:", 0) != 0) continue;
+      const unsigned long long mask = std::stoull(line.substr(7), nullptr, 16);
+      if (mask >> (sig - 1) & 1ULL) return true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return false;
+}
+
 /// Waits until a file whose name starts with `prefix` exists somewhere below `dir`, up to
 /// `timeout`.
 inline bool waitForFile(const std::filesystem::path& dir, const std::string& prefix,
