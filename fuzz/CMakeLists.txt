@@ -7,7 +7,8 @@
 
 add_library(maglev_fuzz_io STATIC
   ${CMAKE_SOURCE_DIR}/src/maglev/io/config.cc
-  ${CMAKE_SOURCE_DIR}/src/maglev/io/csv_reader.cc)
+  ${CMAKE_SOURCE_DIR}/src/maglev/io/csv_reader.cc
+  ${CMAKE_SOURCE_DIR}/src/maglev/io/files.cc)
 target_include_directories(maglev_fuzz_io PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_compile_options(maglev_fuzz_io PRIVATE ${MAGLEV_WARN_FLAGS}
   PUBLIC ${MAGLEV_FP_FLAGS} -fsanitize=fuzzer-no-link)
