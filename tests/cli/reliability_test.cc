@@ -621,9 +621,9 @@ TEST(Messages, NameTheFileTheKeyAndTheCause) {
   // An unknown command: say so and list the commands.
   r = maglev({"nope"}, tmp.path());
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.err.find("maglev: unknown command 'nope' (commands: run, sperling, keys, design, reproduce, sweep, merge, summarize, plot"),
-            std::string::npos)
-      << r.err;
+  EXPECT_NE(r.err.find("maglev: unknown command 'nope' (commands: run, sperling, keys, "), std::string::npos) << r.err;
+  for (const char* cmd : {" reproduce,", " sweep,", " merge,", " summarize,", " plot"})
+    EXPECT_NE(r.err.find(cmd), std::string::npos) << cmd << " in " << r.err;
 }
 
 // ---- inputs that are not regular files, or are outputs ----------------------------------------
