@@ -31,77 +31,6 @@ using Clock = std::chrono::steady_clock;
 
 using namespace maglev::test;
 
-/// True if any file below `dir` has ".tmp." in its name (an unfinished atomic write).
-std::vector<std::string> tempFiles(const fs::path& dir) {
-  std::vector<std::string> out;
-  if (!fs::exists(dir)) return out;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.path().filename().string().find(".tmp.") != std::string::npos) out.push_back(e.path().string());
-  return out;
-}
-
-struct Child {
-  pid_t pid = -1;
-  fs::path out, err;
-};
-
-/// Starts MAGLEV_BINARY with `args` in `cwd`, stdout/stderr to files beside `cwd`.
-Child start(const std::vector<std::string>& args, const fs::path& cwd, const fs::path& logs) {
-  Child c;
-  c.out = logs / "stdout.txt";
-  c.err = logs / "stderr.txt";
-  std::vector<std::string> argv_s = {MAGLEV_BINARY};
-  argv_s.insert(argv_s.end(), args.begin(), args.end());
-  c.pid = ::fork();
-  if (c.pid == 0) {
-    // Child: default signal dispositions (gtest's are not inherited by exec anyway).
-    if (::chdir(cwd.c_str()) != 0) ::_exit(126);
-    const int o = ::open(c.out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int e = ::open(c.err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (o < 0 || e < 0) ::_exit(126);
-    ::dup2(o, 1);
-    ::dup2(e, 2);
-    std::vector<char*> argv;
-    for (auto& a : argv_s) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  return c;
-}
-
-/// Waits for the child up to `timeout`; returns its raw wait status, or -1 on timeout (the child
-/// is then killed).
-int waitFor(pid_t pid, std::chrono::seconds timeout) {
-  const auto end = Clock::now() + timeout;
-  while (Clock::now() < end) {
-    int status = 0;
-    const pid_t r = ::waitpid(pid, &status, WNOHANG);
-    if (r == pid) return status;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  ::kill(pid, SIGKILL);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  return -1;
-}
-
-/// Waits until a file whose name starts with `prefix` exists somewhere below `dir` (the run has
-/// installed its signal handlers and started writing), up to `timeout`.
-bool waitForFile(const fs::path& dir, const std::string& prefix, std::chrono::seconds timeout) {
-  const auto end = Clock::now() + timeout;
-  while (Clock::now() < end) {
-    std::error_code ec;
-    if (fs::exists(dir, ec)) {
-      for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::recursive_directory_iterator();
-           it.increment(ec))
-        if (it->path().filename().string().rfind(prefix, 0) == 0) return true;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return false;
-}
-
 std::string source(const std::string& rel) { return std::string(MAGLEV_SOURCE_DIR) + "/" + rel; }
 
 /// Checks one output folder of an interrupted run: complete files or none, never a temporary
@@ -160,7 +89,7 @@ TEST_P(InterruptRun, ExitFourCompleteFilesNoTemporary) {
   fs::create_directories(work);
   // 240 s simulated: several seconds of wall time even at the fastest, so the signal lands
   // mid-run.
-  const Child c = start({"run", source("scenarios/paper/vcurve_random_robustpi.toml"), "--out", "res",
+  const Child c = startMaglev({"run", source("scenarios/paper/vcurve_random_robustpi.toml"), "--out", "res",
                          "--set", "sim.duration=240"},
                         work, tmp.path());
   ASSERT_GT(c.pid, 0);
@@ -202,7 +131,7 @@ TEST(InterruptReproduce, ExitFourNoTableCompleteCaseFolders) {
   const TempDir tmp;
   const fs::path work = tmp.path() / "work";
   fs::create_directories(work);
-  const Child c = start({"reproduce", "--out", "rep", "--jobs", "2", "--quiet", "--no-figures", "--set", "sim.duration=60"},
+  const Child c = startMaglev({"reproduce", "--out", "rep", "--jobs", "2", "--quiet", "--no-figures", "--set", "sim.duration=60"},
                         work, tmp.path());
   ASSERT_GT(c.pid, 0);
   const bool started = waitForFile(work / "rep", "timeseries.csv.tmp.", std::chrono::seconds(120));
@@ -235,7 +164,7 @@ TEST(InterruptRun, SigkillLeavesNoPartialResultFile) {
   fs::create_directories(work);
   // 240 s simulated: several seconds of wall time even at the fastest, so the signal lands
   // mid-run.
-  const Child c = start({"run", source("scenarios/paper/vcurve_random_robustpi.toml"), "--out", "res",
+  const Child c = startMaglev({"run", source("scenarios/paper/vcurve_random_robustpi.toml"), "--out", "res",
                          "--set", "sim.duration=240"},
                         work, tmp.path());
   ASSERT_GT(c.pid, 0);

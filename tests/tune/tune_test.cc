@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -108,6 +109,11 @@ TEST(Tune, ResumeAfterAnInterruptionGivesTheSameResult) {
   EXPECT_TRUE(part1.interrupted);
   EXPECT_EQ(part1.new_evaluations, 17);
   EXPECT_FALSE(std::filesystem::exists(tmp.path() / "parts" / "tune.json"));
+  // A line cut by the interruption (no newline) is dropped on resume, not appended to.
+  {
+    std::ofstream j(tmp.path() / "parts" / "journal.jsonl", std::ios::app | std::ios::binary);
+    j << "{\"key\": \"3fd";
+  }
   opt.max_evaluations = 40;
   const TuneResult part2 = runTune(spec, opt);
   EXPECT_TRUE(part2.interrupted);
@@ -130,6 +136,41 @@ TEST(Tune, ResumeAfterAnInterruptionGivesTheSameResult) {
   // A journal of another tune is refused.
   opt.out_dir = (tmp.path() / "whole").string();
   EXPECT_THROW(runTune(reseeded, opt), TuneError);
+}
+
+// A journal line damaged before its last line (not JSON, or an entry without its exact bits) is
+// refused with the file and line, and nothing is replaced.
+TEST(Tune, DamagedJournalIsRefusedWithItsLine) {
+  const TempDir tmp;
+  const TuneSpec spec = loadTune(tmp.write("q.toml", tuneText()));
+  TuneOptions opt;
+  opt.quiet = true;
+  opt.evaluator = quadratic;
+  opt.out_dir = (tmp.path() / "j").string();
+  opt.max_evaluations = 5;
+  runTune(spec, opt);
+  const auto path = tmp.path() / "j" / "journal.jsonl";
+  const std::string good = maglev::test::slurp(path);
+  auto refusal = [&](const std::string& text) -> std::string {
+    { std::ofstream(path, std::ios::binary) << text; }
+    try {
+      runTune(spec, opt);
+    } catch (const TuneError& e) {
+      EXPECT_EQ(maglev::test::slurp(path), text);  // left as it was
+      return e.what();
+    }
+    return "(no error)";
+  };
+  std::string lines = good;
+  const auto third = lines.find('\n', lines.find('\n') + 1) + 1;  // line 3 starts here
+  std::string not_json = lines;
+  not_json.insert(third, "garbage\n");
+  EXPECT_NE(refusal(not_json).find("journal.jsonl:3: damaged journal line"), std::string::npos) << refusal(not_json);
+  std::string no_bits = lines;
+  const auto ob = no_bits.find("\"objective_bits\"", third);
+  no_bits.replace(ob, 16, "\"objective_bitz\"");
+  EXPECT_NE(refusal(no_bits).find("journal.jsonl:3: damaged journal entry"), std::string::npos) << refusal(no_bits);
+  EXPECT_NE(refusal("{\"tune\": 1}\n").find("journal.jsonl:1: not a tune journal"), std::string::npos);
 }
 
 TEST(Tune, BadFilesAreClearErrors) {

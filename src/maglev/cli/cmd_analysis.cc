@@ -20,6 +20,8 @@
 #include "maglev/cli/commands.h"
 #include "maglev/io/config.h"
 #include "maglev/io/csv_writer.h"
+#include "maglev/io/files.h"
+#include "maglev/io/mat_file.h"
 #include "maglev/report/figures.h"
 
 namespace maglev::cli {
@@ -56,6 +58,18 @@ std::string radius(double r) {
 }
 
 /// Loads the scenario and linearises it; prints the error and returns false on bad input.
+/// False (status 2, said on standard error) if the scenario file is one of the outputs.
+bool refuseOutput(const char* cmd, const std::string& file, const std::vector<std::string>& outputs, int& status) {
+  try {
+    io::refuseOutputAsInput(file, outputs);
+    return true;
+  } catch (const io::InputError& e) {
+    std::fprintf(stderr, "maglev %s: %s\n", cmd, e.what());
+    status = kExitBadInput;
+    return false;
+  }
+}
+
 bool prepare(const char* cmd, const std::string& file, const std::vector<std::string>& sets,
              const std::string& integrators, Scenario& sc, analysis::LinearSystem& ls, int& status) {
   try {
@@ -103,7 +117,20 @@ void printOperatingPoint(const analysis::LinearSystem& ls) {
   for (const auto& n : op.notes) std::printf("  note: %s\n", n.c_str());
 }
 
-void writeText(const std::string& path, const std::string& text) { io::writeFileAtomic(path, text); }
+/// The files of one output folder, committed as one set (io::commitTogether), the marker last.
+struct FolderSet {
+  std::vector<std::unique_ptr<io::PendingFile>> files;
+  io::PendingFile& add(const std::string& path) {
+    files.push_back(std::make_unique<io::PendingFile>(path));
+    return *files.back();
+  }
+  void text(const std::string& path, const std::string& content) { add(path).write(content); }
+  void commit() {
+    std::vector<io::PendingFile*> v;
+    for (auto& f : files) v.push_back(f.get());
+    io::commitTogether(v);
+  }
+};
 
 }  // namespace
 
@@ -111,12 +138,16 @@ int cmdLinearize(const LinearizeArgs& a) {
   Scenario sc;
   analysis::LinearSystem ls;
   int status = kExitOk;
-  if (!prepare("linearize", a.scenario, a.sets, a.integrators, sc, ls, status)) return status;
   const std::string out = a.out.empty() ? "out/" + fs::path(a.scenario).stem().string() + "_linear" : a.out;
+  if (!refuseOutput("linearize", a.scenario, {out + "/linear.json", out + "/linear.mat"}, status)) return status;
+  if (!prepare("linearize", a.scenario, a.sets, a.integrators, sc, ls, status)) return status;
   try {
-    fs::create_directories(out);
-    writeText(out + "/linear.json", analysis::linearJson(ls).dump(1) + "\n");
-    io::writeMat(out + "/linear.mat", analysis::linearMat(ls));
+    io::createFolder(out);
+    // linear.mat and linear.json are one set; linear.json, its marker, is renamed last.
+    FolderSet set;
+    io::writeMat(set.add(out + "/linear.mat"), analysis::linearMat(ls));
+    set.text(out + "/linear.json", analysis::linearJson(ls).dump(1) + "\n");
+    set.commit();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "maglev linearize: %s\n", e.what());
     return kExitError;
@@ -218,8 +249,9 @@ void printWave(const analysis::LinearSystem& ls, const analysis::DesignSummary& 
 /// design.json, the CSV tables the figures are drawn from, and the plot job.
 nlohmann::json writeDesignFiles(const analysis::LinearSystem& ls, const analysis::DesignSummary& d, const std::string& out) {
   using nlohmann::json;
-  fs::create_directories(out);
-  writeText(out + "/design.json", analysis::designJson(ls, d).dump(1) + "\n");
+  io::createFolder(out);
+  // One set: the tables, the plot job, and design.json last (its marker).
+  FolderSet set;
   // Poles (discrete and their continuous equivalents) and continuous-approximation poles.
   {
     std::vector<std::vector<double>> cols(6);
@@ -230,14 +262,14 @@ nlohmann::json writeDesignFiles(const analysis::LinearSystem& ls, const analysis
         cols[2].push_back(m.s.real()), cols[3].push_back(sign * m.s.imag());
         cols[4].push_back(m.damping), cols[5].push_back(m.natural_hz);
       }
-    io::writeColumnsCsv(out + "/poles_discrete.csv", {"z_re", "z_im", "s_re", "s_im", "damping", "natural_hz"}, cols);
+    set.text(out + "/poles_discrete.csv", io::columnsCsvText({"z_re", "z_im", "s_re", "s_im", "damping", "natural_hz"}, cols));
     std::vector<std::vector<double>> cc(2);
     for (const auto& m : d.modes_continuous.modes)
       for (int sign : {1, -1}) {
         if (sign < 0 && !m.pair) continue;
         cc[0].push_back(m.s.real()), cc[1].push_back(sign * m.s.imag());
       }
-    io::writeColumnsCsv(out + "/poles_continuous.csv", {"s_re", "s_im"}, cc);
+    set.text(out + "/poles_continuous.csv", io::columnsCsvText({"s_re", "s_im"}, cc));
   }
   // Track-wave responses.
   if (d.wave.h.rows() > 0) {
@@ -252,7 +284,7 @@ nlohmann::json writeDesignFiles(const analysis::LinearSystem& ls, const analysis
       header.push_back(d.wave.outputs[k] + "_mag"), cols.push_back(mag);
       header.push_back(d.wave.outputs[k] + "_phase_deg"), cols.push_back(ph);
     }
-    io::writeColumnsCsv(out + "/track_wave.csv", header, cols);
+    set.text(out + "/track_wave.csv", io::columnsCsvText(header, cols));
   }
   // The loop transfer of the first unit and of the unit with the largest M_s, on a fine grid.
   json loops = json::array();
@@ -273,7 +305,7 @@ nlohmann::json writeDesignFiles(const analysis::LinearSystem& ls, const analysis
       cols[3].push_back(std::abs(l)), cols[4].push_back(std::arg(l) * 180.0 / 3.14159265358979323846);
     }
     const std::string file = out + "/loop_" + d.margins[i].unit + ".csv";
-    io::writeColumnsCsv(file, {"freq_hz", "re", "im", "mag", "phase_deg"}, cols);
+    set.text(file, io::columnsCsvText({"freq_hz", "re", "im", "mag", "phase_deg"}, cols));
     loops.push_back({{"unit", d.margins[i].unit}, {"file", file}, {"margins", analysis::marginsJson(d.margins[i].discrete)}});
   }
   // The figure job, its files named relative to the folder (report::prepareLinearFigures).
@@ -293,7 +325,9 @@ nlohmann::json writeDesignFiles(const analysis::LinearSystem& ls, const analysis
                     {"plant", ls.scenario.sim.plant},
                     {"speed", ls.scenario.track.speed},
                     {"loops", rel_loops}};
-  writeText(out + "/linear_job.json", job.dump(1) + "\n");
+  set.text(out + "/linear_job.json", job.dump(1) + "\n");
+  set.text(out + "/design.json", analysis::designJson(ls, d).dump(1) + "\n");
+  set.commit();
   return report::prepareLinearFigures(out);
 }
 
@@ -329,6 +363,8 @@ int cmdDesignFront(const DesignCliArgs& a) {
   Scenario sc;
   analysis::LinearSystem ls;
   int status = kExitOk;
+  if (!a.out.empty() && !refuseOutput("design", a.scenario, {a.out + "/design.json", a.out + "/linear_job.json"}, status))
+    return status;
   if (!prepare("design", a.scenario, a.sets, a.integrators, sc, ls, status)) return status;
   const analysis::DesignSummary d = analysis::summarize(ls);
   const bool beta1_asked = std::find(a.studies.begin(), a.studies.end(), "beta1") != a.studies.end();

@@ -2,6 +2,7 @@
 
 #include <matio.h>
 
+#include <cerrno>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -84,23 +85,27 @@ std::string charData(const matvar_t* v) {
 
 }  // namespace
 
-void writeMat(const std::string& path, const MatValue& top) {
-  const std::string tmp = path + ".tmp";
+void writeMat(PendingFile& file, const MatValue& top) {
+  // matio writes by name: it reopens (and truncates) the PendingFile's own temporary file, which
+  // is then renamed into place by the caller's commit, like every other output.
+  file.finish();
+  const std::string& tmp = file.tempPath();
   mat_t* f = Mat_CreateVer(tmp.c_str(), "maglev linearize (MATLAB 5.0 MAT-file)", MAT_FT_MAT5);
-  if (!f) throw std::runtime_error(path + ": cannot create the .mat file");
+  if (!f) throw IoError(ioMessage(file.path(), "cannot create the .mat file", errno));
   bool ok = true;
   for (const auto& [name, value] : top.fields()) {
     Var v = make(name, value);
     ok = ok && v && Mat_VarWrite(f, v.get(), MAT_COMPRESSION_NONE) == 0;
   }
-  Mat_Close(f);
-  std::error_code ec;
-  if (!ok) {
-    std::filesystem::remove(tmp, ec);
-    throw std::runtime_error(path + ": cannot write the .mat file");
-  }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw std::runtime_error(path + ": " + ec.message());
+  const int err = errno;
+  ok = Mat_Close(f) == 0 && ok;
+  if (!ok) throw IoError(ioMessage(file.path(), "cannot write the .mat file", err));
+}
+
+void writeMat(const std::string& path, const MatValue& top) {
+  PendingFile file(path);
+  writeMat(file, top);
+  file.commit();
 }
 
 Eigen::MatrixXd readMatMatrix(const std::string& path, const std::string& name) {

@@ -9,6 +9,8 @@
 
 #include <Eigen/Core>
 
+#include "maglev/io/files.h"
+
 namespace maglev::io {
 
 /// One value of a .mat file.
@@ -38,8 +40,10 @@ class MatValue {
   std::vector<std::pair<std::string, MatValue>> fields_;
 };
 
-/// Writes every field of `top` as a variable of a level-5 .mat file at `path` (a temporary
-/// name, then renamed). Throws std::runtime_error naming the file on failure.
+/// Writes every field of `top` as a variable of a level-5 .mat file into `file`'s temporary file
+/// (io/files.h); the caller commits it (alone or with others). Throws IoError naming the file.
+void writeMat(PendingFile& file, const MatValue& top);
+/// The same through a PendingFile of its own, committed alone.
 void writeMat(const std::string& path, const MatValue& top);
 
 /// Reads a real matrix or a struct's real-matrix field (`name` or `name.field`) back; for tests.

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -21,6 +22,7 @@
 #include "maglev/analysis/linear_system.h"
 #include "maglev/io/config.h"
 #include "maglev/io/csv_writer.h"
+#include "maglev/io/files.h"
 #include "maglev/sim/run.h"
 
 namespace maglev::tune {
@@ -147,11 +149,13 @@ std::uint64_t fnv1a(const std::string& s, std::uint64_t h = 1469598103934665603u
   return h;
 }
 
+/// The file's bytes through io/files.h's checked reader (a regular file, read errors named).
 std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  try {
+    return io::readRegularFile(path);
+  } catch (const io::InputError& e) {
+    throw TuneError(e.what());
+  }
 }
 
 }  // namespace
@@ -160,7 +164,6 @@ TuneSpec loadTune(const std::string& path) {
   TuneSpec spec;
   spec.file = path;
   spec.name = fs::path(path).stem().string();
-  if (!fs::is_regular_file(path)) throw TuneError(path + ": cannot open tune file");
   spec.text = slurp(path);
   toml::table t;
   try {
@@ -595,7 +598,11 @@ class Tuner {
 
   TuneResult run() {
     const auto t0 = std::chrono::steady_clock::now();
-    fs::create_directories(opt_.out_dir);
+    io::createFolder(opt_.out_dir);
+    // The results of an earlier tune in this folder are not current from now on: their marker
+    // goes (io::commitTogether writes the new set, tune.json last).
+    if (std::error_code ec; !fs::remove(opt_.out_dir + "/tune.json", ec) && ec)
+      throw io::IoError(io::ioMessage(opt_.out_dir + "/tune.json", "cannot remove", ec.value()));
     openJournal();
     TuneResult res;
     for (const Candidate& c : spec_.candidates) {
@@ -608,8 +615,18 @@ class Tuner {
     res.new_evaluations = new_evals_;
     res.cached_evaluations = cached_evals_;
     res.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    writeTrace();
-    if (!interrupted_) writeResults(res);
+    closeJournal();
+    io::PendingFile trace(opt_.out_dir + "/trace.csv");
+    trace.write(traceText());
+    if (interrupted_) {
+      trace.commit();
+    } else {
+      const auto [json_text, md] = resultsText(res);
+      io::PendingFile comparison(opt_.out_dir + "/comparison.md"), tune_json(opt_.out_dir + "/tune.json");
+      comparison.write(md);
+      tune_json.write(json_text);
+      io::commitTogether({&trace, &comparison, &tune_json});
+    }
     return res;
   }
 
@@ -827,40 +844,63 @@ class Tuner {
   void openJournal() {
     const std::string path = opt_.out_dir + "/journal.jsonl";
     const json header = {{"tune", spec_.name}, {"inputs_hash", hash_}, {"version", MAGLEV_VERSION}};
+    std::string keep;  // the journal's complete lines, rewritten before appending
     if (fs::exists(path) && !opt_.restart) {
-      std::ifstream in(path);
-      std::string line;
-      if (!std::getline(in, line)) throw TuneError(path + ": empty journal (remove it or use --restart)");
-      json h;
-      try {
-        h = json::parse(line);
-      } catch (const std::exception&) {
-        throw TuneError(path + ": not a tune journal (remove it or use --restart)");
-      }
-      if (h.value("inputs_hash", "") != hash_)
-        throw TuneError(path + ": the journal belongs to another tune or to changed input files (use --restart to start over)");
-      while (std::getline(in, line)) {
-        if (line.empty()) continue;
+      // Checked as every input is (a regular file, read errors named), and line by line: only the
+      // last line may be cut (an interruption while it was written); it is dropped.
+      const std::string text = slurp(path);
+      std::size_t pos = 0;
+      long long line_no = 0;
+      auto bad = [&](const std::string& why) {
+        return TuneError(path + ":" + std::to_string(line_no) + ": " + why + " (remove the journal or use --restart)");
+      };
+      while (pos < text.size()) {
+        const std::size_t nl = text.find('\n', pos);
+        if (nl == std::string::npos) break;  // a cut last line
+        const std::string line = text.substr(pos, nl - pos);
+        pos = nl + 1;
+        ++line_no;
         json e;
         try {
           e = json::parse(line);
         } catch (const std::exception&) {
-          break;  // a line cut by an interruption: everything before it stands
+          throw bad(line_no == 1 ? "not a tune journal" : "damaged journal line (not JSON)");
         }
-        Evaluation ev;
-        ev.objective = std::bit_cast<double>(std::stoull(e["objective_bits"].get<std::string>(), nullptr, 16));
-        for (const auto& c : e["constraint_bits"]) ev.constraints.push_back(std::bit_cast<double>(std::stoull(c.get<std::string>(), nullptr, 16)));
-        ev.details = e["details"];
-        cache_.emplace(e["key"].get<std::string>(), std::move(ev));
+        if (line_no == 1) {
+          if (!e.is_object() || !e.contains("inputs_hash")) throw bad("not a tune journal");
+          if (e.value("inputs_hash", "") != hash_)
+            throw bad("the journal belongs to another tune or to changed input files");
+        } else {
+          Evaluation ev;
+          try {
+            ev.objective = bitsOf(e.at("objective_bits"));
+            for (const auto& c : e.at("constraint_bits")) ev.constraints.push_back(bitsOf(c));
+            ev.details = e.at("details");
+            cache_.emplace(e.at("key").get<std::string>(), std::move(ev));
+          } catch (const std::exception& ex) {
+            throw bad(std::string("damaged journal entry: ") + ex.what());
+          }
+        }
+        keep.append(line).push_back('\n');
       }
+      if (line_no == 0) throw bad("empty journal");
       if (!opt_.quiet) std::fprintf(stderr, "maglev tune: resuming: %zu evaluations in %s\n", cache_.size(), path.c_str());
-      journal_ = std::fopen(path.c_str(), "a");
     } else {
-      journal_ = std::fopen(path.c_str(), "w");
-      if (journal_) std::fprintf(journal_, "%s\n", header.dump().c_str());
+      keep = header.dump() + "\n";
     }
-    if (!journal_) throw std::runtime_error("cannot write " + path);
-    std::fflush(journal_);
+    // The complete lines (or the new header) replace the journal at once; new evaluations are
+    // appended to it, one flushed line each.
+    io::writeFileAtomic(path, keep);
+    journal_ = std::fopen(path.c_str(), "a");
+    if (!journal_) throw io::IoError(io::ioMessage(path, "cannot open for appending", errno));
+  }
+
+  /// A double from its 16 hex digits (the journal's exact bits).
+  static double bitsOf(const json& j) {
+    const std::string h = j.get<std::string>();
+    if (h.size() != 16 || h.find_first_not_of("0123456789abcdef") != std::string::npos)
+      throw std::invalid_argument("'" + h + "' is not 16 hex digits");
+    return std::bit_cast<double>(static_cast<std::uint64_t>(std::stoull(h, nullptr, 16)));
   }
 
   void journal(const Candidate& c, const double* y, const std::vector<double>& x, const Evaluation& e, const std::string& stage) {
@@ -871,12 +911,19 @@ class Tuner {
     const json line = {{"key", cacheKey(c, y)}, {"candidate", c.name}, {"stage", stage}, {"values", xs},
                        {"objective", e.objective}, {"objective_bits", hexBits(e.objective)},
                        {"constraints", e.constraints}, {"constraint_bits", cb}, {"details", e.details}};
-    std::fprintf(journal_, "%s\n", line.dump().c_str());
-    std::fflush(journal_);
+    const std::string text = line.dump() + "\n";
+    if (std::fwrite(text.data(), 1, text.size(), journal_) != text.size() || std::fflush(journal_) != 0)
+      throw io::IoError(io::ioMessage(opt_.out_dir + "/journal.jsonl", "cannot write", errno));
   }
 
-  void writeTrace() {
-    if (journal_) std::fclose(journal_), journal_ = nullptr;
+  void closeJournal() {
+    if (!journal_) return;
+    const bool ok = std::fclose(journal_) == 0;
+    journal_ = nullptr;
+    if (!ok) throw io::IoError(io::ioMessage(opt_.out_dir + "/journal.jsonl", "cannot close", errno));
+  }
+
+  std::string traceText() const {
     std::string out = "candidate,stage,call,";
     std::size_t nv = 0;
     for (const auto& c : spec_.candidates) nv = std::max(nv, c.variables.size());
@@ -897,10 +944,11 @@ class Tuner {
       if (best.count(t.candidate)) io::appendNumber(out, best[t.candidate]);
       out += "\n";
     }
-    io::writeFileAtomic(opt_.out_dir + "/trace.csv", out);
+    return out;
   }
 
-  void writeResults(const TuneResult& res) {
+  /// tune.json's text and comparison.md's.
+  std::pair<std::string, std::string> resultsText(const TuneResult& res) const {
     const auto names = constraintNames(spec_.constraints);
     json cands = json::array();
     std::string md = "# Tune " + spec_.name + "\n\n";
@@ -997,8 +1045,7 @@ class Tuner {
                       {"cached_evaluations", res.cached_evaluations},
                       {"wall_time_s", res.wall_time},
                       {"jobs", jobs_}};
-    io::writeFileAtomic(opt_.out_dir + "/tune.json", out.dump(1) + "\n");
-    io::writeFileAtomic(opt_.out_dir + "/comparison.md", md);
+    return {out.dump(1) + "\n", md};
   }
 
   const TuneSpec& spec_;
