@@ -178,8 +178,10 @@ def run(scenario, controllers=None, *, out_dir=None, series=True, set=()):
             controller or None (called once per unit), or, for the single point, one controller.
             A controller is an object with update(measurement) -> current [A] and optionally
             reset() (called once before the run); a plain function m -> current also works.
-            ``measurement`` has t [s], gap [m] and gap_rate [m/s]; the returned current is
-            clamped to [0, controller.current_max] like the built-in controllers' output.
+            ``measurement`` has t [s], gap [m], gap_rate [m/s], accel [m/s^2] and current [A]
+            (docs/python.md); the returned current is clamped to [0, controller.current_max]
+            like the built-in controllers' output. With ``actuator.type = "voltage"`` the
+            controller returns the chopper voltage [V] instead (clamped to [-U_dc, U_dc]).
         out_dir: if given, timeseries.csv and metrics.json are written there (as `maglev run
             --out`); by default no file is written.
         series: keep the time series in memory (Result.series).

@@ -188,6 +188,7 @@ double feedforwardOf(const Scenario& sc) {
 /// PIDSAT's feedforward current for `sc` (0 when controller.pidsat.feedforward is false).
 double feedforwardCurrent(const Scenario& sc) {
   if (!sc.controller.pidsat.feedforward) return 0.0;
+  if (sc.controller.pidsat.feedforward_current > 0.0) return sc.controller.pidsat.feedforward_current;
   try {
     return sc.sim.plant == "vehicle" ? feedforwardOf<plant::Vehicle>(sc)
                                      : feedforwardOf<plant::SinglePoint>(sc);
@@ -268,7 +269,8 @@ double callPythonLaw(PyObject* update, const control::Measurement& m, const std:
   if (current == -1.0 && PyErr_Occurred()) {
     PyErr_Clear();
     throw py::type_error("controller of unit '" + unit +
-                         "': update() must return a number (the coil current in A), got " +
+                         "': update() must return a number (the coil current in A, or with "
+                         "actuator.type = \"voltage\" the chopper voltage in V), got " +
                          std::string(Py_TYPE(result.ptr())->tp_name));
   }
   return current;
@@ -378,18 +380,26 @@ PYBIND11_MODULE(_core, m) {
 
   py::class_<control::Measurement>(m, "Measurement",
                                    "What a controller sees at a control sample: t [s], gap [m], "
-                                   "gap_rate [m/s] of its unit's sensor.")
-      .def(py::init([](double t, double gap, double gap_rate) {
-             return control::Measurement{t, gap, gap_rate};
+                                   "gap_rate [m/s] of its unit's sensor, accel [m/s^2] (its "
+                                   "module's vertical acceleration at the unit, z down) and "
+                                   "current [A] (its coil current), as the sensors measure them.")
+      .def(py::init([](double t, double gap, double gap_rate, double accel, double current) {
+             return control::Measurement{t, gap, gap_rate, accel, current};
            }),
-           py::arg("t") = 0.0, py::arg("gap") = 0.0, py::arg("gap_rate") = 0.0)
+           py::arg("t") = 0.0, py::arg("gap") = 0.0, py::arg("gap_rate") = 0.0,
+           py::arg("accel") = 0.0, py::arg("current") = 0.0)
       .def_readwrite("t", &control::Measurement::t, "sample time [s]")
       .def_readwrite("gap", &control::Measurement::gap, "measured gap delta [m]")
       .def_readwrite("gap_rate", &control::Measurement::gap_rate, "measured gap rate [m/s]")
+      .def_readwrite("accel", &control::Measurement::accel,
+                     "measured module acceleration at the unit's point [m/s^2], z down")
+      .def_readwrite("current", &control::Measurement::current, "measured coil current [A]")
       .def("__repr__", [](const control::Measurement& x) {
         return "Measurement(t=" + py::repr(py::float_(x.t)).cast<std::string>() +
                ", gap=" + py::repr(py::float_(x.gap)).cast<std::string>() +
-               ", gap_rate=" + py::repr(py::float_(x.gap_rate)).cast<std::string>() + ")";
+               ", gap_rate=" + py::repr(py::float_(x.gap_rate)).cast<std::string>() +
+               ", accel=" + py::repr(py::float_(x.accel)).cast<std::string>() +
+               ", current=" + py::repr(py::float_(x.current)).cast<std::string>() + ")";
       });
 
   py::class_<Scenario>(m, "Scenario", R"doc(A simulation scenario: every key of `maglev keys`.

@@ -4,11 +4,16 @@
 
 namespace maglev::control {
 
-/// The gap sensor of one control unit at a sampling instant.
+/// What the sensors of one control unit give at a sampling instant (SPEC 5, 10): the gap
+/// sensor (the mean of the unit's two coils' gaps) and its rate, the accelerometer and the
+/// current sensor. With every Part II model off (the loop of sim/simulation.h) accel and
+/// current are not measured and stay 0; the chain loop (sim/chain.h) fills every field.
 struct Measurement {
   double t = 0.0;         ///< sample time [s]
   double gap = 0.0;       ///< measured gap delta [m]
   double gap_rate = 0.0;  ///< measured gap rate d(delta)/dt [m/s]
+  double accel = 0.0;     ///< module vertical acceleration at the unit's point [m/s^2], z down
+  double current = 0.0;   ///< measured coil current of the unit [A]
 };
 
 /// What every controller exposes for recording after an update.

@@ -18,11 +18,17 @@ namespace maglev::control {
 using ControlLaw = std::function<double(const Measurement&)>;
 
 /// One unit driven by a user law. I = clamp(law(m), 0, I_max); a NaN command is passed on (the
-/// run then stops as diverged, with a non_finite event).
+/// run then stops as diverged, with a non_finite event). With actuator.type = "voltage" the law
+/// returns the chopper voltage instead (voltageLaw: not clamped here; the chopper clamps it to
+/// [-U_dc, U_dc]).
 class CustomController {
  public:
   /// `law` must not be empty; `current_max` [A] is the amplifier limit controller.current_max.
   CustomController(ControlLaw law, double current_max);
+  /// A law whose output is the chopper voltage command [V] (no clamp here).
+  static CustomController voltageLaw(ControlLaw law);
+  /// True for a voltageLaw.
+  bool outputsVoltage() const { return voltage_; }
   /// Clears the telemetry (the law's own state is the law's business).
   void reset();
   /// One control sample: returns the current to hold until the next sample [A].
@@ -34,6 +40,7 @@ class CustomController {
  private:
   ControlLaw law_;
   double current_max_;
+  bool voltage_ = false;
   Telemetry tel_;
 };
 
@@ -47,6 +54,11 @@ class UnitController {
   explicit UnitController(CustomController c) : c_(std::in_place_index<1>, std::move(c)) {}
   /// True when this unit runs a user law.
   bool isCustom() const { return c_.index() == 1; }
+  /// True when this unit's user law returns the chopper voltage.
+  bool outputsVoltage() const {
+    const auto* c = std::get_if<1>(&c_);
+    return c && c->outputsVoltage();
+  }
   double update(const Measurement& m) {
     return std::visit([&](auto& c) { return c.update(m); }, c_);
   }

@@ -641,6 +641,12 @@ std::optional<Violation> firstViolation(const Scenario& s) {
                  formatReal(curve.transition_length / curve.radius) +
                  " exceeds 0.2 (the parabolic curve assumes small slopes)"};
   }
+  const ActuatorParams& act = s.actuator;
+  if (act.current_loop == "p" && act.type != "ideal" && !(act.loop_kp > 0.0)) {
+    return V{{"actuator.loop_kp", "actuator.current_loop"},
+             "actuator.current_loop = \"p\" (voltage control) needs its gain: set "
+             "actuator.loop_kp > 0 V/A (e.g. 100)"};
+  }
   if (out.columns.empty() || std::any_of(out.columns.begin(), out.columns.end(),
                                          [](const std::string& c) { return c.empty(); })) {
     return V{{"output.columns"},

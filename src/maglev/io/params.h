@@ -124,6 +124,9 @@ void visitScenario(Scenario& s, V& v) {
   v.real("controller.pidsat.kd", pid.kd, "A s/m", 0.0, 1e4, "PID derivative gain k_D");
   v.boolean("controller.pidsat.feedforward", pid.feedforward,
             "add the static-equilibrium current at the target gap");
+  v.real("controller.pidsat.feedforward_current", pid.feedforward_current, "A", 0.0, 1000.0,
+         "feedforward current I_ff; 0 = the static-equilibrium current of this plant (a value "
+         "models a controller whose plant model differs from the plant)");
 
   RobustPiParams& rpi = ctl.robustpi;
   v.real("controller.robustpi.kp", rpi.kp, "A^2 s/m", 0.0, 1e8, "constant gain k_p (eq. 12)");
@@ -181,6 +184,26 @@ void visitScenario(Scenario& s, V& v) {
          "length of each transition; grade = length / radius");
   v.real("track.curve.grade_length", curve.grade_length, "m", 0.0, 1e5,
          "length of the constant grade");
+
+  // ---- Part II (SPEC 9-11): every model off by default ----
+  ActuatorParams& act = s.actuator;
+  v.choice("actuator.type", act.type, {"ideal", "coil", "voltage"},
+           "coil current: ideal (= the command), coil (circuit, chopper and current loop), "
+           "voltage (a user controller returns the chopper voltage) (SPEC 9)");
+  v.real("actuator.resistance", act.resistance, "ohm", 1e-3, 100.0,
+         "resistance R_u of one unit's circuit (its two coils in series)");
+  v.real("actuator.leakage_inductance", act.leakage_inductance, "H", 0.0, 10.0,
+         "leakage inductance L_s per coil, added to L(delta) = 2k/delta");
+  v.real("actuator.dc_voltage", act.dc_voltage, "V", 1.0, 1e5,
+         "chopper DC-link voltage U_dc: the output is clamped to [-U_dc, U_dc]");
+  v.choice("actuator.current_loop", act.current_loop, {"pi", "p"},
+           "current loop: pi (pole-zero cancellation design) or p (P only, \"voltage control\")");
+  v.real("actuator.loop_bandwidth", act.loop_bandwidth, "Hz", 0.1, 1e5,
+         "bandwidth omega_c / (2 pi) of the PI design");
+  v.real("actuator.loop_kp", act.loop_kp, "V/A", 0.0, 1e6,
+         "current-loop gain K_p; 0 = designed, omega_c L_u(delta_0) (required > 0 for p)");
+  v.real("actuator.loop_ki", act.loop_ki, "V/(A s)", 0.0, 1e9,
+         "current-loop integral gain K_i; 0 = designed, omega_c R_u (unused for p)");
 
   OutputParams& out = s.output;
   v.real("output.every", out.every, "s", 1e-6, 10.0,

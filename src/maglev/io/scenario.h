@@ -79,6 +79,9 @@ struct PidSatParams {
   double ki = 0.1;         ///< [A/(m s)]
   double kd = 60.0;        ///< [A s/m]
   bool feedforward = true;  ///< add the static-equilibrium current at the target gap
+  /// The feedforward current I_ff [A]; 0 = the static-equilibrium current of the scenario's own
+  /// plant (a value models a controller whose plant model differs from the plant).
+  double feedforward_current = 0.0;
 };
 
 struct ControllerParams {
@@ -140,6 +143,77 @@ struct OutputParams {
   double max_rows = 5.0e6;  ///< refuse outputs with more rows [-]
 };
 
+// ---- Part II (SPEC 9-11): every model off by default ----------------------------------------
+
+/// Coil electrics, chopper and current loop (SPEC 9; actuator/coil.h).
+struct ActuatorParams {
+  std::string type = "ideal";        ///< ideal | coil | voltage
+  double resistance = 1.0;           ///< R_u per unit [ohm]
+  double leakage_inductance = 0.011;  ///< L_s per coil [H]
+  double dc_voltage = 330.0;         ///< U_dc [V]
+  std::string current_loop = "pi";   ///< pi (pole-zero cancellation) | p ("voltage control")
+  double loop_bandwidth = 300.0;     ///< omega_c / (2 pi) of the PI design [Hz]
+  double loop_kp = 0.0;              ///< K_p [V/A]; 0 = designed (omega_c L_u(delta_0))
+  double loop_ki = 0.0;              ///< K_i [V/(A s)]; 0 = designed (omega_c R_u)
+  bool operator==(const ActuatorParams&) const = default;
+};
+
+/// Gap, acceleration and current sensors and the gap-rate estimate (SPEC 10; sensor/).
+struct SensorParams {
+  std::string type = "ideal";        ///< ideal | real
+  std::string rate = "true";         ///< true | difference | observer
+  double gap_cutoff = 2000.0;        ///< gap low-pass f_g [Hz]; 0 = none
+  double gap_bias = 0.0;             ///< [m]
+  double gap_noise = 20.0e-6;        ///< RMS sigma_g [m]
+  double gap_quantum = 0.03 / 4096;  ///< quantisation step q [m]; 0 = none
+  std::int64_t gap_delay = 1;        ///< delay d [control periods]
+  double accel_cutoff = 200.0;       ///< accelerometer low-pass f_a [Hz]; 0 = none
+  double accel_bias = 0.0;           ///< [m/s^2]
+  double accel_noise = 0.05;         ///< RMS sigma_a [m/s^2]
+  double current_noise = 0.1;        ///< RMS sigma_I [A]
+  double rate_cutoff = 200.0;        ///< low-pass f_r after the backward difference [Hz]
+  double observer_bandwidth = 200.0;  ///< omega_o / (2 pi) [Hz]
+  double observer_damping = 0.707;   ///< [-]
+  std::int64_t noise_seed = 1;       ///< seed of the sensors' noise streams
+  bool operator==(const SensorParams&) const = default;
+};
+
+/// A scalar function of time (SPEC 11): none | step | ramp | sine | gust ("1 - cos") | table.
+struct TimeFunctionParams {
+  std::string type = "none";
+  double amplitude = 0.0;  ///< step/ramp final value, sine amplitude, gust peak [N or N m]
+  double time = 0.0;       ///< start time t_0 [s]
+  double duration = 1.0;   ///< ramp rise time, gust length [s]
+  double period = 1.0;     ///< sine period [s]
+  std::string table;       ///< CSV file of (t, value) rows, linear interpolation
+  bool operator==(const TimeFunctionParams&) const = default;
+};
+
+/// Payload and time-varying external forces (SPEC 11; load/).
+struct LoadParams {
+  double payload_mass = 0.0;   ///< point mass added to the body (single point: to the magnet) [kg]
+  double payload_x = 0.0;      ///< its longitudinal position on the body [m]
+  double payload_y = 0.0;      ///< its lateral position (left +) [m]
+  double payload_time = 0.0;   ///< when it starts to be added [s]
+  double payload_ramp = 0.0;   ///< over how long (boarding) [s]; 0 = a step
+  bool feedforward_payload = false;  ///< PIDSAT's feedforward told the payload
+  TimeFunctionParams force;         ///< vertical force on the body centre / the single point, z down [N]
+  TimeFunctionParams pitch_moment;  ///< on the body, positive lifts the front [N m]
+  TimeFunctionParams roll_moment;   ///< on the body, positive lifts the left side [N m]
+  bool operator==(const LoadParams&) const = default;
+};
+
+/// One entry of the [[fault]] list (SPEC 11; fault/).
+struct FaultParams {
+  std::string kind;        ///< amplifier_off | current_stuck | sensor_stuck | sensor_bias |
+                           ///< sensor_dropout | sensor_noise | accelerometer_off
+  std::string unit;        ///< the unit's name ("unit"; "1L_front" .. "5R_rear")
+  double time = 0.0;       ///< when it starts [s]
+  double value = 0.0;      ///< sensor_bias [m]; sensor_noise: the factor on sigma [-]
+  double duration = 0.0;   ///< how long it lasts [s]; 0 = to the end of the run
+  bool operator==(const FaultParams&) const = default;
+};
+
 struct Scenario {
   std::string name = "unnamed";  ///< free text
   SimParams sim;
@@ -151,7 +225,18 @@ struct Scenario {
   ControllerParams controller;
   TrackParams track;
   OutputParams output;
+  ActuatorParams actuator;
+  SensorParams sensor;
+  LoadParams load;
+  std::vector<FaultParams> faults;  ///< the [[fault]] list (key "fault")
 };
+
+/// True when some Part II model (SPEC 9-11) differs from its default: such a scenario runs in
+/// the chain loop (sim/chain.h); otherwise the loop of sim/simulation.h, unchanged.
+inline bool usesChain(const Scenario& sc) {
+  return !(sc.actuator == ActuatorParams{}) || !(sc.sensor == SensorParams{}) ||
+         !(sc.load == LoadParams{}) || !sc.faults.empty();
+}
 
 /// The same scenario on a level, smooth track (no irregularity, no vertical curve): what the
 /// static quantities (the feedforward current, the design rule's linearisation) are computed on.

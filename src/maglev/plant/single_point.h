@@ -45,6 +45,9 @@ class SinglePoint {
   /// The gap sensor from precomputed kinematics.
   void senseFrom(double t, const Workspace& ws, std::array<control::Measurement, kUnits>& m) const;
 
+  /// The accelerometer signal from a state derivative `dx`: the magnet's acceleration, z down.
+  void unitAccelerations(const double* dx, double* accel) const { accel[0] = dx[1]; }
+
   /// Static-equilibrium current at the target gap, xi included, phi = 1, nominal load [A].
   double feedforwardCurrent() const;
   /// Load per coil at rest [N].

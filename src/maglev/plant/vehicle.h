@@ -89,6 +89,17 @@ class Vehicle {
   /// The sensors from precomputed kinematics.
   void senseFrom(double t, const Workspace& ws, std::array<control::Measurement, kUnits>& m) const;
 
+  /// Each unit's accelerometer signal from a state derivative `dx`: its module's vertical
+  /// acceleration at the unit's point (the mean position of its two coils, +-0.7 m), z down.
+  void unitAccelerations(const double* dx, double* accel) const {
+    const double* acc = dx + kDof;
+    const double xu = 0.5 * (coil_x_[0] + coil_x_[1]);
+    for (int u = 0; u < kUnits; ++u) {
+      const int m = u / 2;
+      accel[u] = acc[moduleZ(m)] - (u % 2 == 0 ? xu : -xu) * acc[modulePitch(m)];
+    }
+  }
+
   /// Static-equilibrium current per coil at the target gap (phi = 1, nominal load) [A].
   double feedforwardCurrent() const;
   double staticLoadPerCoil() const;

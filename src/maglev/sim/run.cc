@@ -18,6 +18,7 @@
 #include "maglev/plant/single_point.h"
 #include "maglev/plant/vehicle.h"
 #include "maglev/track/track.h"
+#include "maglev/sim/chain.h"
 
 namespace maglev::sim {
 
@@ -56,12 +57,27 @@ struct Rig {
 /// Controller columns recorded per unit for RobustPI.
 constexpr const char* kControllerSignals[] = {"b_hat", "adaptive_gain", "adaptive_share"};
 
+/// Chain columns per unit (docs/formats.md): with the coil or voltage actuator the chopper
+/// voltage and the current command; in every chain run what the controllers saw.
+constexpr const char* kActuatorSignals[] = {"voltage", "current_cmd"};
+constexpr const char* kMeasurementSignals[] = {"gap_meas", "gap_rate_meas", "accel_meas",
+                                               "current_meas"};
+bool hasActuatorColumns(const Scenario& sc) { return sc.actuator.type != "ideal"; }
+
 template <class Plant>
 std::vector<std::string> allColumnsOf(const Scenario& sc) {
   std::vector<std::string> cols{"t"};
   for (auto& n : Plant::signalNames()) cols.push_back(n);
   if (isRobust(sc)) {
     for (const char* sig : kControllerSignals)
+      for (int u = 0; u < Plant::kUnits; ++u) cols.push_back(sig + Plant::unitSuffix(u));
+  }
+  if (hasActuatorColumns(sc)) {
+    for (const char* sig : kActuatorSignals)
+      for (int u = 0; u < Plant::kUnits; ++u) cols.push_back(sig + Plant::unitSuffix(u));
+  }
+  if (usesChain(sc)) {
+    for (const char* sig : kMeasurementSignals)
       for (int u = 0; u < Plant::kUnits; ++u) cols.push_back(sig + Plant::unitSuffix(u));
   }
   return cols;
@@ -76,6 +92,10 @@ std::vector<std::string> defaultColumnsOf(const Scenario& sc) {
       cols.push_back("b_hat" + Plant::unitSuffix(u));
       cols.push_back("adaptive_gain" + Plant::unitSuffix(u));
     }
+  }
+  if (hasActuatorColumns(sc)) {
+    for (int u : Plant::defaultControllerUnits())
+      for (const char* sig : kActuatorSignals) cols.push_back(sig + Plant::unitSuffix(u));
   }
   return cols;
 }
@@ -177,7 +197,54 @@ void nullNonFinite(nlohmann::json& j, const std::string& path, nlohmann::json& p
   }
 }
 
-template <class Plant, class Ctrl>
+/// The chain's additions to metrics.json (docs/formats.md 3.6): per unit the voltage and
+/// power figures, the run's energy balance and energy per km, and the components' derived
+/// parameters.
+template <class Plant>
+void chainMetrics(const Scenario& sc, const Chain<Plant>& chain,
+                  const ChainAccumulator<Plant::kUnits>& cacc, const WindowAccumulator<Plant::kUnits>& acc,
+                  const std::vector<std::string>& units, nlohmann::json& m) {
+  using nlohmann::json;
+  const auto& ld = chain.loopDesign();
+  json act = {{"type", sc.actuator.type}};
+  if (chain.currentIsState()) {
+    const double steps = static_cast<double>(std::max<long long>(acc.steps, 1));
+    for (int u = 0; u < Plant::kUnits; ++u) {
+      json& uj = m["units"][units[u]];
+      uj["peak_voltage"] = cacc.volt_max[u];
+      uj["rms_voltage"] = std::sqrt(cacc.volt_sq[u] / steps);
+      uj["time_at_voltage_limit"] = static_cast<double>(cacc.at_volt_limit[u]) * sc.sim.dt;
+      uj["power_mean"] = cacc.power_sum[u] / steps;
+      uj["power_peak"] = cacc.power_max[u];
+    }
+    const double window_energy = cacc.energy_last - cacc.energy_first;
+    const double balance = cacc.e_in - cacc.e_resistive - cacc.e_mech - (cacc.w_end - cacc.w_start);
+    m["energy"] = {
+        {"electrical_J", cacc.e_in},
+        {"resistive_J", cacc.e_resistive},
+        {"mechanical_J", cacc.e_mech},
+        {"magnetic_start_J", cacc.w_start},
+        {"magnetic_end_J", cacc.w_end},
+        {"balance_residual_J", balance},
+        {"balance_residual_relative", cacc.e_in != 0.0 ? balance / std::abs(cacc.e_in) : 0.0},
+        {"window_electrical_J", window_energy},
+        {"per_km_kWh", cacc.window_distance > 0.0
+                           ? json(window_energy / cacc.window_distance * 1000.0 / 3.6e6)
+                           : json(nullptr)}};
+    act["current_loop"] = sc.actuator.current_loop;
+    act["kp"] = ld.kp;
+    act["ki"] = ld.ki;
+    act["unit_inductance_target_H"] = ld.inductance;
+    act["loop_pole"] = ld.pole;
+    act["loop_time_constant_s"] = ld.time_constant;
+    act["loop_static_gain"] = ld.static_gain;
+  }
+  m["chain"] = {{"actuator", act}};
+}
+
+/// Runs `ctrls` on the rig's plant in the loop of sim/simulation.h (kChain false: every Part II
+/// model off) or in the chain loop of sim/chain.h (kChain true), and builds the report.
+template <bool kChain, class Plant, class Ctrl>
 RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Plant::kUnits>& ctrls,
                   const RunOptions& opt, double beta1) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -188,6 +255,19 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   for (const auto& c : res.columns)
     pick.push_back(static_cast<int>(std::find(all.begin(), all.end(), c) - all.begin()));
 
+  const Plant& plant = rig.plant;
+  // The chain's model (built before any file is created: a bad setup throws here).
+  std::unique_ptr<Chain<Plant>> chain;
+  std::unique_ptr<ChainData<Plant>> data;
+  if constexpr (kChain) {
+    chain = std::make_unique<Chain<Plant>>(sc, plant);
+    data = std::make_unique<ChainData<Plant>>();
+    data->need_accel = control::kIsUnitController<Ctrl>;
+    if constexpr (control::kIsUnitController<Ctrl>) {
+      for (int u = 0; u < Plant::kUnits; ++u) data->voltage_out[u] = ctrls[u].outputsVoltage() ? 1 : 0;
+    }
+  }
+
   std::unique_ptr<io::CsvWriter> csv;
   if (!opt.out_dir.empty()) {
     std::filesystem::create_directories(opt.out_dir);
@@ -195,24 +275,29 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   }
   if (opt.keep_series) res.series.assign(res.columns.size(), {});
 
-  const Plant& plant = rig.plant;
   const int n_plant = static_cast<int>(Plant::signalNames().size());
   std::vector<double> values(all.size()), row(pick.size());
   WindowAccumulator<Plant::kUnits> acc;
+  ChainAccumulator<Plant::kUnits> cacc;
   const int places = std::max(Plant::kCoils, Plant::kUnits);
   EventLog events(places, sc.sim.dt, sc.sim.metrics_from);
+  const bool actuator_columns = hasActuatorColumns(sc);
+  const bool measurement_columns = usesChain(sc);
 
-  auto on_row = [&](double t, const typename Plant::State& x, const typename Plant::State& dx,
-                    const typename Plant::Currents& cur, const typename Plant::Workspace& ws,
-                    const plant::MetricSignals&) {
+  // Fills the plant's and the controllers' columns; returns the index after them.
+  auto fill = [&](double t, const typename Plant::State& x, const typename Plant::State& dx,
+                  const typename Plant::Currents& cur, const typename Plant::Workspace& ws) {
     values[0] = t;
     plant.signals(t, x, dx, cur, ws, values.data() + 1);
+    int k = 1 + n_plant;
     if constexpr (kRobustCtrl<Ctrl>) {
-      int k = 1 + n_plant;
       for (int u = 0; u < Plant::kUnits; ++u) values[k++] = ctrls[u].telemetry().b_hat;
       for (int u = 0; u < Plant::kUnits; ++u) values[k++] = ctrls[u].telemetry().adaptive_gain;
       for (int u = 0; u < Plant::kUnits; ++u) values[k++] = ctrls[u].telemetry().adaptive_share;
     }
+    return k;
+  };
+  auto emit = [&]() {
     bool finite = true;
     for (std::size_t i = 0; i < pick.size(); ++i) {
       row[i] = values[pick[i]];
@@ -225,7 +310,34 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
     return true;
   };
 
-  const LoopInfo info = simulate(sc, plant, ctrls, acc, events, on_row, opt.stop, opt.progress);
+  LoopInfo info;
+  if constexpr (kChain) {
+    auto on_row = [&](double t, const typename Plant::State& x, const typename Plant::State& dx,
+                      const typename Plant::Currents& cur, const typename Plant::Workspace& ws,
+                      const plant::MetricSignals&, const ChainData<Plant>& d) {
+      int k = fill(t, x, dx, cur, ws);
+      if (actuator_columns) {
+        for (int u = 0; u < Plant::kUnits; ++u) values[k++] = d.held.voltage[u];
+        for (int u = 0; u < Plant::kUnits; ++u) values[k++] = d.commanded[u];
+      }
+      if (measurement_columns) {
+        for (int u = 0; u < Plant::kUnits; ++u) values[k++] = d.meas[u].gap;
+        for (int u = 0; u < Plant::kUnits; ++u) values[k++] = d.meas[u].gap_rate;
+        for (int u = 0; u < Plant::kUnits; ++u) values[k++] = d.meas[u].accel;
+        for (int u = 0; u < Plant::kUnits; ++u) values[k++] = d.meas[u].current;
+      }
+      return emit();
+    };
+    info = simulateChain(sc, *chain, ctrls, *data, acc, cacc, events, on_row, opt.stop, opt.progress);
+  } else {
+    auto on_row = [&](double t, const typename Plant::State& x, const typename Plant::State& dx,
+                      const typename Plant::Currents& cur, const typename Plant::Workspace& ws,
+                      const plant::MetricSignals&) {
+      fill(t, x, dx, cur, ws);
+      return emit();
+    };
+    info = simulate(sc, plant, ctrls, acc, events, on_row, opt.stop, opt.progress);
+  }
   res.status = info.status;
 
   // ---- metrics.json ----
@@ -284,7 +396,10 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
     ctrl["b_hat_front_final"] = ctrls[Plant::kFrontUnit].bHat();
     ctrl["adaptive_share_front_final"] = ctrls[Plant::kFrontUnit].telemetry().adaptive_share;
   } else {
-    ctrl["feedforward_current"] = sc.controller.pidsat.feedforward ? plant.feedforwardCurrent() : 0.0;
+    ctrl["feedforward_current"] = !sc.controller.pidsat.feedforward ? 0.0
+                                  : sc.controller.pidsat.feedforward_current > 0.0
+                                      ? sc.controller.pidsat.feedforward_current
+                                      : plant.feedforwardCurrent();
   }
   if constexpr (control::kIsUnitController<Ctrl>) {
     json custom = json::array();
@@ -294,6 +409,11 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   }
   m["controller"] = ctrl;
   m["eddy_factor_lead"] = plant.leadEddyFactor();
+  // The chain's metrics when a Part II model is on (a run in the chain only for its user laws
+  // reports what the ideal loop reports).
+  if constexpr (kChain) {
+    if (usesChain(sc)) chainMetrics(sc, *chain, cacc, acc, units, m);
+  }
   json non_finite = json::array();
   nullNonFinite(m, "metrics", non_finite);
   m["not_finite"] = non_finite;  // [] unless a metric could not be computed as a number
@@ -307,6 +427,7 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
                 {"run", {{"steps", info.steps_done},
                          {"t_end", info.t_end},
                          {"version", MAGLEV_VERSION}}}};
+  if constexpr (kChain) res.report["run"]["loop"] = "chain";
   res.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   res.report["run"]["wall_time_s"] = res.wall_time;
   if (csv) {
@@ -322,21 +443,31 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
 }
 
 /// Runs with the built-in controllers `make(u)`, or, when `laws` holds a user law for some unit,
-/// with UnitControllers: the user law there, the built-in controller elsewhere.
+/// with UnitControllers: the user law there, the built-in controller elsewhere. Runs with user
+/// laws, or with some Part II model on, go through the chain loop (sim/chain.h: it measures
+/// every field of control::Measurement); the others through the loop of sim/simulation.h.
 template <class Plant, class Builtin, class Make>
 RunResult runControllers(const Scenario& sc, const Rig<Plant>& rig, const RunOptions& opt,
                          double beta1, std::vector<control::ControlLaw>& laws, Make&& make) {
   constexpr auto seq = std::make_index_sequence<Plant::kUnits>{};
+  const bool voltage = sc.actuator.type == "voltage";
   if (std::none_of(laws.begin(), laws.end(), [](const control::ControlLaw& l) { return bool(l); })) {
+    if (voltage)
+      throw std::invalid_argument(
+          "key 'actuator.type': \"voltage\" takes the chopper voltage from a user controller "
+          "(Python, or a C++ control::ControlLaw) and this run has none; \"coil\" puts the "
+          "built-in controllers behind the current loop");
     auto ctrls = makeControllers<Plant, Builtin>(seq, make);
-    return runWith(sc, rig, ctrls, opt, beta1);
+    if (opt.force_chain || usesChain(sc)) return runWith<true>(sc, rig, ctrls, opt, beta1);
+    return runWith<false>(sc, rig, ctrls, opt, beta1);
   }
   using Unit = control::UnitController<Builtin>;
   auto ctrls = makeControllers<Plant, Unit>(seq, [&](int u) {
-    return laws[u] ? Unit(control::CustomController(std::move(laws[u]), sc.controller.current_max))
-                   : Unit(make(u));
+    if (!laws[u]) return Unit(make(u));
+    return voltage ? Unit(control::CustomController::voltageLaw(std::move(laws[u])))
+                   : Unit(control::CustomController(std::move(laws[u]), sc.controller.current_max));
   });
-  return runWith(sc, rig, ctrls, opt, beta1);
+  return runWith<true>(sc, rig, ctrls, opt, beta1);
 }
 
 template <class Plant>
@@ -362,7 +493,9 @@ RunResult runPlant(const Scenario& sc, const RunOptions& opt) {
                                sc.sim.target_gap, ts);
     });
   }
-  const double ff = sc.controller.pidsat.feedforward ? plant.feedforwardCurrent() : 0.0;
+  const double ff = !sc.controller.pidsat.feedforward             ? 0.0
+                    : sc.controller.pidsat.feedforward_current > 0.0 ? sc.controller.pidsat.feedforward_current
+                                                                     : plant.feedforwardCurrent();
   return runControllers<Plant, control::PidSat>(sc, *rig, opt, 0.0, laws, [&](int) {
     return control::PidSat(sc.controller.pidsat, sc.controller.current_max, sc.sim.target_gap,
                            ff, ts);

@@ -33,6 +33,9 @@ struct RunOptions {
   /// unit order) before the run; a non-empty law replaces the scenario's controller on that unit,
   /// and metrics.controller.custom_units lists those units. Unset or all empty: built-in only.
   std::function<control::ControlLaw(int unit)> custom_controller;
+  /// Run in the chain loop (sim/chain.h) even when every Part II model is off (tests: with every
+  /// component ideal it gives the bits of the loop of sim/simulation.h).
+  bool force_chain = false;
 };
 
 struct RunResult {

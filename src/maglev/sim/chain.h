@@ -1,0 +1,478 @@
+#pragma once
+/// The chain loop: the simulation loop of sim/simulation.h with the Part II components composed
+/// around the plant (SPEC 9-11; docs/model.md "The levitation chain"). sim/run.cc chooses it
+/// when some Part II key differs from its default (usesChain) or when user control laws run;
+/// otherwise the loop of sim/simulation.h runs unchanged, so the off mode costs nothing.
+///
+/// Composed continuous state, one std::array integrated by the same RK4:
+///   [ plant states | actuator states (unit currents I_u, then 3 energy integrals) | guideway ]
+/// The guideway slice is empty here (RigidGuideway); issue 19's elastic guideway adds its
+/// modal states there and its deflection in Chain::kinematics.
+///
+/// Order inside one step (t_n = n dt):
+///   kinematics from the track sample (gaps, rates; the guideway's deflection would be added
+///   here) -> dynamics with the actual currents (ideal: the held command; coil: the current
+///   states) -> at a control sample: sensors (gap, rate, acceleration at t_n with the currents
+///   held over the previous step, current) -> controllers -> current loop -> chopper voltage
+///   held over the control period -> the actuator's dI/dt from the circuit equation.
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <type_traits>
+#include <vector>
+
+#include <boost/numeric/odeint/algebra/array_algebra.hpp>
+#include <boost/numeric/odeint/stepper/runge_kutta4.hpp>
+
+#include "maglev/actuator/coil.h"
+#include "maglev/control/controller.h"
+#include "maglev/io/scenario.h"
+#include "maglev/metrics/run_metrics.h"
+#include "maglev/plant/common.h"
+#include "maglev/sim/checks.h"
+#include "maglev/sim/events.h"
+#include "maglev/sim/simulation.h"
+
+namespace maglev::sim {
+
+/// The guideway component of the chain with the rigid guideway of Part I: no states, no
+/// deflection. Issue 19 replaces it by the elastic guideway (SPEC 12) with the same three
+/// members: its number of states, the deflection added to the rail under every coil after the
+/// plant's kinematics (gap -= w, rate -= dw/dt), and the modal derivative from the coil and
+/// contact forces in the workspace.
+struct RigidGuideway {
+  static constexpr int kStates = 0;
+  template <class Workspace>
+  void deflect(const double* /*q*/, Workspace& /*ws*/) const {}
+  template <class Workspace>
+  void derivative(const double* /*q*/, const Workspace& /*ws*/, double* /*dq*/) const {}
+};
+
+/// Where each component's slice of the composed state sits.
+template <class Plant, class Guideway = RigidGuideway>
+struct ChainLayout {
+  static constexpr int kPlantAt = 0;
+  static constexpr int kPlant = Plant::kStates;
+  /// The unit currents I_u [A] (coil, voltage; unused with ideal), then the run's electrical
+  /// energy integrals [J]: int sum U I dt, int sum R I^2 dt, and the mechanical work of the
+  /// magnetic forces int sum F (-d delta/dt) dt (SPEC 9's energy balance).
+  static constexpr int kActuatorAt = kPlantAt + kPlant;
+  static constexpr int kEnergyAt = kActuatorAt + Plant::kUnits;
+  static constexpr int kActuator = Plant::kUnits + 3;
+  static constexpr int kGuidewayAt = kActuatorAt + kActuator;
+  static constexpr int kGuideway = Guideway::kStates;
+  static constexpr int kStates = kGuidewayAt + kGuideway;
+  using State = std::array<double, kStates>;
+};
+
+/// The chain's model: every Part II component's parameters after defaults and design, constant
+/// over a run (STYLE: model vs data). Its mutable counterpart is ChainData.
+template <class Plant>
+class Chain {
+ public:
+  static constexpr int kUnits = Plant::kUnits;
+  static constexpr int kCoilsPerUnit = Plant::kCoilsPerUnit;
+  static constexpr int kCoils = Plant::kCoils;
+  using Layout = ChainLayout<Plant>;
+  using State = typename Layout::State;
+  using PlantState = typename Plant::State;
+  using Currents = typename Plant::Currents;
+  using Workspace = typename Plant::Workspace;
+  using Sample = typename Plant::Sample;
+
+  /// What is held over a step: the unit currents (ideal actuator), the chopper voltages
+  /// (coil, voltage), and units whose current is frozen (the current_stuck fault with coil).
+  struct Held {
+    Currents current{};
+    Currents voltage{};
+    std::array<std::uint8_t, kUnits> frozen{};
+  };
+
+  Chain(const Scenario& sc, const Plant& plant)
+      : plant_(plant),
+        type_(actuator::parseType(sc.actuator.type)),
+        circuit_(actuator::circuitOf(sc)),
+        loop_design_(actuator::designLoop(sc, kCoilsPerUnit)) {
+    loop_.kp = loop_design_.kp;
+    loop_.ki = loop_design_.ki;
+    loop_.period = loop_design_.period;
+    loop_.dc_voltage = circuit_.dc_voltage;
+  }
+
+  const Plant& plant() const { return plant_; }
+  actuator::Type actuatorType() const { return type_; }
+  /// True when the unit currents are states (coil, voltage).
+  bool currentIsState() const { return type_ != actuator::Type::ideal; }
+  const actuator::Circuit& circuit() const { return circuit_; }
+  const actuator::LoopDesign& loopDesign() const { return loop_design_; }
+  const actuator::CurrentLoop& currentLoop() const { return loop_; }
+
+  /// The plant's initial state (on the skids), zero currents and energies.
+  State initialState() const {
+    State x{};
+    const PlantState xp = plant_.initialState();
+    std::copy(xp.begin(), xp.end(), x.begin() + Layout::kPlantAt);
+    return x;
+  }
+
+  /// The unit currents the magnets carry in state `x` under `held`: the held command (ideal)
+  /// or the current states, floored at 0 (the diodes; an RK4 stage may overshoot below).
+  void actualCurrents(const State& x, const Held& held, Currents& cur) const {
+    if (!currentIsState()) {
+      cur = held.current;
+      return;
+    }
+    for (int u = 0; u < kUnits; ++u) {
+      const double i = x[Layout::kActuatorAt + u];
+      cur[u] = i > 0.0 ? i : 0.0;
+    }
+  }
+
+  /// Gaps, gap rates and rails of every coil in state `x` (the plant's kinematics; the
+  /// guideway's deflection is added here by issue 19).
+  void kinematics(const State& x, const Sample& track, Workspace& ws) const {
+    plant_.kinematics(plantState(x), track, ws);
+    guideway_.deflect(x.data() + Layout::kGuidewayAt, ws);
+  }
+
+  /// The composed derivative dx/dt = f(x, held, track, t) (the function issue 18 linearises:
+  /// u = `held`, w = the track sample). Fills `ws` (and its event flags when `flags`).
+  void derivative(double t, const State& x, const Held& held, const Sample& track, Workspace& ws,
+                  State& dx, bool flags) const {
+    Currents cur;
+    actualCurrents(x, held, cur);
+    kinematics(x, track, ws);
+    plantDynamics(t, x, cur, ws, dx, flags);
+    actuatorDerivative(x, held, ws, dx);
+    guideway_.derivative(x.data() + Layout::kGuidewayAt, ws,
+                         dx.data() + Layout::kGuidewayAt);
+  }
+
+  /// The plant part of the derivative from the kinematics in `ws` with currents `cur`.
+  void plantDynamics(double t, const State& x, const Currents& cur, Workspace& ws, State& dx,
+                     bool flags) const {
+    PlantState dxp;
+    plant_.dynamics(t, plantState(x), cur, ws, dxp, flags);
+    std::copy(dxp.begin(), dxp.end(), dx.begin() + Layout::kPlantAt);
+  }
+
+  /// The actuator part: each unit's dI/dt from the circuit equation (a frozen unit: 0, held by
+  /// the voltage R I minus the motion EMF), and the energy integrals' rates. Zero for ideal.
+  void actuatorDerivative(const State& x, const Held& held, const Workspace& ws, State& dx) const {
+    double* d = dx.data() + Layout::kActuatorAt;
+    if (!currentIsState()) {
+      std::fill(d, d + Layout::kActuator, 0.0);
+      return;
+    }
+    double p_in = 0.0, p_r = 0.0, p_mech = 0.0;
+    for (int u = 0; u < kUnits; ++u) {
+      const double xi = x[Layout::kActuatorAt + u];
+      const double i = xi > 0.0 ? xi : 0.0;
+      const int c0 = Plant::unitFirstCoil(u);
+      const double* gap = ws.gap.data() + c0;
+      const double* rate = ws.gap_rate.data() + c0;
+      double voltage = held.voltage[u];
+      if (held.frozen[u]) {
+        d[u] = 0.0;
+        voltage = circuit_.resistance * i - circuit_.motionEmf(i, gap, rate, kCoilsPerUnit);
+      } else {
+        d[u] = circuit_.currentRate(voltage, i, gap, rate, kCoilsPerUnit);
+      }
+      p_in += voltage * i;
+      p_r += circuit_.resistance * i * i;
+    }
+    for (int c = 0; c < kCoils; ++c) p_mech -= ws.force[c] * ws.gap_rate[c];
+    d[kUnits] = p_in;
+    d[kUnits + 1] = p_r;
+    d[kUnits + 2] = p_mech;
+  }
+
+  /// After each RK4 step: the diodes keep every current state >= 0.
+  void project(State& x) const {
+    if (!currentIsState()) return;
+    for (int u = 0; u < kUnits; ++u) {
+      double& i = x[Layout::kActuatorAt + u];
+      if (i < 0.0) i = 0.0;
+    }
+  }
+
+  /// The unit's magnetic energy summed over the units [J] (the energy balance).
+  double magneticEnergy(const State& x, const Workspace& ws) const {
+    double w = 0.0;
+    for (int u = 0; u < kUnits; ++u) {
+      const double xi = x[Layout::kActuatorAt + u];
+      w += circuit_.magneticEnergy(xi > 0.0 ? xi : 0.0, ws.gap.data() + Plant::unitFirstCoil(u),
+                                   kCoilsPerUnit);
+    }
+    return w;
+  }
+
+  /// The plant's slice of `x` as the plant's own state type.
+  static PlantState plantState(const State& x) {
+    PlantState xp;
+    std::copy(x.begin() + Layout::kPlantAt, x.begin() + Layout::kPlantAt + Layout::kPlant,
+              xp.begin());
+    return xp;
+  }
+
+ private:
+  const Plant& plant_;
+  actuator::Type type_;
+  actuator::Circuit circuit_;
+  actuator::LoopDesign loop_design_;
+  actuator::CurrentLoop loop_;
+  RigidGuideway guideway_;
+};
+
+/// The chain's run-time data (STYLE: the model's mutable counterpart): what is held, the
+/// current loops' integrals, the last sample's values for outputs and metrics.
+template <class Plant>
+struct ChainData {
+  static constexpr int kUnits = Plant::kUnits;
+  using Held = typename Chain<Plant>::Held;
+  Held held;
+  std::array<double, kUnits> loop_integral{};
+  std::array<std::uint8_t, kUnits> voltage_limit{};  ///< the chopper clamped at the last sample
+  /// Units whose controller returns the chopper voltage (actuator.type = voltage, a user law).
+  std::array<std::uint8_t, kUnits> voltage_out{};
+  /// Each unit's command at the last sample: the current command, or for a voltage-driven
+  /// unit its actual current (what the current-limit events and time_at_limit read).
+  std::array<double, kUnits> commanded{};
+  std::array<double, kUnits> command_voltage{};  ///< a voltage-driven unit's output before the chopper
+  std::array<control::Measurement, kUnits> meas{};  ///< what the controllers saw last
+  /// Somebody reads the accelerometer (a user law, the observer, the real sensors' columns):
+  /// with the ideal actuator it costs one more plant evaluation per control sample.
+  bool need_accel = true;
+};
+
+/// What the chain adds to the window statistics (per unit, arrays as WindowAccumulator).
+template <int NUnits>
+struct ChainAccumulator {
+  std::array<double, NUnits> volt_max{}, volt_sq{}, power_sum{}, power_max{};
+  std::array<long long, NUnits> at_volt_limit{};
+  double energy_first = 0.0, energy_last = 0.0;  ///< int sum U I dt at the window's ends [J]
+  double window_distance = 0.0;                  ///< track travelled over the window [m]
+  /// The energy balance over the run: int U I, int R I^2, mechanical work, magnetic energy at
+  /// the start and the end [J].
+  double e_in = 0.0, e_resistive = 0.0, e_mech = 0.0, w_start = 0.0, w_end = 0.0;
+};
+
+/// Runs `plant` in the chain with one controller per unit (see the file comment for the
+/// order). As simulate(); `row(t, x, dx, currents, ws, ms, data)` receives the plant's state
+/// and derivative and the actual currents. No heap allocation per step.
+template <class Plant, class Ctrl, class RowFn>
+LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
+                       std::array<Ctrl, Plant::kUnits>& ctrls, ChainData<Plant>& data,
+                       WindowAccumulator<Plant::kUnits>& acc,
+                       ChainAccumulator<Plant::kUnits>& cacc, EventLog& events, RowFn&& row,
+                       const std::atomic<bool>* stop = nullptr,
+                       std::atomic<double>* progress = nullptr) {
+  using C = Chain<Plant>;
+  using Layout = typename C::Layout;
+  using State = typename C::State;
+  using PlantState = typename Plant::State;
+  using Currents = typename Plant::Currents;
+  constexpr int kUnits = Plant::kUnits;
+  namespace odeint = boost::numeric::odeint;
+  odeint::runge_kutta4<State, double, State, double, odeint::array_algebra> stepper;
+  const Plant& plant = chain.plant();
+
+  const double dt = sc.sim.dt;
+  const std::int64_t n_steps = std::llround(sc.sim.duration / dt);
+  const std::int64_t ctrl_stride = std::max<std::int64_t>(1, std::llround(sc.sim.control_period / dt));
+  const std::int64_t row_stride = std::max<std::int64_t>(1, std::llround(sc.output.every / dt));
+  const double from = sc.sim.metrics_from - 0.5 * dt;
+  const double target = sc.sim.target_gap;
+  const double current_max = sc.controller.current_max;
+  const std::int64_t window_rows = (n_steps - std::llround(sc.sim.metrics_from / dt)) / row_stride + 2;
+  for (auto& v : acc.body) v.reserve(static_cast<std::size_t>(std::max<std::int64_t>(window_rows, 0)));
+  acc.magnet_rows.reserve(static_cast<std::size_t>(std::max<std::int64_t>(window_rows, 0)));
+  const bool is_state = chain.currentIsState();
+  // The accelerometer with the ideal actuator reads the derivative with the currents held over
+  // the previous step: one more plant evaluation per sample, done only when it is read.
+  const bool need_accel = data.need_accel;
+
+  State x = chain.initialState();
+  State dx{};
+  PlantState xp{}, dxp{};
+  Currents actual{};
+  typename Plant::Workspace ws, stage_ws;
+  std::array<control::Measurement, kUnits> truth;
+  std::array<double, kUnits> accel{};
+  plant::MetricSignals ms;
+  LoopInfo info;
+  plant::TrackCache<typename Plant::Sample> track;
+  auto& held = data.held;
+  auto system = [&](const State& xs, State& dxs, double ts) {
+    chain.derivative(ts, xs, held, track.at(plant, ts), stage_ws, dxs, false);
+  };
+  bool energy_started = false;
+
+  for (std::int64_t n = 0;; ++n) {
+    const double t = static_cast<double>(n) * dt;
+    info.t_end = t;
+    bool diverged = detail::beyond<Layout::kStates>(x.data(), kDivergenceBound);
+    if (!diverged) {
+      const auto& smp = track.at(plant, t);
+      if (n % ctrl_stride == 0) {
+        // Sense at t_n: the derivative with what was held over the previous step gives the
+        // accelerations (with coil the plant part does not depend on the coming voltage).
+        chain.actualCurrents(x, held, actual);
+        if (need_accel || is_state) {
+          chain.kinematics(x, smp, ws);
+          chain.plantDynamics(t, x, actual, ws, dx, is_state);
+          plant.unitAccelerations(dx.data() + Layout::kPlantAt, accel.data());
+        } else {
+          chain.kinematics(x, smp, ws);
+        }
+        plant.senseFrom(t, ws, truth);
+        for (int u = 0; u < kUnits; ++u) {
+          control::Measurement& m = data.meas[u];
+          m = truth[u];
+          m.accel = accel[u];
+          m.current = actual[u];
+        }
+        for (int u = 0; u < kUnits; ++u) {
+          const double out = ctrls[u].update(data.meas[u]);
+          if (data.voltage_out[u]) {
+            data.command_voltage[u] = out;
+            data.commanded[u] = actual[u];
+          } else {
+            data.commanded[u] = out;
+          }
+        }
+        // Actuate: ideal holds the commands; coil runs each unit's current loop and chopper.
+        if (!is_state) {
+          for (int u = 0; u < kUnits; ++u) held.current[u] = data.commanded[u];
+          chain.actualCurrents(x, held, actual);
+          chain.plantDynamics(t, x, actual, ws, dx, true);
+        } else {
+          const auto& loop = chain.currentLoop();
+          const auto& circuit = chain.circuit();
+          for (int u = 0; u < kUnits; ++u) {
+            bool lim = false;
+            if (data.voltage_out[u]) {
+              const double vc = data.command_voltage[u];
+              held.voltage[u] = circuit.chop(vc);
+              lim = vc > circuit.dc_voltage || vc < -circuit.dc_voltage;
+            } else {
+              held.voltage[u] = loop.update(data.commanded[u], data.meas[u].current,
+                                            data.loop_integral[u], lim);
+            }
+            data.voltage_limit[u] = lim ? 1 : 0;
+          }
+        }
+        chain.actuatorDerivative(x, held, ws, dx);
+      } else {
+        chain.derivative(t, x, held, smp, ws, dx, true);
+      }
+      chain.actualCurrents(x, held, actual);
+      diverged = detail::beyond<Layout::kStates>(dx.data(), kDivergenceBound) ||
+                 detail::beyond<kUnits>(data.commanded.data(), kDivergenceBound) ||
+                 detail::beyond<kUnits>(held.voltage.data(), kDivergenceBound);
+    }
+    if (diverged) {
+      info.steps_done = n;
+      events.mark(EventKind::non_finite, 0, true, t);
+      info.status = RunStatus::diverged;
+      break;
+    }
+    if (!energy_started) {
+      cacc.w_start = chain.magneticEnergy(x, ws);
+      energy_started = true;
+    }
+
+    const bool any_on = detail::eventOn<Plant::kCoils, kUnits>(
+        ws.contact.data(), ws.deep_saturation.data(), ws.out_of_fit.data(),
+        data.commanded.data(), current_max);
+    if (any_on || events.openEpisodes() > 0) {
+      for (int c = 0; c < Plant::kCoils; ++c) {
+        events.mark(EventKind::skid_contact, c, ws.contact[c] == plant::Contact::skid, t);
+        events.mark(EventKind::rail_contact, c, ws.contact[c] == plant::Contact::rail, t);
+        events.mark(EventKind::deep_saturation, c, ws.deep_saturation[c], t);
+        events.mark(EventKind::out_of_fit, c, ws.out_of_fit[c], t);
+      }
+      for (int u = 0; u < kUnits; ++u) {
+        events.mark(EventKind::current_upper_limit, u, data.commanded[u] >= current_max, t);
+        events.mark(EventKind::current_lower_limit, u, data.commanded[u] <= 0.0, t);
+      }
+    }
+
+    std::copy(x.begin() + Layout::kPlantAt, x.begin() + Layout::kPlantAt + Layout::kPlant, xp.begin());
+    std::copy(dx.begin() + Layout::kPlantAt, dx.begin() + Layout::kPlantAt + Layout::kPlant, dxp.begin());
+    const bool in_window = t >= from;
+    const bool row_due = n % row_stride == 0;
+    if (in_window || row_due) plant.metricSignals(t, xp, dxp, ms);
+    if (in_window) {
+      if (acc.t_first < 0.0) {
+        acc.t_first = t;
+        cacc.energy_first = x[Layout::kEnergyAt];
+      }
+      acc.t_last = t;
+      cacc.energy_last = x[Layout::kEnergyAt];
+      ++acc.steps;
+      // The gap error and the actual current per unit; time at a current limit from the
+      // command (the controllers' clamp), as in the ideal loop where the two are one.
+      std::array<long long, kUnits> unused{};
+      detail::unitWindow<kUnits, Plant::kCoilsPerUnit>(
+          ws.gap.data(), actual.data(), target, current_max,
+          {acc.err_max.data(), acc.err_sq.data(), acc.cur_max.data(), acc.cur_sq.data(),
+           unused.data()});
+      for (int u = 0; u < kUnits; ++u) {
+        const double c = data.commanded[u];
+        acc.at_limit[u] += (c >= current_max || c <= 0.0) ? 1LL : 0LL;
+      }
+      if (is_state) {
+        for (int u = 0; u < kUnits; ++u) {
+          const double v = held.voltage[u], av = std::abs(v), p = v * actual[u];
+          cacc.volt_max[u] = av > cacc.volt_max[u] ? av : cacc.volt_max[u];
+          cacc.volt_sq[u] += v * v;
+          cacc.power_sum[u] += p;
+          cacc.power_max[u] = p > cacc.power_max[u] ? p : cacc.power_max[u];
+          cacc.at_volt_limit[u] += data.voltage_limit[u];
+        }
+      }
+      acc.magnet_accel.add(ms.magnet_accel - ms.magnet_accel_geo);
+      acc.magnet_accel_raw.add(ms.magnet_accel);
+      if (row_due) {
+        for (int i = 0; i < 3; ++i) {
+          acc.body[i].push_back(ms.body_accel[i] - ms.body_accel_geo[i]);
+          if (plant.hasCurve()) acc.body_raw[i].push_back(ms.body_accel[i]);
+        }
+        acc.magnet_rows.push_back(ms.magnet_accel - ms.magnet_accel_geo);
+      }
+    }
+    cacc.e_in = x[Layout::kEnergyAt];
+    cacc.e_resistive = x[Layout::kEnergyAt + 1];
+    cacc.e_mech = x[Layout::kEnergyAt + 2];
+    cacc.w_end = chain.magneticEnergy(x, ws);
+    if (row_due) {
+      if (!row(t, xp, dxp, actual, ws, ms, data)) {
+        info.steps_done = n;
+        events.mark(EventKind::non_finite, 0, true, t);
+        info.status = RunStatus::diverged;
+        break;
+      }
+    }
+    info.steps_done = n;
+    if (n >= n_steps) break;
+    if ((n & 1023) == 0) {
+      if (progress) progress->store(t, std::memory_order_relaxed);
+      if (stop && stop->load(std::memory_order_relaxed)) {
+        info.status = RunStatus::interrupted;
+        break;
+      }
+    }
+    stepper.do_step(system, x, dx, t, dt);
+    chain.project(x);
+  }
+  cacc.window_distance = plant.track().speed() * (acc.t_last - acc.t_first);
+  events.finish(info.t_end);
+  return info;
+}
+
+}  // namespace maglev::sim
