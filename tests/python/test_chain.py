@@ -73,3 +73,23 @@ def test_voltage_mode_needs_a_user_controller():
     sc = maglev.load(SP_PID, set=["actuator.type=voltage", "sim.duration=0.1", "sim.metrics_from=0"])
     with pytest.raises(ValueError, match="voltage"):
         maglev.run(sc)
+
+
+def test_real_sensors_reach_the_python_controller():
+    # With sensor.type = "real" the controller sees the noisy, quantised, delayed gap that the
+    # gap_meas column records, and the observer's rate.
+    sc = maglev.load(SP_PID, set=["sim.duration=1.0", "sim.metrics_from=0.5", "output.every=1e-4",
+                                  "sensor.type=real", "sensor.rate=observer",
+                                  "output.columns=gap_meas,gap_rate_meas,accel_meas,current_meas"])
+    seen = []
+
+    def pd(m):
+        seen.append((m.gap, m.gap_rate, m.accel, m.current))
+        return 28.38 + 6000.0 * (m.gap - 0.010) + 60.0 * m.gap_rate
+
+    r = maglev.run(sc, controllers={"unit": pd})
+    gap, rate, accel, current = map(np.array, zip(*seen))
+    assert np.array_equal(gap, r["gap_meas"]) and np.array_equal(rate, r["gap_rate_meas"])
+    assert np.array_equal(accel, r["accel_meas"]) and np.array_equal(current, r["current_meas"])
+    q = 0.03 / 4096
+    assert np.all(gap == q * np.round(gap / q))  # the quantiser's whole steps

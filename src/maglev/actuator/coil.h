@@ -69,6 +69,26 @@ struct Circuit {
   }
 };
 
+/// What the chain's derivative needs from the units' circuits, for `units` units of `per_unit`
+/// coils (unit u's coils at per_unit u ..): each unit's dI/dt from the circuit equation
+/// (Circuit::currentRate; frozen units 0, their voltage R I minus the motion EMF), and the
+/// power sums sum U I, sum R I^2 (the units in a fixed order of partial sums). `current` is
+/// each unit's current, already floored at 0. Compiled for the CPU's vector width.
+struct UnitRates {
+  const double* gap;       ///< per coil [m]
+  const double* gap_rate;  ///< per coil [m/s]
+  const double* force;     ///< per coil, the levitation force [N] (for the mechanical power)
+  const double* current;   ///< per unit, >= 0 [A]
+  const double* voltage;   ///< per unit, the held chopper voltage [V]
+  const std::uint8_t* frozen;  ///< per unit, current_stuck
+};
+/// Fills didt[u] and power[0..2] = sum U I, sum R I^2, -sum F delta' (the mechanical power of
+/// the magnetic forces). For two coils per unit the circuit equation is evaluated with one
+/// division: dI/dt = (p^2 (U - R I) + 2k I (d1' d2^2 + d2' d1^2)) / (p (2k (d1 + d2) + 2 L_s p)),
+/// p = d1 d2 (the same quantity as Circuit::currentRate, rounded differently).
+void unitCurrentRates(const Circuit& c, const UnitRates& in, int units, int per_unit, double* didt,
+                      double* power);
+
 /// The current loop after defaults and design (SPEC 9), as the simulation uses it.
 struct LoopDesign {
   bool integral = true;     ///< pi: true; p: false

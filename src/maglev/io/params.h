@@ -205,6 +205,38 @@ void visitScenario(Scenario& s, V& v) {
   v.real("actuator.loop_ki", act.loop_ki, "V/(A s)", 0.0, 1e9,
          "current-loop integral gain K_i; 0 = designed, omega_c R_u (unused for p)");
 
+  SensorParams& sen = s.sensor;
+  v.choice("sensor.type", sen.type, {"ideal", "real"},
+           "sensors: ideal (the true gap, rate, acceleration, current) or real (low-pass, "
+           "bias, noise, quantiser, delay; SPEC 10)");
+  v.choice("sensor.rate", sen.rate, {"true", "difference", "observer"},
+           "gap rate: true, difference (backward difference of the measured gap, then a "
+           "low-pass) or observer (gap and accelerometer fused)");
+  v.real("sensor.gap_cutoff", sen.gap_cutoff, "Hz", 0.0, 1e6,
+         "gap sensor's first-order low-pass f_g; 0 = none");
+  v.real("sensor.gap_bias", sen.gap_bias, "m", -0.01, 0.01, "gap sensor's bias");
+  v.real("sensor.gap_noise", sen.gap_noise, "m", 0.0, 0.01, "gap sensor's white noise, RMS sigma_g");
+  v.real("sensor.gap_quantum", sen.gap_quantum, "m", 0.0, 0.01,
+         "gap sensor's quantisation step q; 0 = none");
+  v.integer("sensor.gap_delay", sen.gap_delay, "periods", 0, 64,
+            "gap sensor's delay d in whole control periods: the controller at sample n sees "
+            "sample n - d");
+  v.real("sensor.accel_cutoff", sen.accel_cutoff, "Hz", 0.0, 1e6,
+         "accelerometer's first-order low-pass f_a; 0 = none");
+  v.real("sensor.accel_bias", sen.accel_bias, "m/s^2", -100.0, 100.0, "accelerometer's bias");
+  v.real("sensor.accel_noise", sen.accel_noise, "m/s^2", 0.0, 100.0,
+         "accelerometer's white noise, RMS sigma_a");
+  v.real("sensor.current_noise", sen.current_noise, "A", 0.0, 100.0,
+         "current sensor's white noise, RMS sigma_I (the current loop reads it)");
+  v.real("sensor.rate_cutoff", sen.rate_cutoff, "Hz", 0.0, 1e6,
+         "low-pass f_r after the backward difference (rate = difference); 0 = none");
+  v.real("sensor.observer_bandwidth", sen.observer_bandwidth, "Hz", 0.1, 1e5,
+         "observer poles' natural frequency omega_o / (2 pi) (rate = observer)");
+  v.real("sensor.observer_damping", sen.observer_damping, "-", 0.01, 10.0,
+         "observer poles' damping ratio");
+  v.integer("sensor.noise_seed", sen.noise_seed, "-", 0, kInt64Max,
+            "seed of the sensors' noise streams (one per sensor, from the seed and its place)");
+
   OutputParams& out = s.output;
   v.real("output.every", out.every, "s", 1e-6, 10.0,
          "time-series row period, an integer multiple of sim.dt");

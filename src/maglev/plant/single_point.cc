@@ -47,7 +47,7 @@ void SinglePoint::trackSample(double t, Sample& smp) const {
   smp.rail_rate.fill(zr_rate);
 }
 
-void SinglePoint::kinematics(const State& x, const Sample& smp, Workspace& ws) const {
+void SinglePoint::kinematicsAt(const double* x, const Sample& smp, Workspace& ws) const {
   const double gap = gap0_ + x[0] - smp.rail[0];
   const double gap_rate = x[1] - smp.rail_rate[0];
   for (int c = 0; c < kCoils; ++c) ws.gap[c] = gap, ws.gap_rate[c] = gap_rate, ws.rail[c] = smp.rail[0];
@@ -59,8 +59,8 @@ void SinglePoint::kinematics(double t, const State& x, Workspace& ws) const {
   kinematics(x, smp, ws);
 }
 
-void SinglePoint::dynamics(double t, const State& x, const Currents& current, Workspace& ws,
-                           State& dx, bool flags) const {
+void SinglePoint::dynamicsAt(double t, const double* x, const Currents& current, Workspace& ws,
+                             double* dx, bool flags) const {
   // Both coils see the same gap (kinematics) and carry the same current (in series): the force
   // law's common part and the contact are evaluated once.
   double total = mass_ * g_ + externalForce(t);

@@ -34,12 +34,21 @@ class SinglePoint {
   /// Coil gaps, rates and the rail at time t (independent of the current).
   void kinematics(double t, const State& x, Workspace& ws) const;
   /// The same from a track sample taken at that time (see TrackCache).
-  void kinematics(const State& x, const Sample& track, Workspace& ws) const;
+  void kinematics(const State& x, const Sample& track, Workspace& ws) const {
+    kinematicsAt(x.data(), track, ws);
+  }
+  /// The same on the kStates doubles at `x` (for a loop that composes the state; sim/chain.h).
+  void kinematicsAt(const double* x, const Sample& track, Workspace& ws) const;
   /// The rail under the coils at time t.
   void trackSample(double t, Sample& s) const;
   /// dx/dt from the kinematics in `ws`; fills forces, contacts and (when `flags`) event flags.
   void dynamics(double t, const State& x, const Currents& current, Workspace& ws, State& dx,
-                bool flags) const;
+                bool flags) const {
+    dynamicsAt(t, x.data(), current, ws, dx.data(), flags);
+  }
+  /// The same on the kStates doubles at `x` and `dx`.
+  void dynamicsAt(double t, const double* x, const Currents& current, Workspace& ws, double* dx,
+                  bool flags) const;
   /// The gap sensor: true gap and gap rate at time t.
   void sense(double t, const State& x, std::array<control::Measurement, kUnits>& m) const;
   /// The gap sensor from precomputed kinematics.

@@ -110,10 +110,10 @@ MAGLEV_TARGET_CLONES void Vehicle::levelingCorrection(double t, std::array<doubl
 void Vehicle::springDeflections(double t, const State& x, std::array<double, kSprings>& defl,
                                 std::array<double, kSprings>& rate) const {
   levelingCorrection(t, defl, rate);
-  addSpringGeometry(x, defl, rate);
+  addSpringGeometry(x.data(), defl, rate);
 }
 
-MAGLEV_TARGET_CLONES void Vehicle::addSpringGeometry(const State& x, std::array<double, kSprings>& defl,
+MAGLEV_TARGET_CLONES void Vehicle::addSpringGeometry(const double* x, std::array<double, kSprings>& defl,
                                 std::array<double, kSprings>& rate) const {
   // The state read into locals first: the stores into defl/rate could otherwise alias it, and
   // every term would be reloaded.
@@ -159,7 +159,7 @@ MAGLEV_TARGET_CLONES void Vehicle::trackSample(double t, Sample& smp) const {
   levelingCorrection(t, smp.level, smp.level_rate);
 }
 
-MAGLEV_TARGET_CLONES void Vehicle::kinematics(const State& x, const Sample& smp, Workspace& ws) const {
+MAGLEV_TARGET_CLONES void Vehicle::kinematicsAt(const double* x, const Sample& smp, Workspace& ws) const {
   // Locals first (the workspace's stores could otherwise alias the state and the sample).
   const double cx[kCoilsPerModule] = {coil_x_[0], coil_x_[1], coil_x_[2], coil_x_[3]};
   const double gap0 = gap0_;
@@ -187,10 +187,10 @@ void Vehicle::kinematics(double t, const State& x, Workspace& ws) const {
   kinematics(x, smp, ws);
 }
 
-MAGLEV_TARGET_CLONES void Vehicle::dynamics(double /*t*/, const State& x, const Currents& current, Workspace& ws, State& dx,
+MAGLEV_TARGET_CLONES void Vehicle::dynamicsAt(double /*t*/, const double* x, const Currents& current, Workspace& ws, double* dx,
                        bool flags) const {
-  const double* qd = x.data() + kDof;
-  double* acc = dx.data() + kDof;
+  const double* qd = x + kDof;
+  double* acc = dx + kDof;
   for (int i = 0; i < kDof; ++i) dx[i] = qd[i];
 
   std::array<double, kSprings> defl = ws.level, rate = ws.level_rate;
@@ -373,7 +373,7 @@ void Vehicle::signals(double /*t*/, const State& x, const State& dx, const Curre
     out[k++] = acc[moduleZ(m)] + xu * acc[modulePitch(m)];
   }
   std::array<double, kSprings> defl = ws.level, rate = ws.level_rate;
-  addSpringGeometry(x, defl, rate);
+  addSpringGeometry(x.data(), defl, rate);
   for (int s = 0; s < kSprings; ++s) out[k++] = defl[s];
   for (int c = 0; c < kCoils; ++c) out[k++] = ws.gap[c];
   for (int c = 0; c < kCoils; ++c) out[k++] = ws.force[c];

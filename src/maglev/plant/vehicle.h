@@ -77,13 +77,23 @@ class Vehicle {
   /// depend on the currents).
   void kinematics(double t, const State& x, Workspace& ws) const;
   /// The same from a track sample taken at that time (see TrackCache).
-  void kinematics(const State& x, const Sample& track, Workspace& ws) const;
+  void kinematics(const State& x, const Sample& track, Workspace& ws) const {
+    kinematicsAt(x.data(), track, ws);
+  }
+  /// The same on the kStates doubles at `x` (a loop that composes the plant's state into a
+  /// larger one passes its slice; sim/chain.h).
+  void kinematicsAt(const double* x, const Sample& track, Workspace& ws) const;
   /// Everything the track gives at time t: rails under the coils, levelling corrections.
   void trackSample(double t, Sample& s) const;
   /// The state derivative from the kinematics in `ws`; fills forces, contacts and (when
   /// `flags`) the event flags of `ws`.
   void dynamics(double t, const State& x, const Currents& current, Workspace& ws, State& dx,
-                bool flags) const;
+                bool flags) const {
+    dynamicsAt(t, x.data(), current, ws, dx.data(), flags);
+  }
+  /// The same on the kStates doubles at `x` and `dx`.
+  void dynamicsAt(double t, const double* x, const Currents& current, Workspace& ws, double* dx,
+                  bool flags) const;
   /// Each unit's sensor: the mean of its two coils' gaps and gap rates.
   void sense(double t, const State& x, std::array<control::Measurement, kUnits>& m) const;
   /// The sensors from precomputed kinematics.
@@ -160,7 +170,7 @@ class Vehicle {
   std::vector<track::RailProbe> probes_;
 
   /// eq. (22)/(23) from given levelling corrections (`defl`, `rate` hold them on entry).
-  void addSpringGeometry(const State& x, std::array<double, kSprings>& defl,
+  void addSpringGeometry(const double* x, std::array<double, kSprings>& defl,
                          std::array<double, kSprings>& rate) const;
 };
 

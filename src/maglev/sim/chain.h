@@ -33,6 +33,7 @@
 #include "maglev/io/scenario.h"
 #include "maglev/metrics/run_metrics.h"
 #include "maglev/plant/common.h"
+#include "maglev/sensor/sensors.h"
 #include "maglev/sim/checks.h"
 #include "maglev/sim/events.h"
 #include "maglev/sim/simulation.h"
@@ -96,7 +97,8 @@ class Chain {
       : plant_(plant),
         type_(actuator::parseType(sc.actuator.type)),
         circuit_(actuator::circuitOf(sc)),
-        loop_design_(actuator::designLoop(sc, kCoilsPerUnit)) {
+        loop_design_(actuator::designLoop(sc, kCoilsPerUnit)),
+        sensor_design_(sensor::designSensors(sc)) {
     loop_.kp = loop_design_.kp;
     loop_.ki = loop_design_.ki;
     loop_.period = loop_design_.period;
@@ -110,6 +112,7 @@ class Chain {
   const actuator::Circuit& circuit() const { return circuit_; }
   const actuator::LoopDesign& loopDesign() const { return loop_design_; }
   const actuator::CurrentLoop& currentLoop() const { return loop_; }
+  const sensor::SensorDesign& sensorDesign() const { return sensor_design_; }
 
   /// The plant's initial state (on the skids), zero currents and energies.
   State initialState() const {
@@ -128,14 +131,14 @@ class Chain {
     }
     for (int u = 0; u < kUnits; ++u) {
       const double i = x[Layout::kActuatorAt + u];
-      cur[u] = i > 0.0 ? i : 0.0;
+      cur[u] = i > 0.0 ? i : 0.0;  // a select: the loop vectorises
     }
   }
 
   /// Gaps, gap rates and rails of every coil in state `x` (the plant's kinematics; the
   /// guideway's deflection is added here by issue 19).
   void kinematics(const State& x, const Sample& track, Workspace& ws) const {
-    plant_.kinematics(plantState(x), track, ws);
+    plant_.kinematicsAt(x.data() + Layout::kPlantAt, track, ws);
     guideway_.deflect(x.data() + Layout::kGuidewayAt, ws);
   }
 
@@ -147,7 +150,7 @@ class Chain {
     actualCurrents(x, held, cur);
     kinematics(x, track, ws);
     plantDynamics(t, x, cur, ws, dx, flags);
-    actuatorDerivative(x, held, ws, dx);
+    actuatorDerivative(cur, held, ws, dx);
     guideway_.derivative(x.data() + Layout::kGuidewayAt, ws,
                          dx.data() + Layout::kGuidewayAt);
   }
@@ -155,40 +158,23 @@ class Chain {
   /// The plant part of the derivative from the kinematics in `ws` with currents `cur`.
   void plantDynamics(double t, const State& x, const Currents& cur, Workspace& ws, State& dx,
                      bool flags) const {
-    PlantState dxp;
-    plant_.dynamics(t, plantState(x), cur, ws, dxp, flags);
-    std::copy(dxp.begin(), dxp.end(), dx.begin() + Layout::kPlantAt);
+    plant_.dynamicsAt(t, x.data() + Layout::kPlantAt, cur, ws, dx.data() + Layout::kPlantAt, flags);
   }
 
   /// The actuator part: each unit's dI/dt from the circuit equation (a frozen unit: 0, held by
   /// the voltage R I minus the motion EMF), and the energy integrals' rates. Zero for ideal.
-  void actuatorDerivative(const State& x, const Held& held, const Workspace& ws, State& dx) const {
+  /// `cur` are the actual currents (actualCurrents) of the state being differentiated.
+  void actuatorDerivative(const Currents& cur, const Held& held, const Workspace& ws, State& dx) const {
     double* d = dx.data() + Layout::kActuatorAt;
     if (!currentIsState()) {
       std::fill(d, d + Layout::kActuator, 0.0);
       return;
     }
-    double p_in = 0.0, p_r = 0.0, p_mech = 0.0;
-    for (int u = 0; u < kUnits; ++u) {
-      const double xi = x[Layout::kActuatorAt + u];
-      const double i = xi > 0.0 ? xi : 0.0;
-      const int c0 = Plant::unitFirstCoil(u);
-      const double* gap = ws.gap.data() + c0;
-      const double* rate = ws.gap_rate.data() + c0;
-      double voltage = held.voltage[u];
-      if (held.frozen[u]) {
-        d[u] = 0.0;
-        voltage = circuit_.resistance * i - circuit_.motionEmf(i, gap, rate, kCoilsPerUnit);
-      } else {
-        d[u] = circuit_.currentRate(voltage, i, gap, rate, kCoilsPerUnit);
-      }
-      p_in += voltage * i;
-      p_r += circuit_.resistance * i * i;
-    }
-    for (int c = 0; c < kCoils; ++c) p_mech -= ws.force[c] * ws.gap_rate[c];
-    d[kUnits] = p_in;
-    d[kUnits + 1] = p_r;
-    d[kUnits + 2] = p_mech;
+    static_assert(Plant::unitFirstCoil(kUnits - 1) == kCoilsPerUnit * (kUnits - 1),
+                  "the units' coils are contiguous");
+    actuator::unitCurrentRates(circuit_, {ws.gap.data(), ws.gap_rate.data(), ws.force.data(),
+                                          cur.data(), held.voltage.data(), held.frozen.data()},
+                               kUnits, kCoilsPerUnit, d, d + kUnits);
   }
 
   /// After each RK4 step: the diodes keep every current state >= 0.
@@ -225,6 +211,7 @@ class Chain {
   actuator::Circuit circuit_;
   actuator::LoopDesign loop_design_;
   actuator::CurrentLoop loop_;
+  sensor::SensorDesign sensor_design_;
   RigidGuideway guideway_;
 };
 
@@ -234,7 +221,9 @@ template <class Plant>
 struct ChainData {
   static constexpr int kUnits = Plant::kUnits;
   using Held = typename Chain<Plant>::Held;
+  explicit ChainData(const Chain<Plant>& chain) : sensors(chain.sensorDesign()) {}
   Held held;
+  sensor::SensorBank<kUnits> sensors;  ///< filter, delay-line and noise-stream states
   std::array<double, kUnits> loop_integral{};
   std::array<std::uint8_t, kUnits> voltage_limit{};  ///< the chopper clamped at the last sample
   /// Units whose controller returns the chopper voltage (actuator.type = voltage, a user law).
@@ -302,7 +291,7 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
   Currents actual{};
   typename Plant::Workspace ws, stage_ws;
   std::array<control::Measurement, kUnits> truth;
-  std::array<double, kUnits> accel{};
+  std::array<double, kUnits> accel{}, true_gap{}, true_rate{};
   plant::MetricSignals ms;
   LoopInfo info;
   plant::TrackCache<typename Plant::Sample> track;
@@ -330,12 +319,10 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
           chain.kinematics(x, smp, ws);
         }
         plant.senseFrom(t, ws, truth);
-        for (int u = 0; u < kUnits; ++u) {
-          control::Measurement& m = data.meas[u];
-          m = truth[u];
-          m.accel = accel[u];
-          m.current = actual[u];
-        }
+        for (int u = 0; u < kUnits; ++u) true_gap[u] = truth[u].gap, true_rate[u] = truth[u].gap_rate;
+        data.sensors.sample(true_gap.data(), true_rate.data(), accel.data(), actual.data(), nullptr,
+                            data.meas.data());
+        for (int u = 0; u < kUnits; ++u) data.meas[u].t = t;
         for (int u = 0; u < kUnits; ++u) {
           const double out = ctrls[u].update(data.meas[u]);
           if (data.voltage_out[u]) {
@@ -366,7 +353,7 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
             data.voltage_limit[u] = lim ? 1 : 0;
           }
         }
-        chain.actuatorDerivative(x, held, ws, dx);
+        chain.actuatorDerivative(actual, held, ws, dx);
       } else {
         chain.derivative(t, x, held, smp, ws, dx, true);
       }
@@ -402,10 +389,13 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
       }
     }
 
-    std::copy(x.begin() + Layout::kPlantAt, x.begin() + Layout::kPlantAt + Layout::kPlant, xp.begin());
-    std::copy(dx.begin() + Layout::kPlantAt, dx.begin() + Layout::kPlantAt + Layout::kPlant, dxp.begin());
     const bool in_window = t >= from;
     const bool row_due = n % row_stride == 0;
+    // The plant's slices as its own state type, for its metric and output functions.
+    if (row_due)
+      std::copy(x.begin() + Layout::kPlantAt, x.begin() + Layout::kPlantAt + Layout::kPlant, xp.begin());
+    if (in_window || row_due)
+      std::copy(dx.begin() + Layout::kPlantAt, dx.begin() + Layout::kPlantAt + Layout::kPlant, dxp.begin());
     if (in_window || row_due) plant.metricSignals(t, xp, dxp, ms);
     if (in_window) {
       if (acc.t_first < 0.0) {
@@ -446,10 +436,6 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
         acc.magnet_rows.push_back(ms.magnet_accel - ms.magnet_accel_geo);
       }
     }
-    cacc.e_in = x[Layout::kEnergyAt];
-    cacc.e_resistive = x[Layout::kEnergyAt + 1];
-    cacc.e_mech = x[Layout::kEnergyAt + 2];
-    cacc.w_end = chain.magneticEnergy(x, ws);
     if (row_due) {
       if (!row(t, xp, dxp, actual, ws, ms, data)) {
         info.steps_done = n;
@@ -470,6 +456,11 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
     stepper.do_step(system, x, dx, t, dt);
     chain.project(x);
   }
+  // The energy balance at the last step evaluated (x and ws are that step's).
+  cacc.e_in = x[Layout::kEnergyAt];
+  cacc.e_resistive = x[Layout::kEnergyAt + 1];
+  cacc.e_mech = x[Layout::kEnergyAt + 2];
+  cacc.w_end = chain.magneticEnergy(x, ws);
   cacc.window_distance = plant.track().speed() * (acc.t_last - acc.t_first);
   events.finish(info.t_end);
   return info;

@@ -97,6 +97,10 @@ std::vector<std::string> defaultColumnsOf(const Scenario& sc) {
     for (int u : Plant::defaultControllerUnits())
       for (const char* sig : kActuatorSignals) cols.push_back(sig + Plant::unitSuffix(u));
   }
+  if (sc.sensor.type != "ideal" || sc.sensor.rate != "true") {
+    for (int u : Plant::defaultControllerUnits())
+      for (const char* sig : {"gap_meas", "gap_rate_meas"}) cols.push_back(sig + Plant::unitSuffix(u));
+  }
   return cols;
 }
 
@@ -239,7 +243,21 @@ void chainMetrics(const Scenario& sc, const Chain<Plant>& chain,
     act["loop_time_constant_s"] = ld.time_constant;
     act["loop_static_gain"] = ld.static_gain;
   }
-  m["chain"] = {{"actuator", act}};
+  const auto& sd = chain.sensorDesign();
+  json sens = {{"type", sc.sensor.type}, {"rate", sc.sensor.rate}};
+  if (sd.real) {
+    sens["gap_filter_pole"] = sd.gap_a;
+    sens["gap_delay_periods"] = sd.gap_delay;
+    sens["accel_filter_pole"] = sd.accel_a;
+  }
+  if (sd.rate == sensor::RateKind::difference) sens["rate_filter_pole"] = sd.rate_a;
+  if (sd.rate == sensor::RateKind::observer) {
+    sens["observer_l1"] = sd.l1;
+    sens["observer_l2"] = sd.l2;
+    sens["observer_phi"] = {{sd.phi[0][0], sd.phi[0][1]}, {sd.phi[1][0], sd.phi[1][1]}};
+    sens["observer_gamma"] = {{sd.gamma[0][0], sd.gamma[0][1]}, {sd.gamma[1][0], sd.gamma[1][1]}};
+  }
+  m["chain"] = {{"actuator", act}, {"sensors", sens}};
 }
 
 /// Runs `ctrls` on the rig's plant in the loop of sim/simulation.h (kChain false: every Part II
@@ -261,8 +279,9 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   std::unique_ptr<ChainData<Plant>> data;
   if constexpr (kChain) {
     chain = std::make_unique<Chain<Plant>>(sc, plant);
-    data = std::make_unique<ChainData<Plant>>();
-    data->need_accel = control::kIsUnitController<Ctrl>;
+    data = std::make_unique<ChainData<Plant>>(*chain);
+    data->need_accel = control::kIsUnitController<Ctrl> || sc.sensor.type == "real" ||
+                       sc.sensor.rate == "observer";
     if constexpr (control::kIsUnitController<Ctrl>) {
       for (int u = 0; u < Plant::kUnits; ++u) data->voltage_out[u] = ctrls[u].outputsVoltage() ? 1 : 0;
     }
