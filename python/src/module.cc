@@ -200,11 +200,37 @@ double feedforwardCurrent(const Scenario& sc) {
 
 bool isKey(const std::string& key) {
   static const std::vector<std::string> keys = allKeys();
-  return std::find(keys.begin(), keys.end(), key) != keys.end();
+  return key == "fault" || std::find(keys.begin(), keys.end(), key) != keys.end();
+}
+
+/// sc["fault"] = [{"kind": ..., "unit": ..., "time": ...}, ...]: the [[fault]] list, each entry
+/// checked as the CLI checks a file's [[fault]] tables.
+void setFaults(Scenario& s, py::handle value) {
+  if (!(PyList_Check(value.ptr()) || PyTuple_Check(value.ptr())))
+    throw py::type_error("key 'fault': expected a list of dicts {kind, unit, time, value, duration}");
+  toml::array list;
+  for (py::handle item : value) {
+    if (!PyDict_Check(item.ptr()))
+      throw py::type_error("key 'fault': every entry must be a dict, got " +
+                           std::string(Py_TYPE(item.ptr())->tp_name));
+    toml::table entry;
+    for (auto kv : py::reinterpret_borrow<py::dict>(item)) {
+      const std::string name = py::cast<std::string>(py::str(kv.first));
+      std::optional<toml::table> node = toToml(kv.second);
+      if (!node) throw py::type_error("key 'fault': entry field '" + name + "' is not a number or str");
+      entry.insert(name, *node->get("v"));
+    }
+    list.push_back(std::move(entry));
+  }
+  setValue(s, "fault", list, "", 0);
 }
 
 /// sc[key] = value: the CLI's type and range checks (ConfigError without a file part).
 void setKey(Scenario& s, const std::string& key, py::handle value) {
+  if (key == "fault") {
+    setFaults(s, value);
+    return;
+  }
   const nlohmann::json current = getValue(s, key);  // raises for an unknown key
   if (PyDict_Check(value.ptr())) {
     setValue(s, key, toml::table{}, "", 0);  // "expected ..., got a table"
@@ -254,6 +280,7 @@ py::dict flatDict(const Scenario& s) {
     }
     out[py::str(key)] = toPython(*node);
   }
+  out[py::str("fault")] = toPython(tree["fault"]);
   return out;
 }
 

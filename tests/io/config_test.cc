@@ -67,8 +67,9 @@ TEST(Registry, EveryFieldOnceWithDocUnitAndRange) {
   RegistryChecker checker;
   visitScenario(s, checker);
   EXPECT_TRUE(checker.problems.empty()) << ::testing::PrintToString(checker.problems);
-  // 113 fields in scenario.h: a new field needs a line in params.h (and this count bumped).
-  EXPECT_EQ(checker.keys.size(), 113u);
+  // 137 fields in scenario.h: a new field needs a line in params.h (and this count bumped).
+  // (The [[fault]] list's entries are visited by visitFault: faultKeys().)
+  EXPECT_EQ(checker.keys.size(), 137u);
   EXPECT_EQ(std::set<std::string>(checker.keys.begin(), checker.keys.end()).size(),
             checker.keys.size());
   EXPECT_EQ(checker.keys, allKeys());
@@ -113,7 +114,8 @@ TEST(Writers, JsonIsNestedAndComplete) {
     }
   };
   count(count, j);
-  EXPECT_EQ(leaves, allKeys().size());
+  EXPECT_EQ(leaves, allKeys().size() + 1);  // and the [[fault]] list, "fault": []
+  EXPECT_EQ(j["fault"], nlohmann::json::array());
 }
 
 TEST(Writers, TomlOfDefaultsRoundTrips) {
@@ -147,7 +149,8 @@ TEST(Writers, KeysMarkdownHasOneRowPerKey) {
   const std::string header =
       "| key | default | unit | valid range | description |\n|---|---|---|---|---|\n";
   EXPECT_EQ(md.rfind(header, 0), 0u);
-  EXPECT_EQ(static_cast<std::size_t>(std::count(md.begin(), md.end(), '\n')), allKeys().size() + 2);
+  EXPECT_EQ(static_cast<std::size_t>(std::count(md.begin(), md.end(), '\n')),
+            allKeys().size() + faultKeys().size() + 2);
   EXPECT_NE(md.find("| `controller.pidsat.kp` | `6000.0` | A/m | [0, 1e+06] |"), std::string::npos);
   EXPECT_NE(md.find("| `force.model` | `\"saturation+eddy\"` |  | classic \\| saturation \\| "
                     "saturation+eddy |"),

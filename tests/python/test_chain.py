@@ -93,3 +93,18 @@ def test_real_sensors_reach_the_python_controller():
     assert np.array_equal(accel, r["accel_meas"]) and np.array_equal(current, r["current_meas"])
     q = 0.03 / 4096
     assert np.all(gap == q * np.round(gap / q))  # the quantiser's whole steps
+
+
+def test_fault_list_from_python():
+    sc = maglev.load(SP_PID, set=["sim.duration=2.5", "actuator.type=coil"])
+    assert sc["fault"] == []
+    sc["fault"] = [{"kind": "amplifier_off", "unit": "unit", "time": 2.2}]
+    assert sc["fault"][0]["kind"] == "amplifier_off" and sc["fault"][0]["time"] == 2.2
+    assert sc.to_dict(flat=True)["fault"] == sc["fault"]
+    r = maglev.run(sc)
+    assert r.events["faults"][0]["place"] == "unit" and r.events["faults"][0]["time"] == 2.2
+    assert r["current"][-1] == 0.0  # the current decayed through the diodes
+    with pytest.raises(maglev.ConfigError, match=r"fault\[1\]\.unit"):
+        sc["fault"] = [{"kind": "amplifier_off", "time": 1.0}]
+    with pytest.raises(TypeError):
+        sc["fault"] = {"kind": "amplifier_off"}

@@ -193,6 +193,7 @@ int cmdKeys(const KeysArgs& a) {
     std::cout << keysMarkdown();
   } else {
     for (const auto& k : allKeys()) std::cout << k << "\n";
+    for (const auto& k : faultKeys()) std::cout << k << "\n";
   }
   return kExitOk;
 }

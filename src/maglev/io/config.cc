@@ -9,6 +9,7 @@
 #include <fstream>
 #include <map>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <string_view>
 #include <utility>
@@ -95,6 +96,9 @@ const std::vector<Param>& registry() {
   static const std::vector<Param> params = bind(defaults);
   return params;
 }
+
+/// The key of the [[fault]] list (not a field of the registry: a list of tables).
+constexpr const char* kFaultKey = "fault";
 
 /// The entry for `key` in `params`, or null.
 template <class Params>
@@ -405,13 +409,82 @@ void assign(const Param& p, const toml::node& n, const Origin& where) {
   }
 }
 
+/// The [[fault]] list from a TOML array of tables (a file's [[fault]] entries or a --set value
+/// `[{kind = ..., ...}, ...]`): each entry's keys type- and range-checked by visitFault, the
+/// required ones present. Messages name `fault[i].KEY` (i from 1).
+std::vector<FaultParams> readFaults(const toml::node& node, const Origin& where) {
+  const toml::array* list = node.as_array();
+  if (!list) {
+    throw ConfigError(where.file, where.line, "fault",
+                      "expected an array of tables ([[fault]] entries, or [{kind = ..., unit = ..., "
+                      "time = ...}] with --set), got " + describe(node));
+  }
+  std::vector<FaultParams> out;
+  for (std::size_t i = 0; i < list->size(); ++i) {
+    const std::string entry = "fault[" + std::to_string(i + 1) + "]";
+    const toml::node& item = (*list)[i];
+    const Origin at{where.file, lineOf(item) > 0 ? lineOf(item) : where.line};
+    const toml::table* t = item.as_table();
+    if (!t) throw ConfigError(at.file, at.line, entry, "expected a table, got " + describe(item));
+    FaultParams f;
+    Binder b;
+    visitFault(f, b);
+    std::vector<std::string> names;
+    for (Param& p : b.params) {
+      names.push_back(p.key);
+      p.key = entry + "." + p.key;
+    }
+    std::set<std::string> given;
+    for (auto&& [name, value] : *t) {
+      const std::string key = entry + "." + std::string(name.str());
+      const Param* p = findParam(b.params, key);
+      if (!p) {
+        throw ConfigError(at.file, lineOf(value) > 0 ? lineOf(value) : at.line, key,
+                          "unknown key " + inQuotes(key) + " (a fault has " +
+                              join(names, ", ", [](const std::string& n) { return n; }) + ")");
+      }
+      assign(*p, value, Origin{at.file, lineOf(value) > 0 ? lineOf(value) : at.line});
+      given.insert(std::string(name.str()));
+    }
+    for (const char* required : {"kind", "unit", "time"}) {
+      if (!given.count(required)) {
+        throw ConfigError(at.file, at.line, entry + "." + required,
+                          "missing: every fault needs kind, unit and time");
+      }
+    }
+    if ((f.kind == "sensor_bias" || f.kind == "sensor_noise") && !given.count("value")) {
+      throw ConfigError(at.file, at.line, entry + ".value",
+                        "missing: a " + f.kind + " fault needs its value (" +
+                            (f.kind == "sensor_bias" ? "the bias in m" : "the factor on sigma_g") + ")");
+    }
+    if (f.kind == "sensor_noise" && !(f.value > 0.0)) {
+      throw ConfigError(at.file, at.line, entry + ".value",
+                        "a sensor_noise fault's value (the factor on sigma_g) must be > 0, got " +
+                            formatReal(f.value));
+    }
+    if (f.kind == "sensor_dropout" && !(f.duration > 0.0)) {
+      throw ConfigError(at.file, at.line, entry + ".duration",
+                        "a sensor_dropout fault needs duration > 0 s (the sensor reads 0 for it)");
+    }
+    out.push_back(f);
+  }
+  return out;
+}
+
 /// Reads every key of `table` (whose dotted path is `prefix`) into `params`; records origins.
+/// The top level's "fault" (the [[fault]] list) goes to `faults`.
 void readTable(std::vector<Param>& params, const toml::table& table, const std::string& prefix,
-               const std::string& file, Origins& origins) {
+               const std::string& file, Origins& origins,
+               std::vector<FaultParams>* faults = nullptr) {
   for (auto&& [name, node] : table) {
     const std::string key =
         prefix.empty() ? std::string(name.str()) : prefix + "." + std::string(name.str());
     const Origin where{file, lineOf(node)};
+    if (prefix.empty() && key == "fault" && faults) {
+      *faults = readFaults(node, where);
+      origins[key] = where;
+      continue;
+    }
     const toml::table* sub = node.as_table();
     if (const Param* p = findParam(params, key)) {
       if (auto it = origins.find(key); it != origins.end()) {
@@ -434,7 +507,7 @@ void readTable(std::vector<Param>& params, const toml::table& table, const std::
 Scenario readScenario(const toml::table& table, const std::string& file, Origins& origins) {
   Scenario s;
   std::vector<Param> params = bind(s);
-  readTable(params, table, "", file, origins);
+  readTable(params, table, "", file, origins, &s.faults);
   return s;
 }
 
@@ -509,6 +582,17 @@ std::string applyOne(Scenario& s, const std::string& key_eq_value) {
   if (key.empty()) {
     throw ConfigError(where.file, 0, "",
                       "expected KEY=VALUE, the key is empty in " + inQuotes(key_eq_value));
+  }
+  if (key == kFaultKey) {
+    const std::string raw = trim(std::string_view(key_eq_value).substr(eq + 1));
+    const std::optional<toml::table> parsed = parseTomlValue(raw);
+    if (!parsed) {
+      throw ConfigError(where.file, 0, key,
+                        "expected a TOML array of tables, e.g. fault=[{kind=\"amplifier_off\", "
+                        "unit=\"1L_front\", time=5.0}], got " + inQuotes(raw));
+    }
+    s.faults = readFaults(*parsed->get("v"), where);
+    return key;
   }
   std::vector<Param> params = bind(s);
   const Param* p = findParam(params, key);
@@ -641,6 +725,55 @@ std::optional<Violation> firstViolation(const Scenario& s) {
                  formatReal(curve.transition_length / curve.radius) +
                  " exceeds 0.2 (the parabolic curve assumes small slopes)"};
   }
+  const bool vehicle = sim.plant == "vehicle";
+  const LoadParams& load = s.load;
+  if (!vehicle) {
+    for (const char* t : {"load.pitch_moment", "load.roll_moment"}) {
+      const TimeFunctionParams& f = std::string(t) == "load.pitch_moment" ? load.pitch_moment : load.roll_moment;
+      if (f.type != "none")
+        return V{{std::string(t) + ".type", "sim.plant"},
+                 std::string(t) + " acts on the car body: the single point has none (use load.force)"};
+    }
+  }
+  for (const auto& [t, f] : {std::pair<const char*, const TimeFunctionParams*>{"load.force", &load.force},
+                             {"load.pitch_moment", &load.pitch_moment},
+                             {"load.roll_moment", &load.roll_moment}}) {
+    if (f->type == "table" && f->table.empty())
+      return V{{std::string(t) + ".table", std::string(t) + ".type"},
+               std::string(t) + ".type = \"table\" needs " + t + ".table, a CSV file of (t, value) rows"};
+  }
+  if (load.payload_mass != 0.0) {
+    // The loaded body's mass matrix M_0 + m_p J J^T must stay positive definite (a negative
+    // payload lightens the body).
+    double margin = 0.0;
+    if (vehicle) {
+      const VehicleParams& veh = s.vehicle;
+      margin = 1.0 + load.payload_mass * (1.0 / veh.body_mass +
+                                          load.payload_y * load.payload_y / veh.body_inertia_roll +
+                                          load.payload_x * load.payload_x / veh.body_inertia_pitch);
+    } else {
+      margin = 1.0 + load.payload_mass / s.single_point.mass;
+    }
+    if (!(margin > 0.05)) {
+      return V{{"load.payload_mass"},
+               show("load.payload_mass", load.payload_mass, "kg") +
+                   " leaves the loaded body without (or nearly without) inertia at that point: "
+                   "a negative payload must stay well above minus the body's mass"};
+    }
+  }
+  {
+    const std::vector<std::string> units = unitNamesOf(s);
+    for (std::size_t i = 0; i < s.faults.size(); ++i) {
+      const FaultParams& f = s.faults[i];
+      if (std::find(units.begin(), units.end(), f.unit) == units.end()) {
+        const std::string shown = units.size() == 1 ? "'unit'" : "'1L_front', '1L_rear', ..., '5R_rear'";
+        const std::string* best = closest(f.unit, units, 3);
+        return V{{"fault[" + std::to_string(i + 1) + "].unit"},
+                 "no unit " + inQuotes(f.unit) + " on the " + sim.plant + " (units: " + shown + ")" +
+                     (best ? didYouMean({*best}) : std::string())};
+      }
+    }
+  }
   const ActuatorParams& act = s.actuator;
   if (act.current_loop == "p" && act.type != "ideal" && !(act.loop_kp > 0.0)) {
     return V{{"actuator.loop_kp", "actuator.current_loop"},
@@ -693,6 +826,15 @@ Scenario parseScenario(const std::string& toml_text, const std::string& source_n
   }
   Origins origins;
   Scenario s = readScenario(table, source_name, origins);
+  // A CSV table named in the file is relative to the file's folder (as a sweep's base is).
+  const std::filesystem::path folder = std::filesystem::path(source_name).parent_path();
+  for (const auto& [key, path] : {std::pair<const char*, std::string*>{"load.force.table", &s.load.force.table},
+                                  {"load.pitch_moment.table", &s.load.pitch_moment.table},
+                                  {"load.roll_moment.table", &s.load.roll_moment.table}}) {
+    if (origins.count(key) && !path->empty() && std::filesystem::path(*path).is_relative() &&
+        !folder.empty())
+      *path = (folder / *path).string();
+  }
   for (const std::string& o : overrides) origins[applyOne(s, o)] = Origin{"--set", 0};
   if (std::optional<Violation> v = firstViolation(s)) {
     // Blame the first key involved that the user set (the last place it was set), else the first.
@@ -737,6 +879,10 @@ ConfigError keyError(const std::string& path, const std::vector<std::string>& ov
 
 void setValue(Scenario& s, const std::string& key, const toml::node& value, const std::string& file,
               int line) {
+  if (key == kFaultKey) {
+    s.faults = readFaults(value, Origin{file, line});
+    return;
+  }
   std::vector<Param> params = bind(s);
   const Param* p = findParam(params, key);
   if (!p) throw ConfigError(file, line, key, unknownKeyMessage(key));
@@ -746,6 +892,7 @@ void setValue(Scenario& s, const std::string& key, const toml::node& value, cons
 void applyOverride(Scenario& s, const std::string& key_eq_value) { applyOne(s, key_eq_value); }
 
 nlohmann::json getValue(const Scenario& s, const std::string& key) {
+  if (key == kFaultKey) return faultsToJson(s.faults);
   Scenario copy = s;
   const std::vector<Param> params = bind(copy);
   const Param* p = findParam(params, key);
@@ -772,7 +919,20 @@ nlohmann::json scenarioToJson(const Scenario& s) {
     }
     (*node)[p.key.substr(begin)] = jsonValue(p);
   }
+  root[kFaultKey] = faultsToJson(s.faults);
   return root;
+}
+
+nlohmann::json faultsToJson(const std::vector<FaultParams>& faults) {
+  nlohmann::json out = nlohmann::json::array();
+  for (FaultParams f : faults) {
+    Binder b;
+    visitFault(f, b);
+    nlohmann::json e = nlohmann::json::object();
+    for (const Param& p : b.params) e[p.key] = jsonValue(p);
+    out.push_back(e);
+  }
+  return out;
 }
 
 std::string scenarioToToml(const Scenario& s) {
@@ -789,6 +949,12 @@ std::string scenarioToToml(const Scenario& s) {
     const std::string unit = unitSuffix(p).empty() ? "" : p.unit + ", ";
     out += p.key.substr(dot + 1) + " = " + tomlLiteral(p) + "  # " + unit + validRange(p) + ": " +
            p.doc + "\n";
+  }
+  for (FaultParams f : s.faults) {
+    out += "\n[[fault]]\n";
+    Binder b;
+    visitFault(f, b);
+    for (const Param& p : b.params) out += p.key + " = " + tomlLiteral(p) + "\n";
   }
   return out;
 }
@@ -807,7 +973,34 @@ std::string keysMarkdown() {
     out += "| `" + p.key + "` | `" + cell(tomlLiteral(p)) + "` | " + cell(p.unit) + " | " +
            cell(validRange(p)) + " | " + cell(p.doc) + " |\n";
   }
+  // The [[fault]] list: no entry by default; each entry's keys.
+  FaultParams f;
+  Binder b;
+  visitFault(f, b);
+  for (const Param& p : b.params) {
+    out += "| `fault[].` `" + p.key + "` | - | " + cell(p.unit) + " | " + cell(validRange(p)) +
+           " | " + cell(p.doc) + " |\n";
+  }
   return out;
+}
+
+std::vector<std::string> unitNamesOf(const Scenario& s) {
+  if (s.sim.plant != "vehicle") return {"unit"};
+  std::vector<std::string> names;
+  for (int u = 0; u < 20; ++u) {
+    const int m = u / 2;  // module m = 2 j + side: bogie j + 1, side L/R (plant/vehicle.cc)
+    names.push_back(std::to_string(m / 2 + 1) + (m % 2 == 0 ? "L" : "R") + (u % 2 == 0 ? "_front" : "_rear"));
+  }
+  return names;
+}
+
+std::vector<std::string> faultKeys() {
+  FaultParams f;
+  Binder b;
+  visitFault(f, b);
+  std::vector<std::string> keys;
+  for (const Param& p : b.params) keys.push_back("fault[]." + p.key);
+  return keys;
 }
 
 std::vector<std::string> allKeys() {

@@ -64,7 +64,18 @@ std::string scenarioToToml(const Scenario& s);
 /// Markdown table `| key | default | unit | valid range | description |` of every key.
 std::string keysMarkdown();
 
-/// Every dotted key, in registry order.
+/// Every dotted key, in registry order (the [[fault]] list, key "fault", is not among them:
+/// getValue, setValue and applyOverride take it as a whole list; faultKeys() names its fields).
 std::vector<std::string> allKeys();
+
+/// The fields of one [[fault]] entry as "fault[].kind", ... (for `maglev keys`).
+std::vector<std::string> faultKeys();
+
+/// The [[fault]] list as JSON: an array of {kind, unit, time, value, duration}.
+nlohmann::json faultsToJson(const std::vector<FaultParams>& faults);
+
+/// The control units' names of the scenario's plant ("unit"; "1L_front" .. "5R_rear"), as the
+/// plants name them in metrics.json.
+std::vector<std::string> unitNamesOf(const Scenario& s);
 
 }  // namespace maglev

@@ -13,6 +13,21 @@ namespace maglev {
 
 /// Calls `v` once per Scenario field (in file order): v.real / v.integer / v.boolean / v.choice /
 /// v.text / v.strings (see io/config.h for the signatures). Units "-" mean dimensionless.
+/// Calls `v` once per field of one [[fault]] entry (keys relative to the entry: "kind", ...).
+template <class V>
+void visitFault(FaultParams& f, V& v) {
+  v.choice("kind", f.kind,
+           {"amplifier_off", "current_stuck", "sensor_stuck", "sensor_bias", "sensor_dropout",
+            "sensor_noise", "accelerometer_off"},
+           "what fails (required; SPEC 11, docs/model.md)");
+  v.text("unit", f.unit, "the unit it fails on, as named in metrics.json (required)");
+  v.real("time", f.time, "s", 0.0, 1e5, "when it starts (required)");
+  v.real("value", f.value, "-", -1e6, 1e6,
+         "sensor_bias: the bias [m]; sensor_noise: the factor on sigma_g (> 0); required by both");
+  v.real("duration", f.duration, "s", 0.0, 1e5,
+         "how long it lasts; 0 = to the end of the run (sensor_dropout: required > 0)");
+}
+
 template <class V>
 void visitScenario(Scenario& s, V& v) {
   constexpr std::int64_t kInt64Max = std::numeric_limits<std::int64_t>::max();
@@ -236,6 +251,40 @@ void visitScenario(Scenario& s, V& v) {
          "observer poles' damping ratio");
   v.integer("sensor.noise_seed", sen.noise_seed, "-", 0, kInt64Max,
             "seed of the sensors' noise streams (one per sensor, from the seed and its place)");
+
+  LoadParams& load = s.load;
+  v.real("load.payload_mass", load.payload_mass, "kg", -1e5, 1e5,
+         "point mass added to the car body (single point: to the magnet); negative: a lighter "
+         "body (SPEC 11)");
+  v.real("load.payload_x", load.payload_x, "m", -20.0, 20.0,
+         "its longitudinal position on the body (forward +; vehicle only)");
+  v.real("load.payload_y", load.payload_y, "m", -5.0, 5.0,
+         "its lateral position on the body (left +; vehicle only)");
+  v.real("load.payload_time", load.payload_time, "s", 0.0, 1e5, "when the payload starts to board");
+  v.real("load.payload_ramp", load.payload_ramp, "s", 0.0, 1e5,
+         "boarding time: the mass rises linearly over it; 0 = a step");
+  v.boolean("load.feedforward_payload", load.feedforward_payload,
+            "tell PIDSAT's feedforward the payload (each unit's static share); false: nominal");
+  const auto timeFunction = [&v](const std::string& table, TimeFunctionParams& f,
+                                 std::string_view unit, std::string_view what) {
+    const std::string doc = std::string(what) + ": ";
+    v.choice(table + ".type", f.type, {"none", "step", "ramp", "sine", "gust", "table"},
+             doc + "none, step, ramp, sine, gust (1 - cos) or a CSV table of (t, value)");
+    v.real(table + ".amplitude", f.amplitude, unit, -1e8, 1e8,
+           doc + "step and ramp final value, sine amplitude, gust peak");
+    v.real(table + ".time", f.time, "s", 0.0, 1e5, doc + "start time t_0");
+    v.real(table + ".duration", f.duration, "s", 1e-6, 1e5, doc + "ramp rise time, gust length");
+    v.real(table + ".period", f.period, "s", 1e-6, 1e5, doc + "sine period");
+    v.text(table + ".table", f.table,
+           doc + "CSV file of (t [s], value) rows, linearly interpolated, end values held; a "
+                 "relative path in a scenario file is relative to that file");
+  };
+  timeFunction("load.force", load.force, "N",
+               "vertical force on the body centre (single point: on the magnet), z down");
+  timeFunction("load.pitch_moment", load.pitch_moment, "N m",
+               "pitch moment on the body, positive lifts the front (vehicle only)");
+  timeFunction("load.roll_moment", load.roll_moment, "N m",
+               "roll moment on the body, positive lowers the left side (vehicle only)");
 
   OutputParams& out = s.output;
   v.real("output.every", out.every, "s", 1e-6, 10.0,

@@ -30,7 +30,9 @@
 
 #include "maglev/actuator/coil.h"
 #include "maglev/control/controller.h"
+#include "maglev/fault/faults.h"
 #include "maglev/io/scenario.h"
+#include "maglev/load/loads.h"
 #include "maglev/metrics/run_metrics.h"
 #include "maglev/plant/common.h"
 #include "maglev/sensor/sensors.h"
@@ -98,7 +100,8 @@ class Chain {
         type_(actuator::parseType(sc.actuator.type)),
         circuit_(actuator::circuitOf(sc)),
         loop_design_(actuator::designLoop(sc, kCoilsPerUnit)),
-        sensor_design_(sensor::designSensors(sc)) {
+        sensor_design_(sensor::designSensors(sc)),
+        loads_(sc, plant) {
     loop_.kp = loop_design_.kp;
     loop_.ki = loop_design_.ki;
     loop_.period = loop_design_.period;
@@ -113,6 +116,7 @@ class Chain {
   const actuator::LoopDesign& loopDesign() const { return loop_design_; }
   const actuator::CurrentLoop& currentLoop() const { return loop_; }
   const sensor::SensorDesign& sensorDesign() const { return sensor_design_; }
+  const load::Loads<Plant>& loads() const { return loads_; }
 
   /// The plant's initial state (on the skids), zero currents and energies.
   State initialState() const {
@@ -155,10 +159,12 @@ class Chain {
                          dx.data() + Layout::kGuidewayAt);
   }
 
-  /// The plant part of the derivative from the kinematics in `ws` with currents `cur`.
+  /// The plant part of the derivative from the kinematics in `ws` with currents `cur`, the
+  /// loads (payload, external forces) applied to the body's accelerations.
   void plantDynamics(double t, const State& x, const Currents& cur, Workspace& ws, State& dx,
                      bool flags) const {
     plant_.dynamicsAt(t, x.data() + Layout::kPlantAt, cur, ws, dx.data() + Layout::kPlantAt, flags);
+    if (loads_.active()) loads_.apply(t, dx.data() + Layout::kPlantAt);
   }
 
   /// The actuator part: each unit's dI/dt from the circuit equation (a frozen unit: 0, held by
@@ -212,6 +218,7 @@ class Chain {
   actuator::LoopDesign loop_design_;
   actuator::CurrentLoop loop_;
   sensor::SensorDesign sensor_design_;
+  load::Loads<Plant> loads_;
   RigidGuideway guideway_;
 };
 
@@ -221,9 +228,13 @@ template <class Plant>
 struct ChainData {
   static constexpr int kUnits = Plant::kUnits;
   using Held = typename Chain<Plant>::Held;
-  explicit ChainData(const Chain<Plant>& chain) : sensors(chain.sensorDesign()) {}
+  ChainData(const Chain<Plant>& chain, const Scenario& sc, const std::vector<std::string>& units)
+      : sensors(chain.sensorDesign()), faults(sc.faults, units), has_faults(!sc.faults.empty()) {}
   Held held;
   sensor::SensorBank<kUnits> sensors;  ///< filter, delay-line and noise-stream states
+  fault::FaultSchedule faults;         ///< the [[fault]] list and when each took effect
+  fault::UnitFaults<kUnits> active{};  ///< what the faults do at the current sample
+  bool has_faults = false;
   std::array<double, kUnits> loop_integral{};
   std::array<std::uint8_t, kUnits> voltage_limit{};  ///< the chopper clamped at the last sample
   /// Units whose controller returns the chopper voltage (actuator.type = voltage, a user law).
@@ -320,8 +331,9 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
         }
         plant.senseFrom(t, ws, truth);
         for (int u = 0; u < kUnits; ++u) true_gap[u] = truth[u].gap, true_rate[u] = truth[u].gap_rate;
-        data.sensors.sample(true_gap.data(), true_rate.data(), accel.data(), actual.data(), nullptr,
-                            data.meas.data());
+        if (data.has_faults) data.faults.at(t, data.active);
+        data.sensors.sample(true_gap.data(), true_rate.data(), accel.data(), actual.data(),
+                            data.has_faults ? data.active.sensors.data() : nullptr, data.meas.data());
         for (int u = 0; u < kUnits; ++u) data.meas[u].t = t;
         for (int u = 0; u < kUnits; ++u) {
           const double out = ctrls[u].update(data.meas[u]);
@@ -333,8 +345,14 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
           }
         }
         // Actuate: ideal holds the commands; coil runs each unit's current loop and chopper.
+        // Faults: amplifier_off (ideal: 0 A; coil: -U_dc, the integral frozen), current_stuck
+        // (ideal: the command held; coil: the current state frozen).
+        const auto& af = data.active;
         if (!is_state) {
-          for (int u = 0; u < kUnits; ++u) held.current[u] = data.commanded[u];
+          for (int u = 0; u < kUnits; ++u) {
+            if (data.has_faults && af.amplifier_off[u]) held.current[u] = 0.0;
+            else if (!(data.has_faults && af.current_stuck[u])) held.current[u] = data.commanded[u];
+          }
           chain.actualCurrents(x, held, actual);
           chain.plantDynamics(t, x, actual, ws, dx, true);
         } else {
@@ -342,7 +360,11 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
           const auto& circuit = chain.circuit();
           for (int u = 0; u < kUnits; ++u) {
             bool lim = false;
-            if (data.voltage_out[u]) {
+            held.frozen[u] = data.has_faults ? af.current_stuck[u] : 0;
+            if (data.has_faults && af.amplifier_off[u]) {
+              held.voltage[u] = -circuit.dc_voltage;
+              lim = true;
+            } else if (data.voltage_out[u]) {
               const double vc = data.command_voltage[u];
               held.voltage[u] = circuit.chop(vc);
               lim = vc > circuit.dc_voltage || vc < -circuit.dc_voltage;

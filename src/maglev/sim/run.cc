@@ -257,7 +257,16 @@ void chainMetrics(const Scenario& sc, const Chain<Plant>& chain,
     sens["observer_phi"] = {{sd.phi[0][0], sd.phi[0][1]}, {sd.phi[1][0], sd.phi[1][1]}};
     sens["observer_gamma"] = {{sd.gamma[0][0], sd.gamma[0][1]}, {sd.gamma[1][0], sd.gamma[1][1]}};
   }
-  m["chain"] = {{"actuator", act}, {"sensors", sens}};
+  json loads = {{"payload_mass", sc.load.payload_mass},
+                {"feedforward_payload", sc.load.feedforward_payload},
+                {"force", sc.load.force.type}};
+  if (Plant::kHasBody) {
+    loads["payload_x"] = sc.load.payload_x;
+    loads["payload_y"] = sc.load.payload_y;
+    loads["pitch_moment"] = sc.load.pitch_moment.type;
+    loads["roll_moment"] = sc.load.roll_moment.type;
+  }
+  m["chain"] = {{"actuator", act}, {"sensors", sens}, {"loads", loads}};
 }
 
 /// Runs `ctrls` on the rig's plant in the loop of sim/simulation.h (kChain false: every Part II
@@ -279,7 +288,7 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   std::unique_ptr<ChainData<Plant>> data;
   if constexpr (kChain) {
     chain = std::make_unique<Chain<Plant>>(sc, plant);
-    data = std::make_unique<ChainData<Plant>>(*chain);
+    data = std::make_unique<ChainData<Plant>>(*chain, sc, plant.unitNames());
     data->need_accel = control::kIsUnitController<Ctrl> || sc.sensor.type == "real" ||
                        sc.sensor.rate == "observer";
     if constexpr (control::kIsUnitController<Ctrl>) {
@@ -446,7 +455,10 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
                 {"run", {{"steps", info.steps_done},
                          {"t_end", info.t_end},
                          {"version", MAGLEV_VERSION}}}};
-  if constexpr (kChain) res.report["run"]["loop"] = "chain";
+  if constexpr (kChain) {
+    res.report["run"]["loop"] = "chain";
+    if (usesChain(sc)) res.report["events"]["faults"] = data->faults.toJson(units, sc.sim.control_period);
+  }
   res.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   res.report["run"]["wall_time_s"] = res.wall_time;
   if (csv) {
@@ -489,6 +501,32 @@ RunResult runControllers(const Scenario& sc, const Rig<Plant>& rig, const RunOpt
   return runWith<true>(sc, rig, ctrls, opt, beta1);
 }
 
+/// PIDSAT's feedforward per unit told the payload (load.feedforward_payload): each unit's
+/// static-equilibrium current at the target gap for its share of the loaded weight. The
+/// vehicle's body, rigid on 20 equal springs, shares the payload's weight as
+/// Loads::springShares; a module carries its two springs and itself on its two units, which at
+/// +-0.7 m balance the springs' moment about its centre (+-1.3 m).
+template <class Plant>
+std::vector<double> payloadFeedforward(const Scenario& sc, const Plant& plant,
+                                       const magnet::LevitationForce& force) {
+  const double g = sc.sim.gravity, gap = sc.sim.target_gap, mp = sc.load.payload_mass;
+  std::vector<double> out(Plant::kUnits);
+  if constexpr (Plant::kHasBody) {
+    const auto shares = load::Loads<Plant>::springShares(plant, mp, sc.load.payload_x, sc.load.payload_y, g);
+    const double preload = sc.vehicle.body_mass * g / Plant::kSprings;
+    const double ratio = plant.springX(0) / (0.5 * (plant.coilX(0) + plant.coilX(1)));
+    for (int m = 0; m < Plant::kModules; ++m) {
+      const double sa = preload + shares[2 * m], sb = preload + shares[2 * m + 1];
+      const double total = sa + sb + sc.vehicle.module_mass * g, diff = ratio * (sa - sb);
+      out[2 * m] = force.equilibriumCurrent(gap, 0.25 * (total + diff), 1.0);
+      out[2 * m + 1] = force.equilibriumCurrent(gap, 0.25 * (total - diff), 1.0);
+    }
+  } else {
+    out[0] = force.equilibriumCurrent(gap, (sc.single_point.mass + mp) * g / Plant::kCoils, 1.0);
+  }
+  return out;
+}
+
 template <class Plant>
 RunResult runPlant(const Scenario& sc, const RunOptions& opt) {
   resolveColumnsOf<Plant>(sc);  // fail on bad columns before building anything
@@ -515,9 +553,19 @@ RunResult runPlant(const Scenario& sc, const RunOptions& opt) {
   const double ff = !sc.controller.pidsat.feedforward             ? 0.0
                     : sc.controller.pidsat.feedforward_current > 0.0 ? sc.controller.pidsat.feedforward_current
                                                                      : plant.feedforwardCurrent();
-  return runControllers<Plant, control::PidSat>(sc, *rig, opt, 0.0, laws, [&](int) {
+  std::vector<double> ffs(Plant::kUnits, ff);
+  if (sc.controller.pidsat.feedforward && sc.controller.pidsat.feedforward_current == 0.0 &&
+      sc.load.feedforward_payload && sc.load.payload_mass != 0.0) {
+    try {
+      ffs = payloadFeedforward(sc, plant, rig->force);
+    } catch (const std::domain_error& e) {
+      throw std::invalid_argument(std::string("key 'load.feedforward_payload': the payload's static "
+                                              "load cannot be levitated at sim.target_gap: ") + e.what());
+    }
+  }
+  return runControllers<Plant, control::PidSat>(sc, *rig, opt, 0.0, laws, [&](int u) {
     return control::PidSat(sc.controller.pidsat, sc.controller.current_max, sc.sim.target_gap,
-                           ff, ts);
+                           ffs[u], ts);
   });
 }
 
