@@ -8,7 +8,7 @@ DEB_PACKAGES := cmake g++ make pkg-config libeigen3-dev libcli11-dev libtomlplus
   nlohmann-json3-dev libboost-dev libgtest-dev libbenchmark-dev python3-numpy python3-matplotlib \
   clang libclang-rt-14-dev pybind11-dev python3-dev python3-pytest
 
-.PHONY: all deps build test reproduce bench clean sanitize fuzz
+.PHONY: all deps build test reproduce robustness bench clean sanitize fuzz
 
 all: build
 
@@ -58,6 +58,11 @@ fuzz: deps
 
 reproduce: build
 	$(BUILD)/bin/maglev reproduce --out out/reproduce
+
+# The robustness study of issue 17 (docs/robustness.md): both controllers under the real
+# levitation chain, scenarios/robustness/study.toml; table and figures in out/robustness.
+robustness: build
+	$(BUILD)/bin/maglev robustness --out out/robustness
 
 # Benchmarks on one core, five repetitions, medians (docs/performance.md).
 bench: build

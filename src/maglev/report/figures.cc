@@ -478,6 +478,10 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
 
 // ---------------------------------------------------------------- public functions
 
+int runProcess(const std::vector<std::string>& argv, std::string* err_text) {
+  return runChild(argv, [](const std::string& line) { std::printf("%s\n", line.c_str()); }, err_text);
+}
+
 Renderer findRenderer() {
   Renderer r;
   const char* probe = "import matplotlib, numpy";

@@ -41,6 +41,10 @@ struct Renderer {
 /// Throws PlotSetupError naming every candidate tried, why it failed, and how to install.
 Renderer findRenderer();
 
+/// Runs argv[0] (searched on PATH) with `argv`, its standard output inherited, its standard
+/// error collected in `err_text` (if not null). Returns the exit status (127: not started).
+int runProcess(const std::vector<std::string>& argv, std::string* err_text);
+
 /// The resolved scenario of a run, rebuilt from its metrics.json "scenario" object.
 Scenario scenarioFromJson(const nlohmann::json& scenario);
 
