@@ -168,8 +168,8 @@ BENCHMARK(BM_TrackSampleVehicleRandomStreamed);
 // Whole runs. One untimed run first fills the per-process caches (the random profile's
 // synthesis, BM_RandomProfileSynthesis, and the beta1 design rule), as in `reproduce` and sweeps,
 // where they are paid once per distinct configuration.
-void runCase(benchmark::State& st, const std::string& file) {
-  const Scenario sc = loadScenario(file);
+void runCase(benchmark::State& st, const std::string& file, const std::vector<std::string>& sets = {}) {
+  const Scenario sc = loadScenario(file, sets);
   sim::RunOptions opt;  // no files: the simulation, metrics and events only
   benchmark::DoNotOptimize(sim::runScenario(sc, opt).report);
   double simulated = 0.0;
@@ -182,6 +182,19 @@ void runCase(benchmark::State& st, const std::string& file) {
 }
 void BM_Run10sStraightRandomPidsat(benchmark::State& st) { runCase(st, paper("straight_random_pidsat")); }
 void BM_Run10sStraightRandomRobustPi(benchmark::State& st) { runCase(st, paper("straight_random_robustpi")); }
+// The levitation chain (issue 17): the same 10-s run with the coil, chopper and PI current loop
+// and the real sensors (noise on every gap, accelerometer and current sensor, the observer's
+// rate). Budget: at most 1.5x BM_Run10sStraightRandomPidsat (docs/performance.md).
+void BM_Run10sStraightRandomPidsatCoilRealSensors(benchmark::State& st) {
+  runCase(st, paper("straight_random_pidsat"),
+          {"actuator.type=coil", "sensor.type=real", "sensor.rate=observer"});
+}
+void BM_Run10sStraightRandomPidsatCoil(benchmark::State& st) {
+  runCase(st, paper("straight_random_pidsat"), {"actuator.type=coil"});
+}
+void BM_Run10sStraightRandomPidsatRealSensors(benchmark::State& st) {
+  runCase(st, paper("straight_random_pidsat"), {"sensor.type=real", "sensor.rate=observer"});
+}
 void BM_Run5sSinglePointPidsat(benchmark::State& st) {
   runCase(st, std::string(MAGLEV_SOURCE_DIR) + "/scenarios/single_point_pid_sine.toml");
 }
@@ -202,6 +215,9 @@ BENCHMARK(BM_RandomProfileSynthesis)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Run10sStraightRandomPidsat)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Run10sStraightRandomRobustPi)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Run5sSinglePointPidsat)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Run10sStraightRandomPidsatCoilRealSensors)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Run10sStraightRandomPidsatCoil)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Run10sStraightRandomPidsatRealSensors)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

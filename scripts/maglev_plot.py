@@ -628,10 +628,93 @@ def fig_random(job, out):
         "estimate against the German low-disturbance target track::germanLowPsd."
 
 
+def fig_coil(job, out):
+    cj = job["coil"]
+    ind = read_csv(cj["inductance"])
+    st = read_csv(cj["step"])
+    fig, axes = plt.subplots(1, 2, figsize=(inches(1000), inches(500)), squeeze=False)
+    ax, axs = axes[0][0], axes[0][1]
+    fig.suptitle("The coil actuator (SPEC 9): L(δ) = 2k/δ + L_s per coil; the current loop's response "
+                 f"to a 1-A command step at {cj['target_gap_mm']:g} mm", x=0.01, ha="left", fontsize=10.5)
+    ax.plot(ind["gap_mm"], ind["L_coil"], color="#1f77b4", lw=1.5, label=f"one coil (L_s = {cj['leakage']:g} H)")
+    ax.plot(ind["gap_mm"], ind["L_unit"], color="#d62728", lw=1.5, label="a unit's two coils in series")
+    ax.axvline(cj["target_gap_mm"], color="0.5", ls=":", lw=1.0)
+    ax.plot([cj["target_gap_mm"]], [cj["L_unit_target"]], "o", color="#d62728", ms=5,
+            label=f"L_u(δ_0) = {cj['L_unit_target']:.4f} H")
+    ax.set_xlabel("gap δ [mm]")
+    ax.set_ylabel("inductance [H]")
+    ax.set_ylim(0, float(np.max(ind["L_unit"])) * 1.05)
+    ax.legend(loc="upper right", fontsize=8)
+    axs.plot(st["t_ms"], st["pi"], color="#1f77b4", lw=1.5, drawstyle="steps-post",
+             label=f"PI: K_p = {cj['kp']:.0f} V/A, K_i = {cj['ki']:.0f} V/(A s); τ = {cj['tau_ms']:.3f} ms")
+    axs.plot(st["t_ms"], st["p"], color="#2ca02c", lw=1.2, drawstyle="steps-post",
+             label=f"P: K_p = {cj['p_kp']:.0f} V/A; static gain {cj['p_gain']:.3f}, τ = {cj['p_tau_ms']:.2f} ms")
+    axs.plot(st["t_ms"], st["continuous"], color="0.4", ls="--", lw=1.0,
+             label=f"1 - exp(-ω_c t), ω_c = 2π {cj['bandwidth']:g} Hz")
+    axs.axhline(1.0 - math.exp(-1.0), color="0.7", ls=":", lw=0.8)
+    axs.set_xlabel("time after the step [ms]")
+    axs.set_ylabel("coil current [A]")
+    axs.set_ylim(0, 1.1)
+    axs.legend(loc="lower right", fontsize=7.5)
+    fig.subplots_adjust(left=0.07, right=0.98, top=0.86, bottom=0.12, wspace=0.25)
+    return fig, [ax, axs], "The coil model: each coil's and a unit's inductance against the gap, and the " \
+        "discrete current loop's step response at the target gap (the PI by pole-zero cancellation, the " \
+        "P-only loop) against the continuous first order."
+
+
+def fig_rates(job, out):
+    sj = job["sensors"]
+    d = read_csv(sj["file"])
+    fig, axes = plt.subplots(2, 1, figsize=(inches(1000), inches(720)), sharex=True, squeeze=False)
+    ax, axp = axes[0][0], axes[1][0]
+    fig.suptitle("Gap-rate estimators (SPEC 10): estimated over true rate, through the real gap sensor\n"
+                 f"({sj['gap_cutoff']:g}-Hz filter, {sj['gap_delay']} period(s) of delay) and the "
+                 f"accelerometer ({sj['accel_cutoff']:g}-Hz filter)", x=0.01, ha="left", fontsize=10.5)
+    for key, color, label in [("difference", "#ff7f0e", f"difference, then a {sj['rate_cutoff']:g}-Hz low-pass"),
+                              ("observer", "#1f77b4", f"observer: poles at {sj['observer_bandwidth']:g} Hz, "
+                                                      f"damping {sj['observer_damping']:g}")]:
+        ax.semilogx(d["f"], d[key + "_mag"], color=color, lw=1.5, label=label)
+        axp.semilogx(d["f"], d[key + "_phase_deg"], color=color, lw=1.5, label=label)
+    ax.axhline(1.0, color="0.5", ls=":", lw=0.8)
+    axp.axhline(0.0, color="0.5", ls=":", lw=0.8)
+    ax.set_ylabel("gain [-]")
+    axp.set_ylabel("phase [deg]")
+    axp.set_xlabel("frequency [Hz]")
+    nyq = 0.5 / sj["period"]
+    for a in (ax, axp):
+        a.axvline(nyq, color="0.7", ls="--", lw=0.8)
+        a.grid(alpha=0.3, which="both")
+    ax.text(nyq * 0.97, 0.05, "Nyquist", ha="right", fontsize=8, color="0.4", transform=ax.get_xaxis_transform())
+    ax.legend(loc="upper left", fontsize=8)
+    fig.subplots_adjust(left=0.08, right=0.98, top=0.88, bottom=0.09, hspace=0.08)
+    return fig, [ax, axp], "Frequency responses of the two gap-rate estimators relative to the true rate, " \
+        "through the real gap sensor's filter and delay and the accelerometer's filter (noise aside)."
+
+
+def fig_loads(job, out):
+    d = read_csv(job["loads"]["file"])
+    fig, axes = plt.subplots(1, 1, figsize=(inches(1000), inches(500)), squeeze=False)
+    ax = axes[0][0]
+    fig.suptitle("The load time functions (SPEC 11): amplitude 1, t_0 = 1 s, duration and period 1 s",
+                 x=0.01, ha="left", fontsize=10.5)
+    for key, color in [("step", "#1f77b4"), ("ramp", "#2ca02c"), ("sine", "#ff7f0e"), ("gust", "#d62728")]:
+        ax.plot(d["t"], d[key], color=color, lw=1.5, label=key + (" (1 - cos)" if key == "gust" else ""))
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("value / amplitude [-]")
+    ax.legend(loc="lower right", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.subplots_adjust(left=0.08, right=0.98, top=0.88, bottom=0.12)
+    return fig, [ax], "The shapes of load.force, load.pitch_moment and load.roll_moment (a CSV table is " \
+        "interpolated linearly between its rows)."
+
+
 MODEL_FIGURES = [
     ("force_map", fig_force_map, "force against current"),
     ("eddy_factor", fig_eddy, "eddy factor against speed"),
     ("random_profile", fig_random, "random profile and PSD"),
+    ("coil_circuit", fig_coil, "coil inductance and current loop"),
+    ("rate_estimators", fig_rates, "gap-rate estimators"),
+    ("load_functions", fig_loads, "load time functions"),
 ]
 
 

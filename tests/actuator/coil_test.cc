@@ -8,12 +8,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <string>
 #include <vector>
 
 #include "maglev/actuator/coil.h"
 #include "maglev/io/config.h"
 #include "maglev/sim/run.h"
+#include "support/test_support.h"
 
 namespace maglev {
 namespace {
@@ -65,6 +67,31 @@ TEST(Chain, IdealComponentsGiveTheIdealLoopsBits) {
     }
     EXPECT_EQ(a.report["metrics"]["max_e_front_mm"], b.report["metrics"]["max_e_front_mm"]);
     EXPECT_EQ(a.report["events"]["counts"], b.report["events"]["counts"]);
+  }
+}
+
+TEST(Chain, ExceptionFromAUserLawReachesTheCaller) {
+  // The chain loop is compiled in several clones (MAGLEV_TARGET_CLONES): an exception thrown by
+  // a user law inside it must reach the caller intact, and no metrics.json is written.
+  const test::TempDir tmp;
+  for (const char* actuator : {"ideal", "coil"}) {
+    Scenario sc = load("scenarios/single_point_pid_sine.toml", {"sim.duration=2.5"});
+    sc.actuator.type = actuator;
+    RunOptions opt;
+    opt.out_dir = (tmp.path() / actuator).string();
+    opt.custom_controller = [](int) -> control::ControlLaw {
+      return [](const control::Measurement& m) -> double {
+        if (m.t > 0.1) throw std::runtime_error("boom at " + std::to_string(m.t));
+        return 30.0;
+      };
+    };
+    try {
+      runScenario(sc, opt);
+      FAIL() << "no exception";
+    } catch (const std::runtime_error& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("boom at 0.1", 0), 0u) << e.what();
+    }
+    EXPECT_FALSE(std::filesystem::exists(tmp.path() / actuator / "metrics.json"));
   }
 }
 

@@ -78,6 +78,9 @@ std::pair<int, int> expectedSize(const std::string& kind, bool single_point, boo
   if (kind == "force_map") return {1200, 500};
   if (kind == "eddy_factor") return {1000, 500};
   if (kind == "random_profile") return {1000, 720};
+  if (kind == "coil_circuit") return {1000, 500};
+  if (kind == "rate_estimators") return {1000, 720};
+  if (kind == "load_functions") return {1000, 500};
   const auto it = rows.find(kind);
   if (it == rows.end()) return {0, 0};
   return {1000, 120 + 240 * it->second};
@@ -247,10 +250,13 @@ TEST(Plot, ModelFigures) {
   const Result r = maglevCmd("plot --force-map --out m --quiet", tmp.path());
   ASSERT_EQ(r.status, 0) << r.err;
   const auto kinds = checkFigures(tmp.path() / "m", false, false);
-  EXPECT_EQ(kinds, (std::set<std::string>{"force_map", "eddy_factor", "random_profile"}));
+  EXPECT_EQ(kinds, (std::set<std::string>{"force_map", "eddy_factor", "random_profile", "coil_circuit",
+                                          "rate_estimators", "load_functions"}));
   // The numbers drawn are written by the C++ model, beside the figures.
   for (const char* f : {"model_force_classic.csv", "model_force_saturation.csv", "model_force_saturation_eddy.csv",
-                        "model_eddy_factor.csv", "model_random_profile.csv", "model_random_psd.csv"})
+                        "model_eddy_factor.csv", "model_random_profile.csv", "model_random_psd.csv",
+                        "model_coil_inductance.csv", "model_current_loop.csv", "model_rate_estimators.csv",
+                        "model_load_functions.csv"})
     EXPECT_TRUE(fs::exists(tmp.path() / "m" / "data" / f)) << f;
 }
 
@@ -363,9 +369,9 @@ TEST(Reproduce, WritesFiguresAndASelfContainedReport) {
   EXPECT_EQ(r.err, "") << "--quiet: no progress, no messages";
   const fs::path rep = tmp.path() / "rep";
   const auto kinds = checkFigures(rep / "figures", false, true, true);
-  EXPECT_EQ(kinds.size(), 11u);  // 8 run kinds + 3 model figures
+  EXPECT_EQ(kinds.size(), 14u);  // 8 run kinds + 6 model figures
   const json manifest = json::parse(slurp(rep / "figures" / "manifest.json"));
-  EXPECT_EQ(manifest["figures"].size(), 4u * 8u + 3u);
+  EXPECT_EQ(manifest["figures"].size(), 4u * 8u + 6u);
   const std::string html = slurp(rep / "report.html");
   ASSERT_FALSE(html.empty());
   // Self-contained: no external resources at all.

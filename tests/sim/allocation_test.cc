@@ -10,6 +10,7 @@
 #include "maglev/io/config.h"
 #include "maglev/magnet/force.h"
 #include "maglev/plant/vehicle.h"
+#include "maglev/sim/run.h"
 #include "maglev/sim/simulation.h"
 #include "maglev/track/track.h"
 
@@ -22,8 +23,13 @@ void* operator new(std::size_t n) {
   if (void* p = std::malloc(n ? n : 1)) return p;
   throw std::bad_alloc();
 }
+// (GCC 12 sees these frees beside inlined library code that allocated with the default new and
+// warns; every allocation of the binary goes through the operator new above.)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
 
 namespace {
 
@@ -50,6 +56,35 @@ long allocationsForRun(double duration) {
   const long after = g_allocations.load();
   EXPECT_GT(rows, 0);
   return after - before;
+}
+
+long allocationsForChainRun(double duration) {
+  using namespace maglev;
+  // Every Part II component on: coil, real sensors with the observer, a payload, a body
+  // moment from a sine, a fault (events.faults).
+  Scenario sc = loadScenario(std::string(MAGLEV_SOURCE_DIR) + "/scenarios/paper/straight_random_pidsat.toml",
+                             {"actuator.type=coil", "sensor.type=real", "sensor.rate=observer",
+                              "load.payload_mass=1000", "load.payload_time=0.6", "load.payload_ramp=0.2",
+                              "load.pitch_moment.type=sine", "load.pitch_moment.amplitude=1000",
+                              "fault=[{kind=\"sensor_bias\", unit=\"2L_front\", time=0.7, value=1e-4}]"});
+  sc.sim.duration = duration;
+  sc.sim.metrics_from = 0.5;
+  const long before = g_allocations.load();
+  const auto r = sim::runScenario(sc, {});
+  const long after = g_allocations.load();
+  EXPECT_EQ(r.report["run"]["loop"], "chain");
+  return after - before;
+}
+
+TEST(Allocation, ChainLoopAllocatesNothingPerStep) {
+  // A whole run (setup, metrics.json) allocates; a run twice as long must allocate as much
+  // (after runs of both lengths that fill the per-process caches: the random profiles of the two
+  // tracks, the scenario registry).
+  allocationsForChainRun(1.0);
+  allocationsForChainRun(2.0);
+  const long short_run = allocationsForChainRun(1.0);
+  const long long_run = allocationsForChainRun(2.0);
+  EXPECT_EQ(short_run, long_run) << "allocations grow with the number of steps";
 }
 
 TEST(Allocation, StepLoopAllocatesNothingPerStep) {

@@ -71,60 +71,89 @@ constexpr int kLanes = 4;  // partial sums: element i goes to lane i % 4, lanes 
 double laneSum(const double (&lane)[kLanes]) { return (lane[0] + lane[1]) + (lane[2] + lane[3]); }
 }  // namespace
 
-MAGLEV_TARGET_CLONES void unitCurrentRates(const Circuit& c, const UnitRates& in, int units,
-                                           int per_unit, double* didt, double* power) {
-  // Branch-free loops over fixed strides so that they vectorise; every value is computed, then
-  // selected.
-  const double two_k = c.two_k, leak = c.leakage, r = c.resistance;
-  double num[kMaxCoils], den[kMaxCoils];
-  if (per_unit == 2) {
-    for (int u = 0; u < units; ++u) {
-      const double g1 = in.gap[2 * u], g2 = in.gap[2 * u + 1];
-      const double d1 = g1 < 1.0e-4 ? 1.0e-4 : g1, d2 = g2 < 1.0e-4 ? 1.0e-4 : g2;
-      const double p = d1 * d2;
-      num[u] = two_k * (in.gap_rate[2 * u] * d2 * d2 + in.gap_rate[2 * u + 1] * d1 * d1);
-      den[u] = p * (two_k * (d1 + d2) + 2.0 * leak * p);
-      num[u + units] = p * p;  // the factor on U - R I
-    }
-  } else {
-    for (int u = 0; u < units; ++u) {
-      double l = 0.0, g = 0.0;
-      for (int k = 0; k < per_unit; ++k) {
-        const double gk = in.gap[per_unit * u + k];
-        const double d = gk < 1.0e-4 ? 1.0e-4 : gk;
-        l += two_k / d + leak;
-        g += two_k * in.gap_rate[per_unit * u + k] / (d * d);
-      }
-      num[u] = g, den[u] = l, num[u + units] = 1.0;
-    }
+namespace {
+
+/// unitCurrentRates' body for `units` units of two coils (compile-time sizes where the caller
+/// knows them: the loops then have no remainders).
+template <int Units>
+[[gnu::always_inline]] inline void unitRatesPairs(const Circuit& c, const UnitRates& in, int units,
+                                                  double* didt, double* power) {
+  const int n = Units > 0 ? Units : units;
+  const double two_k = c.two_k, leak2 = 2.0 * c.leakage, r = c.resistance;
+  double num[kMaxCoils], fac[kMaxCoils], den[kMaxCoils], pin[kMaxCoils + kLanes], pr[kMaxCoils + kLanes];
+  for (int u = 0; u < n; ++u) {
+    const double g1 = in.gap[2 * u], g2 = in.gap[2 * u + 1];
+    const double d1 = g1 < 1.0e-4 ? 1.0e-4 : g1, d2 = g2 < 1.0e-4 ? 1.0e-4 : g2;
+    const double p = d1 * d2;
+    num[u] = two_k * (in.gap_rate[2 * u] * d2 * d2 + in.gap_rate[2 * u + 1] * d1 * d1);
+    den[u] = p * (two_k * (d1 + d2) + leak2 * p);
+    fac[u] = p * p;  // the factor on U - R I
   }
-  double pin[kMaxCoils], pr[kMaxCoils];
-  for (int u = 0; u < units; ++u) {
+  // The circuits (no conditional loads or branches: the loop vectorises). With den > 0 the
+  // diodes' rule "at I <= 0 a negative drive gives 0" is max(rate, 0) where I <= 0.
+  for (int u = 0; u < n; ++u) {
     const double i = in.current[u];
-    const double f = num[u + units];
-    const bool frozen = in.frozen[u] != 0;
-    const double held = in.voltage[u];
-    const double hold = r * i - i * num[u] / f;  // the voltage that keeps a frozen unit's current
-    const double u_v = frozen ? hold : held;
-    const double drive = f * (u_v - r * i) + i * num[u];  // the drive times f
+    const double v = in.voltage[u];
+    const double drive = fac[u] * (v - r * i) + i * num[u];  // the drive times fac
     const double rate = drive / den[u];
-    didt[u] = ((i <= 0.0 && drive < 0.0) || frozen) ? 0.0 : rate;
-    pin[u] = u_v * i;
+    const double held_at_zero = rate > 0.0 ? rate : 0.0;
+    didt[u] = i > 0.0 ? rate : held_at_zero;
+    pin[u] = v * i;
     pr[u] = r * i * i;
   }
+  // Frozen units (current_stuck; rare): dI/dt = 0, held by U = R I minus the motion EMF.
+  if (in.any_frozen) {
+    for (int u = 0; u < n; ++u) {
+      if (in.frozen[u] == 0) continue;
+      const double i = in.current[u];
+      didt[u] = 0.0;
+      pin[u] = (r * i - i * num[u] / fac[u]) * i;
+    }
+  }
+  // Partial sums: element i into lane i % 4 (the arrays padded with zeros to whole blocks).
+  double pm[2 * kMaxCoils + kLanes];
+  const int coils = 2 * n;
+  for (int k = 0; k < coils; ++k) pm[k] = in.force[k] * in.gap_rate[k];
+  const int n4 = (n + kLanes - 1) / kLanes * kLanes, c4 = (coils + kLanes - 1) / kLanes * kLanes;
+  for (int u = n; u < n4; ++u) pin[u] = pr[u] = 0.0;
+  for (int k = coils; k < c4; ++k) pm[k] = 0.0;
   double p_in[kLanes] = {}, p_r[kLanes] = {}, p_m[kLanes] = {};
-  int u = 0;
-  for (; u + kLanes <= units; u += kLanes)
+  for (int u = 0; u < n4; u += kLanes)
     for (int j = 0; j < kLanes; ++j) p_in[j] += pin[u + j], p_r[j] += pr[u + j];
-  for (int j = 0; u < units; ++u, ++j) p_in[j] += pin[u], p_r[j] += pr[u];
-  const int coils = units * per_unit;
-  int k = 0;
-  for (; k + kLanes <= coils; k += kLanes)
-    for (int j = 0; j < kLanes; ++j) p_m[j] -= in.force[k + j] * in.gap_rate[k + j];
-  for (int j = 0; k < coils; ++k, ++j) p_m[j] -= in.force[k] * in.gap_rate[k];
+  for (int k = 0; k < c4; k += kLanes)
+    for (int j = 0; j < kLanes; ++j) p_m[j] -= pm[k + j];
   power[0] = laneSum(p_in);
   power[1] = laneSum(p_r);
   power[2] = laneSum(p_m);
+}
+
+MAGLEV_TARGET_CLONES void unitRates20(const Circuit& c, const UnitRates& in, double* didt, double* power) {
+  unitRatesPairs<20>(c, in, 20, didt, power);
+}
+MAGLEV_TARGET_CLONES void unitRatesAny(const Circuit& c, const UnitRates& in, int units, double* didt,
+                                       double* power) {
+  unitRatesPairs<0>(c, in, units, didt, power);
+}
+
+}  // namespace
+
+void unitCurrentRates(const Circuit& c, const UnitRates& in, int units, int per_unit, double* didt,
+                      double* power) {
+  if (per_unit == 2 && units == 20) return unitRates20(c, in, didt, power);
+  if (per_unit == 2 && units <= kMaxCoils && units > 0) return unitRatesAny(c, in, units, didt, power);
+  // Other unit sizes (no plant has them): Circuit::currentRate unit by unit.
+  double p_in = 0.0, p_r = 0.0, p_m = 0.0;
+  for (int u = 0; u < units; ++u) {
+    const double i = in.current[u];
+    const double* gap = in.gap + per_unit * u;
+    const double* rate = in.gap_rate + per_unit * u;
+    const double v = in.frozen[u] ? c.resistance * i - c.motionEmf(i, gap, rate, per_unit) : in.voltage[u];
+    didt[u] = in.frozen[u] ? 0.0 : c.currentRate(v, i, gap, rate, per_unit);
+    p_in += v * i;
+    p_r += c.resistance * i * i;
+  }
+  for (int k = 0; k < units * per_unit; ++k) p_m -= in.force[k] * in.gap_rate[k];
+  power[0] = p_in, power[1] = p_r, power[2] = p_m;
 }
 
 }  // namespace maglev::actuator

@@ -81,6 +81,7 @@ struct UnitRates {
   const double* current;   ///< per unit, >= 0 [A]
   const double* voltage;   ///< per unit, the held chopper voltage [V]
   const std::uint8_t* frozen;  ///< per unit, current_stuck
+  bool any_frozen = false;     ///< some frozen[u] set
 };
 /// Fills didt[u] and power[0..2] = sum U I, sum R I^2, -sum F delta' (the mechanical power of
 /// the magnetic forces). For two coils per unit the circuit equation is evaluated with one
@@ -120,6 +121,24 @@ struct CurrentLoop {
     at_limit = u_cmd > dc_voltage || u_cmd < -dc_voltage;
     if (!at_limit) integral += e * period;
     return at_limit ? (u_cmd > 0.0 ? dc_voltage : -dc_voltage) : u_cmd;
+  }
+  /// update() for `units` units at once (the same values), written with selects so that it
+  /// vectorises where it is inlined; units with forced[u] set keep their integral (the caller
+  /// replaces their output: a fault, a voltage-mode law).
+  void updateAll(const double* i_cmd, const double* i_measured, const std::uint8_t* forced, int units,
+                 double* integral, double* voltage, std::uint8_t* at_limit) const {
+    for (int u = 0; u < units; ++u) {
+      const double e = i_cmd[u] - i_measured[u];
+      const double u_cmd = kp * e + ki * integral[u];
+      const bool high = u_cmd > dc_voltage, low = u_cmd < -dc_voltage;
+      const bool lim = high || low;
+      const bool hold = lim || forced[u] != 0;
+      const double advanced = integral[u] + e * period;
+      integral[u] = hold ? integral[u] : advanced;
+      const double clamped = high ? dc_voltage : -dc_voltage;
+      voltage[u] = lim ? clamped : u_cmd;
+      at_limit[u] = lim ? 1 : 0;
+    }
   }
 };
 

@@ -978,7 +978,7 @@ std::string keysMarkdown() {
   Binder b;
   visitFault(f, b);
   for (const Param& p : b.params) {
-    out += "| `fault[].` `" + p.key + "` | - | " + cell(p.unit) + " | " + cell(validRange(p)) +
+    out += "| `fault[]." + p.key + "` | - | " + cell(p.unit) + " | " + cell(validRange(p)) +
            " | " + cell(p.doc) + " |\n";
   }
   return out;

@@ -20,8 +20,13 @@
 
 #include <toml++/toml.h>
 
+#include <complex>
+
+#include "maglev/actuator/coil.h"
 #include "maglev/io/config.h"
 #include "maglev/io/csv_reader.h"
+#include "maglev/load/time_function.h"
+#include "maglev/sensor/sensors.h"
 #include "maglev/io/csv_writer.h"
 #include "maglev/magnet/force.h"
 #include "maglev/metrics/sperling.h"
@@ -763,6 +768,108 @@ json prepareModelFigures(const Scenario& sc, const std::string& data_dir) {
                      {"Omega_r", spec.Omega_r},
                      {"speed", sc.track.speed}};
   }
+  // The levitation chain (issue 17, docs/model.md 9-11), from the scenario's Part II keys (the
+  // actuator and sensors taken as "coil" and "real" whatever the scenario's types).
+  {
+    Scenario coil = sc;
+    coil.actuator.type = "coil";
+    const auto circuit = actuator::circuitOf(coil);
+    const auto pi = actuator::designLoop(coil, 2);
+    Scenario p_loop = coil;
+    p_loop.actuator.current_loop = "p";
+    if (!(p_loop.actuator.loop_kp > 0.0)) p_loop.actuator.loop_kp = 100.0;
+    const auto p = actuator::designLoop(p_loop, 2);
+    std::vector<double> gap_mm, l_coil, l_unit;
+    for (int i = 0; i <= 230; ++i) {
+      const double g = 0.002 + 1e-4 * i;
+      gap_mm.push_back(g * 1e3), l_coil.push_back(circuit.coilInductance(g)), l_unit.push_back(2.0 * circuit.coilInductance(g));
+    }
+    const std::string lpath = data_dir + "/model_coil_inductance.csv";
+    writeColumns(lpath, {"gap_mm", "L_coil", "L_unit"}, {gap_mm, l_coil, l_unit});
+    // A 1-A current-command step at the target gap, magnet held: I+ = a I + b U exactly over a
+    // period, the loop as simulated (deviations from a settled point: the chopper's limit is
+    // not reached by 1 A).
+    auto step = [&](const actuator::LoopDesign& d) {
+      const double a = std::exp(-circuit.resistance * d.period / d.inductance), b = (1.0 - a) / circuit.resistance;
+      std::vector<double> out;
+      double i = 0.0, z = 0.0;
+      for (int n = 0; n <= 80; ++n) {
+        out.push_back(i);
+        const double e = 1.0 - i;
+        const double u = d.kp * e + d.ki * z;
+        z += e * d.period;
+        i = a * i + b * u;
+      }
+      return out;
+    };
+    std::vector<double> t_ms, cont;
+    const double wc = 2.0 * std::numbers::pi * coil.actuator.loop_bandwidth;
+    for (int n = 0; n <= 80; ++n) {
+      t_ms.push_back(n * pi.period * 1e3);
+      cont.push_back(1.0 - std::exp(-wc * n * pi.period));
+    }
+    const std::string spath = data_dir + "/model_current_loop.csv";
+    writeColumns(spath, {"t_ms", "pi", "p", "continuous"}, {t_ms, step(pi), step(p), cont});
+    job["coil"] = {{"inductance", lpath}, {"step", spath}, {"target_gap_mm", sc.sim.target_gap * 1e3},
+                   {"L_unit_target", pi.inductance}, {"kp", pi.kp}, {"ki", pi.ki}, {"tau_ms", pi.time_constant * 1e3},
+                   {"pole", pi.pole}, {"p_kp", p.kp}, {"p_gain", p.static_gain}, {"p_tau_ms", p.time_constant * 1e3},
+                   {"bandwidth", coil.actuator.loop_bandwidth}, {"leakage", circuit.leakage},
+                   {"dc_voltage", circuit.dc_voltage}};
+  }
+  {
+    // The rate estimators' frequency responses: the rate the controller sees over the true rate
+    // j w G for a gap G e^{j w t} (and its acceleration -w^2 G), through the real gap sensor's
+    // filter and delay and the accelerometer's filter (noise aside).
+    Scenario real = sc;
+    real.sensor.type = "real";
+    const auto d = sensor::designSensors(real);
+    using C = std::complex<double>;
+    std::vector<double> freq, dmag, dph, omag, oph;
+    for (int i = 0; i <= 240; ++i) {
+      const double f = std::pow(10.0, -1.0 + 4.7 * i / 240.0);  // 0.1 Hz .. 5 kHz (Nyquist at T_s = 0.1 ms)
+      const double w = 2.0 * std::numbers::pi * f, ts = d.period;
+      const C zi = std::exp(C(0.0, -w * ts));  // z^-1
+      auto lp = [&](bool on, double a) { return on ? C(1.0 - a) / (1.0 - a * zi) : C(1.0); };
+      const C gm = std::pow(zi, d.gap_delay) * lp(d.gap_filter, d.gap_a);  // measured gap / G
+      const C am = lp(d.accel_filter, d.accel_a) * C(-w * w);           // measured accel / G
+      const C truth(0.0, w);
+      const C diff = (1.0 - zi) / ts * lp(d.rate_filter, d.rate_a) * gm / truth;
+      // x = Phi x z^-1 + Gamma u: x = (I - Phi z^-1)^-1 Gamma u, u = (gm, am).
+      const C m00 = 1.0 - d.phi[0][0] * zi, m01 = -d.phi[0][1] * zi, m10 = -d.phi[1][0] * zi, m11 = 1.0 - d.phi[1][1] * zi;
+      const C u0 = d.gamma[0][0] * gm + d.gamma[0][1] * am, u1 = d.gamma[1][0] * gm + d.gamma[1][1] * am;
+      const C obs = (m00 * u1 - m10 * u0) / (m00 * m11 - m01 * m10) / truth;
+      freq.push_back(f);
+      dmag.push_back(std::abs(diff)), dph.push_back(std::arg(diff) * 180.0 / std::numbers::pi);
+      omag.push_back(std::abs(obs)), oph.push_back(std::arg(obs) * 180.0 / std::numbers::pi);
+    }
+    const std::string rpath = data_dir + "/model_rate_estimators.csv";
+    writeColumns(rpath, {"f", "difference_mag", "difference_phase_deg", "observer_mag", "observer_phase_deg"},
+                 {freq, dmag, dph, omag, oph});
+    job["sensors"] = {{"file", rpath}, {"rate_cutoff", real.sensor.rate_cutoff},
+                      {"observer_bandwidth", real.sensor.observer_bandwidth},
+                      {"observer_damping", real.sensor.observer_damping}, {"gap_delay", d.gap_delay},
+                      {"gap_cutoff", real.sensor.gap_cutoff}, {"accel_cutoff", real.sensor.accel_cutoff},
+                      {"period", d.period}};
+  }
+  {
+    // The load time functions' shapes (amplitude 1 from t_0 = 1 s, duration 1 s, period 1 s).
+    std::vector<std::vector<double>> cols(5);
+    std::vector<load::TimeFunction> fns;
+    for (const char* type : {"step", "ramp", "sine", "gust"}) {
+      TimeFunctionParams tf;
+      tf.type = type, tf.amplitude = 1.0, tf.time = 1.0, tf.duration = 1.0, tf.period = 1.0;
+      fns.emplace_back(tf, "load.force");
+    }
+    for (int i = 0; i <= 400; ++i) {
+      const double t = 0.01 * i;
+      cols[0].push_back(t);
+      for (std::size_t k = 0; k < fns.size(); ++k) cols[k + 1].push_back(fns[k].at(t));
+    }
+    const std::string fpath = data_dir + "/model_load_functions.csv";
+    writeColumns(fpath, {"t", "step", "ramp", "sine", "gust"}, cols);
+    job["loads"] = {{"file", fpath}};
+  }
+
   return job;
 }
 

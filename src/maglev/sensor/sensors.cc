@@ -1,6 +1,8 @@
 #include "maglev/sensor/sensors.h"
 
 #include <Eigen/Core>
+
+#include "maglev/simd.h"
 #include <unsupported/Eigen/MatrixFunctions>
 
 namespace maglev::sensor {
@@ -47,6 +49,121 @@ SensorDesign designSensors(const Scenario& sc) {
     for (int c = 0; c < 2; ++c) d.phi[r][c] = e(r, c), d.gamma[r][c] = e(r, c + 2);
   d.noise_seed = p.noise_seed;
   return d;
+}
+
+void NoiseBlock::refill() {
+  double one[kBlock];
+  for (int u = 0; u < units_; ++u) {
+    fillNormals(streams_[u], one, kBlock);
+    for (int k = 0; k < kBlock; ++k) block_[k][u] = one[k];
+  }
+  pos_ = 0;
+}
+
+MAGLEV_TARGET_CLONES void sampleSensors(const SensorDesign& d, SensorState& s, int units,
+                                        const double* gap, const double* rate, const double* accel,
+                                        const double* current, const SensorFaults* faults,
+                                        control::Measurement* out) {
+  const int n = units;
+  const int slot = static_cast<int>(s.n % (SensorState::kMaxDelay + 1));
+  const int read = static_cast<int>((s.n >= d.gap_delay ? s.n - d.gap_delay : 0) % (SensorState::kMaxDelay + 1));
+  double y[kMaxSensorUnits], a[kMaxSensorUnits], g[kMaxSensorUnits];
+  // Gap sensor head: low-pass, bias, noise.
+  if (d.real) {
+    if (d.gap_filter && !s.first) {
+      for (int u = 0; u < n; ++u) s.gap_f[u] = d.gap_a * s.gap_f[u] + (1.0 - d.gap_a) * gap[u];
+    } else {
+      for (int u = 0; u < n; ++u) s.gap_f[u] = gap[u];
+    }
+    for (int u = 0; u < n; ++u) y[u] = s.gap_f[u] + d.gap_bias;
+    if (d.gap_sigma > 0.0) {
+      const double* w = s.gap_noise.next();
+      if (faults) {
+        for (int u = 0; u < n; ++u) y[u] += d.gap_sigma * faults[u].noise_factor * w[u];
+      } else {
+        for (int u = 0; u < n; ++u) y[u] += d.gap_sigma * w[u];
+      }
+    }
+  } else {
+    for (int u = 0; u < n; ++u) y[u] = gap[u];
+  }
+  if (faults)
+    for (int u = 0; u < n; ++u) y[u] += faults[u].bias;
+  // Quantiser.
+  if (d.real && d.gap_quantum > 0.0) {
+    const double q = d.gap_quantum;
+    for (int u = 0; u < n; ++u) y[u] = q * std::floor(y[u] / q + 0.5);
+  }
+  if (faults) {
+    for (int u = 0; u < n; ++u) {
+      if (faults[u].stuck) {
+        if (!s.stuck[u]) s.stuck_value[u] = y[u];  // its reading at the fault's first sample
+        y[u] = s.stuck_value[u];
+      }
+      s.stuck[u] = faults[u].stuck;
+      if (faults[u].dropout) y[u] = 0.0;
+    }
+  }
+  // Delay line.
+  if (d.real) {
+    for (int u = 0; u < n; ++u) s.ring[slot][u] = y[u];
+    for (int u = 0; u < n; ++u) g[u] = s.ring[read][u];
+  } else {
+    for (int u = 0; u < n; ++u) g[u] = y[u];
+  }
+  // Accelerometer.
+  if (d.real) {
+    if (d.accel_filter && !s.first) {
+      for (int u = 0; u < n; ++u) s.acc_f[u] = d.accel_a * s.acc_f[u] + (1.0 - d.accel_a) * accel[u];
+    } else {
+      for (int u = 0; u < n; ++u) s.acc_f[u] = accel[u];
+    }
+    for (int u = 0; u < n; ++u) a[u] = s.acc_f[u] + d.accel_bias;
+    if (d.accel_sigma > 0.0) {
+      const double* w = s.accel_noise.next();
+      for (int u = 0; u < n; ++u) a[u] += d.accel_sigma * w[u];
+    }
+  } else {
+    for (int u = 0; u < n; ++u) a[u] = accel[u];
+  }
+  if (faults)
+    for (int u = 0; u < n; ++u)
+      if (faults[u].accel_off) a[u] = 0.0;
+  // Current sensor.
+  if (d.real && d.current_sigma > 0.0) {
+    const double* w = s.current_noise.next();
+    for (int u = 0; u < n; ++u) out[u].current = current[u] + d.current_sigma * w[u];
+  } else {
+    for (int u = 0; u < n; ++u) out[u].current = current[u];
+  }
+  // Gap rate.
+  if (d.rate == RateKind::difference) {
+    for (int u = 0; u < n; ++u) {
+      const double raw = s.first ? 0.0 : (g[u] - s.gap_prev[u]) / d.period;
+      s.rate_f[u] = s.first || !d.rate_filter ? raw : d.rate_a * s.rate_f[u] + (1.0 - d.rate_a) * raw;
+      out[u].gap_rate = s.rate_f[u];
+    }
+  } else if (d.rate == RateKind::observer) {
+    if (s.first) {
+      for (int u = 0; u < n; ++u) s.obs_g[u] = g[u], s.obs_r[u] = 0.0;
+    } else {
+      for (int u = 0; u < n; ++u) {
+        const double og = s.obs_g[u], orr = s.obs_r[u];
+        s.obs_g[u] = d.phi[0][0] * og + d.phi[0][1] * orr + d.gamma[0][0] * g[u] + d.gamma[0][1] * a[u];
+        s.obs_r[u] = d.phi[1][0] * og + d.phi[1][1] * orr + d.gamma[1][0] * g[u] + d.gamma[1][1] * a[u];
+      }
+    }
+    for (int u = 0; u < n; ++u) out[u].gap_rate = s.obs_r[u];
+  } else {
+    for (int u = 0; u < n; ++u) out[u].gap_rate = rate[u];
+  }
+  for (int u = 0; u < n; ++u) {
+    s.gap_prev[u] = g[u];
+    out[u].gap = g[u];
+    out[u].accel = a[u];
+  }
+  s.first = false;
+  ++s.n;
 }
 
 }  // namespace maglev::sensor

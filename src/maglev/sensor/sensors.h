@@ -63,45 +63,62 @@ struct SensorFaults {
   bool accel_off = false;  ///< the accelerometer reads 0 (accelerometer_off)
 };
 
+/// The most units a bank holds (the vehicle's 20).
+inline constexpr int kMaxSensorUnits = 20;
+
 /// The noise of one kind of sensor for every unit: each unit's own stream, drawn ahead in
 /// blocks of kBlock deviates per stream (the same sequence as one draw per sample; a block's
 /// generation keeps one stream's state hot instead of touching every stream's per sample).
-template <int NUnits>
 class NoiseBlock {
  public:
   static constexpr int kBlock = 64;
-  void seed(std::int64_t noise_seed, SensorKind kind) {
-    for (int u = 0; u < NUnits; ++u) streams_[u] = NormalStream(streamSeed(noise_seed, kind, u));
+  void seed(std::int64_t noise_seed, SensorKind kind, int units) {
+    units_ = units;
+    for (int u = 0; u < units; ++u) streams_[u] = NormalStream(streamSeed(noise_seed, kind, u));
     pos_ = kBlock;
   }
   /// This sample's deviates, one per unit (valid until the next call).
   const double* next() {
-    if (pos_ == kBlock) {
-      double one[kBlock];
-      for (int u = 0; u < NUnits; ++u) {
-        fillNormals(streams_[u], one, kBlock);
-        for (int k = 0; k < kBlock; ++k) block_[k][u] = one[k];
-      }
-      pos_ = 0;
-    }
+    if (pos_ == kBlock) refill();
     return block_[pos_++].data();
   }
 
  private:
-  std::array<NormalStream, NUnits> streams_;
-  std::array<std::array<double, NUnits>, kBlock> block_{};
+  void refill();
+  int units_ = 0;
+  std::array<NormalStream, kMaxSensorUnits> streams_;
+  std::array<std::array<double, kMaxSensorUnits>, kBlock> block_{};
   int pos_ = kBlock;
 };
 
-/// Every unit's sensor states (the mutable part), structure of arrays; no allocation per sample.
+/// Every unit's sensor states (the mutable part of the sensors), structure of arrays.
+struct SensorState {
+  static constexpr int kMaxDelay = 64;  ///< the largest sensor.gap_delay
+  std::int64_t n = 0;
+  bool first = true;
+  std::array<double, kMaxSensorUnits> gap_f{}, acc_f{}, rate_f{}, gap_prev{}, obs_g{}, obs_r{};
+  std::array<double, kMaxSensorUnits> stuck_value{};
+  std::array<bool, kMaxSensorUnits> stuck{};
+  std::array<std::array<double, kMaxSensorUnits>, kMaxDelay + 1> ring{};
+  NoiseBlock gap_noise, accel_noise, current_noise;
+};
+
+/// One sample of `units` units' sensors (SensorBank::sample), compiled for the CPU's vector
+/// width.
+void sampleSensors(const SensorDesign& d, SensorState& s, int units, const double* gap,
+                   const double* rate, const double* accel, const double* current,
+                   const SensorFaults* faults, control::Measurement* out);
+
+/// Every unit's sensor states; no allocation per sample.
 template <int NUnits>
 class SensorBank {
  public:
-  static constexpr int kMaxDelay = 64;  ///< the largest sensor.gap_delay
+  static_assert(NUnits <= kMaxSensorUnits, "a bank holds at most kMaxSensorUnits units");
+  static constexpr int kMaxDelay = SensorState::kMaxDelay;
   explicit SensorBank(const SensorDesign& d) : d_(d) {
-    gap_noise_.seed(d.noise_seed, SensorKind::gap);
-    accel_noise_.seed(d.noise_seed, SensorKind::accel);
-    current_noise_.seed(d.noise_seed, SensorKind::current);
+    s_.gap_noise.seed(d.noise_seed, SensorKind::gap, NUnits);
+    s_.accel_noise.seed(d.noise_seed, SensorKind::accel, NUnits);
+    s_.current_noise.seed(d.noise_seed, SensorKind::current, NUnits);
   }
   const SensorDesign& design() const { return d_; }
 
@@ -109,117 +126,12 @@ class SensorBank {
   /// measurements out (t set by the caller). `faults` may be null (none).
   void sample(const double* gap, const double* rate, const double* accel, const double* current,
               const SensorFaults* faults, control::Measurement* out) {
-    const SensorDesign& d = d_;
-    const int slot = static_cast<int>(n_ % (kMaxDelay + 1));
-    const int read = static_cast<int>((n_ >= d.gap_delay ? n_ - d.gap_delay : 0) % (kMaxDelay + 1));
-    double y[NUnits], a[NUnits], g[NUnits];
-    // Gap sensor head: low-pass, bias, noise.
-    if (d.real) {
-      if (d.gap_filter && !first_) {
-        for (int u = 0; u < NUnits; ++u) gap_f_[u] = d.gap_a * gap_f_[u] + (1.0 - d.gap_a) * gap[u];
-      } else {
-        for (int u = 0; u < NUnits; ++u) gap_f_[u] = gap[u];
-      }
-      for (int u = 0; u < NUnits; ++u) y[u] = gap_f_[u] + d.gap_bias;
-      if (d.gap_sigma > 0.0) {
-        const double* n = gap_noise_.next();
-        if (faults) {
-          for (int u = 0; u < NUnits; ++u) y[u] += d.gap_sigma * faults[u].noise_factor * n[u];
-        } else {
-          for (int u = 0; u < NUnits; ++u) y[u] += d.gap_sigma * n[u];
-        }
-      }
-    } else {
-      for (int u = 0; u < NUnits; ++u) y[u] = gap[u];
-    }
-    if (faults)
-      for (int u = 0; u < NUnits; ++u) y[u] += faults[u].bias;
-    // Quantiser.
-    if (d.real && d.gap_quantum > 0.0) {
-      const double q = d.gap_quantum;
-      for (int u = 0; u < NUnits; ++u) y[u] = q * std::floor(y[u] / q + 0.5);
-    }
-    if (faults) {
-      for (int u = 0; u < NUnits; ++u) {
-        if (faults[u].stuck) {
-          if (!stuck_[u]) stuck_value_[u] = y[u];  // its reading at the fault's first sample
-          y[u] = stuck_value_[u];
-        }
-        stuck_[u] = faults[u].stuck;
-        if (faults[u].dropout) y[u] = 0.0;
-      }
-    }
-    // Delay line.
-    if (d.real) {
-      ring_[slot] = std::to_array(y);
-      for (int u = 0; u < NUnits; ++u) g[u] = ring_[read][u];
-    } else {
-      for (int u = 0; u < NUnits; ++u) g[u] = y[u];
-    }
-    // Accelerometer.
-    if (d.real) {
-      if (d.accel_filter && !first_) {
-        for (int u = 0; u < NUnits; ++u) acc_f_[u] = d.accel_a * acc_f_[u] + (1.0 - d.accel_a) * accel[u];
-      } else {
-        for (int u = 0; u < NUnits; ++u) acc_f_[u] = accel[u];
-      }
-      for (int u = 0; u < NUnits; ++u) a[u] = acc_f_[u] + d.accel_bias;
-      if (d.accel_sigma > 0.0) {
-        const double* n = accel_noise_.next();
-        for (int u = 0; u < NUnits; ++u) a[u] += d.accel_sigma * n[u];
-      }
-    } else {
-      for (int u = 0; u < NUnits; ++u) a[u] = accel[u];
-    }
-    if (faults)
-      for (int u = 0; u < NUnits; ++u)
-        if (faults[u].accel_off) a[u] = 0.0;
-    // Current sensor.
-    if (d.real && d.current_sigma > 0.0) {
-      const double* n = current_noise_.next();
-      for (int u = 0; u < NUnits; ++u) out[u].current = current[u] + d.current_sigma * n[u];
-    } else {
-      for (int u = 0; u < NUnits; ++u) out[u].current = current[u];
-    }
-    // Gap rate.
-    if (d.rate == RateKind::difference) {
-      for (int u = 0; u < NUnits; ++u) {
-        const double raw = first_ ? 0.0 : (g[u] - gap_prev_[u]) / d.period;
-        rate_f_[u] = first_ || !d.rate_filter ? raw : d.rate_a * rate_f_[u] + (1.0 - d.rate_a) * raw;
-        out[u].gap_rate = rate_f_[u];
-      }
-    } else if (d.rate == RateKind::observer) {
-      for (int u = 0; u < NUnits; ++u) {
-        if (first_) {
-          obs_g_[u] = g[u], obs_r_[u] = 0.0;
-        } else {
-          const double og = obs_g_[u], orr = obs_r_[u];
-          obs_g_[u] = d.phi[0][0] * og + d.phi[0][1] * orr + d.gamma[0][0] * g[u] + d.gamma[0][1] * a[u];
-          obs_r_[u] = d.phi[1][0] * og + d.phi[1][1] * orr + d.gamma[1][0] * g[u] + d.gamma[1][1] * a[u];
-        }
-        out[u].gap_rate = obs_r_[u];
-      }
-    } else {
-      for (int u = 0; u < NUnits; ++u) out[u].gap_rate = rate[u];
-    }
-    for (int u = 0; u < NUnits; ++u) {
-      gap_prev_[u] = g[u];
-      out[u].gap = g[u];
-      out[u].accel = a[u];
-    }
-    first_ = false;
-    ++n_;
+    sampleSensors(d_, s_, NUnits, gap, rate, accel, current, faults, out);
   }
 
  private:
   SensorDesign d_;
-  std::int64_t n_ = 0;
-  bool first_ = true;
-  std::array<double, NUnits> gap_f_{}, acc_f_{}, rate_f_{}, gap_prev_{}, obs_g_{}, obs_r_{};
-  std::array<double, NUnits> stuck_value_{};
-  std::array<bool, NUnits> stuck_{};
-  std::array<std::array<double, NUnits>, kMaxDelay + 1> ring_{};
-  NoiseBlock<NUnits> gap_noise_, accel_noise_, current_noise_;
+  SensorState s_;
 };
 
 }  // namespace maglev::sensor

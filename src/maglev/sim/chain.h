@@ -21,6 +21,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 #include <limits>
 #include <type_traits>
 #include <vector>
@@ -39,6 +40,7 @@
 #include "maglev/sim/checks.h"
 #include "maglev/sim/events.h"
 #include "maglev/sim/simulation.h"
+#include "maglev/simd.h"
 
 namespace maglev::sim {
 
@@ -93,6 +95,7 @@ class Chain {
     Currents current{};
     Currents voltage{};
     std::array<std::uint8_t, kUnits> frozen{};
+    bool any_frozen = false;
   };
 
   Chain(const Scenario& sc, const Plant& plant)
@@ -179,7 +182,8 @@ class Chain {
     static_assert(Plant::unitFirstCoil(kUnits - 1) == kCoilsPerUnit * (kUnits - 1),
                   "the units' coils are contiguous");
     actuator::unitCurrentRates(circuit_, {ws.gap.data(), ws.gap_rate.data(), ws.force.data(),
-                                          cur.data(), held.voltage.data(), held.frozen.data()},
+                                          cur.data(), held.voltage.data(), held.frozen.data(),
+                                          held.any_frozen},
                                kUnits, kCoilsPerUnit, d, d + kUnits);
   }
 
@@ -247,6 +251,8 @@ struct ChainData {
   /// Somebody reads the accelerometer (a user law, the observer, the real sensors' columns):
   /// with the ideal actuator it costs one more plant evaluation per control sample.
   bool need_accel = true;
+  /// An exception thrown inside the loop, for the caller to rethrow (simulateChain).
+  std::exception_ptr error;
 };
 
 /// What the chain adds to the window statistics (per unit, arrays as WindowAccumulator).
@@ -263,9 +269,16 @@ struct ChainAccumulator {
 
 /// Runs `plant` in the chain with one controller per unit (see the file comment for the
 /// order). As simulate(); `row(t, x, dx, currents, ws, ms, data)` receives the plant's state
-/// and derivative and the actual currents. No heap allocation per step.
+/// and derivative and the actual currents. No heap allocation per step. Compiled for the CPU's
+/// vector width (MAGLEV_TARGET_CLONES; without FMA contraction or reassociation every clone
+/// computes the same bits): its per-unit loops and the RK4 algebra on the composed state.
+#if defined(__GNUC__) && !defined(__clang__)
+#define MAGLEV_CHAIN_FLATTEN __attribute__((flatten))
+#else
+#define MAGLEV_CHAIN_FLATTEN
+#endif
 template <class Plant, class Ctrl, class RowFn>
-LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
+MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
                        std::array<Ctrl, Plant::kUnits>& ctrls, ChainData<Plant>& data,
                        WindowAccumulator<Plant::kUnits>& acc,
                        ChainAccumulator<Plant::kUnits>& cacc, EventLog& events, RowFn&& row,
@@ -302,7 +315,8 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
   Currents actual{};
   typename Plant::Workspace ws, stage_ws;
   std::array<control::Measurement, kUnits> truth;
-  std::array<double, kUnits> accel{}, true_gap{}, true_rate{};
+  std::array<double, kUnits> accel{}, true_gap{}, true_rate{}, meas_current{};
+  std::array<std::uint8_t, kUnits> forced{};
   plant::MetricSignals ms;
   LoopInfo info;
   plant::TrackCache<typename Plant::Sample> track;
@@ -312,6 +326,11 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
   };
   bool energy_started = false;
 
+  // Anything thrown inside the loop (a user law, the row writer) is caught here and handed to
+  // the caller in data.error, which rethrows it after this function has returned: an exception
+  // must not unwind through this target-cloned function's frame (GCC 12 restores the caller's
+  // registers wrongly when unwinding out of a clone that realigns its stack for AVX-512).
+  try {
   for (std::int64_t n = 0;; ++n) {
     const double t = static_cast<double>(n) * dt;
     info.t_end = t;
@@ -356,30 +375,35 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
           chain.actualCurrents(x, held, actual);
           chain.plantDynamics(t, x, actual, ws, dx, true);
         } else {
-          const auto& loop = chain.currentLoop();
           const auto& circuit = chain.circuit();
+          for (int u = 0; u < kUnits; ++u) meas_current[u] = data.meas[u].current;
+          // The current loops of every unit at once; then what replaces a unit's loop: a
+          // voltage-mode law's output through the chopper, a failed amplifier's -U_dc.
+          for (int u = 0; u < kUnits; ++u)
+            forced[u] = data.voltage_out[u] | (data.has_faults ? af.amplifier_off[u] : std::uint8_t{0});
+          chain.currentLoop().updateAll(data.commanded.data(), meas_current.data(), forced.data(), kUnits,
+                                        data.loop_integral.data(), held.voltage.data(),
+                                        data.voltage_limit.data());
+          held.any_frozen = false;
           for (int u = 0; u < kUnits; ++u) {
-            bool lim = false;
-            held.frozen[u] = data.has_faults ? af.current_stuck[u] : 0;
+            held.frozen[u] = data.has_faults ? af.current_stuck[u] : std::uint8_t{0};
+            held.any_frozen = held.any_frozen || held.frozen[u] != 0;
+            if (!forced[u]) continue;
             if (data.has_faults && af.amplifier_off[u]) {
               held.voltage[u] = -circuit.dc_voltage;
-              lim = true;
-            } else if (data.voltage_out[u]) {
+              data.voltage_limit[u] = 1;
+            } else {
               const double vc = data.command_voltage[u];
               held.voltage[u] = circuit.chop(vc);
-              lim = vc > circuit.dc_voltage || vc < -circuit.dc_voltage;
-            } else {
-              held.voltage[u] = loop.update(data.commanded[u], data.meas[u].current,
-                                            data.loop_integral[u], lim);
+              data.voltage_limit[u] = (vc > circuit.dc_voltage || vc < -circuit.dc_voltage) ? 1 : 0;
             }
-            data.voltage_limit[u] = lim ? 1 : 0;
           }
         }
         chain.actuatorDerivative(actual, held, ws, dx);
       } else {
         chain.derivative(t, x, held, smp, ws, dx, true);
+        chain.actualCurrents(x, held, actual);
       }
-      chain.actualCurrents(x, held, actual);
       diverged = detail::beyond<Layout::kStates>(dx.data(), kDivergenceBound) ||
                  detail::beyond<kUnits>(data.commanded.data(), kDivergenceBound) ||
                  detail::beyond<kUnits>(held.voltage.data(), kDivergenceBound);
@@ -477,6 +501,9 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
     }
     stepper.do_step(system, x, dx, t, dt);
     chain.project(x);
+  }
+  } catch (...) {
+    data.error = std::current_exception();
   }
   // The energy balance at the last step evaluated (x and ws are that step's).
   cacc.e_in = x[Layout::kEnergyAt];

@@ -357,6 +357,7 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
       return emit();
     };
     info = simulateChain(sc, *chain, ctrls, *data, acc, cacc, events, on_row, opt.stop, opt.progress);
+    if (data->error) std::rethrow_exception(data->error);
   } else {
     auto on_row = [&](double t, const typename Plant::State& x, const typename Plant::State& dx,
                       const typename Plant::Currents& cur, const typename Plant::Workspace& ws,
