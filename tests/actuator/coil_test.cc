@@ -176,17 +176,25 @@ TEST(Coil, VoltageLimitCapsTheCurrentRate) {
 
 TEST(Coil, DiodesKeepTheCurrentAtOrAboveZero) {
   // Voltage mode: +100 V, then -330 V (the chopper's lower limit) from 20 ms: the current falls
-  // to 0 and stays there; it never reverses.
+  // to 0 and stays there; it never reverses. Then +100 V again from 45 ms: it rises at once from
+  // 0 (a current state that had gone negative would first have to climb back).
   Scenario sc = load("scenarios/single_point_pid_sine.toml", kHeldMagnet);
   sc.actuator.type = "voltage";
-  const RunResult r = run(sc, [](const control::Measurement& m) { return m.t < 0.02 - 1e-9 ? 100.0 : -1000.0; });
+  const auto c = actuator::circuitOf(sc);
+  const RunResult r = run(sc, [](const control::Measurement& m) {
+    return m.t < 0.02 - 1e-9 ? 100.0 : (m.t < 0.045 - 1e-9 ? -1000.0 : 100.0);
+  });
   ASSERT_EQ(r.status, sim::RunStatus::ok);
+  const auto& t = column(r, "t");
   const auto& cur = column(r, "current");
   const auto& v = column(r, "voltage");
   EXPECT_GT(*std::max_element(cur.begin(), cur.end()), 5.0);
   EXPECT_EQ(*std::min_element(cur.begin(), cur.end()), 0.0);
-  EXPECT_EQ(cur.back(), 0.0);
-  EXPECT_EQ(v.back(), -330.0);  // clamped by the chopper
+  std::size_t k = 0;
+  while (t[k] < 0.045 - 1e-9) ++k;
+  EXPECT_EQ(cur[k], 0.0);
+  EXPECT_EQ(v[k - 1], -330.0);  // clamped by the chopper
+  EXPECT_NEAR(cur[k + 1] / (100.0 * 1e-4 / (2.0 * c.coilInductance(0.01))), 1.0, 0.01);
   // Voltage-mode units are listed as custom units; their current is a state.
   EXPECT_EQ(r.report["metrics"]["controller"]["custom_units"][0], "unit");
 }

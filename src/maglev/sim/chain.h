@@ -419,21 +419,8 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
       energy_started = true;
     }
 
-    const bool any_on = detail::eventOn<Plant::kCoils, kUnits>(
-        ws.contact.data(), ws.deep_saturation.data(), ws.out_of_fit.data(),
-        data.commanded.data(), current_max);
-    if (any_on || events.openEpisodes() > 0) {
-      for (int c = 0; c < Plant::kCoils; ++c) {
-        events.mark(EventKind::skid_contact, c, ws.contact[c] == plant::Contact::skid, t);
-        events.mark(EventKind::rail_contact, c, ws.contact[c] == plant::Contact::rail, t);
-        events.mark(EventKind::deep_saturation, c, ws.deep_saturation[c], t);
-        events.mark(EventKind::out_of_fit, c, ws.out_of_fit[c], t);
-      }
-      for (int u = 0; u < kUnits; ++u) {
-        events.mark(EventKind::current_upper_limit, u, data.commanded[u] >= current_max, t);
-        events.mark(EventKind::current_lower_limit, u, data.commanded[u] <= 0.0, t);
-      }
-    }
+    // The current-limit events read the controllers' commands.
+    detail::markStepEvents<Plant>(events, ws, data.commanded.data(), current_max, t);
 
     const bool in_window = t >= from;
     const bool row_due = n % row_stride == 0;
@@ -472,15 +459,7 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
           cacc.at_volt_limit[u] += data.voltage_limit[u];
         }
       }
-      acc.magnet_accel.add(ms.magnet_accel - ms.magnet_accel_geo);
-      acc.magnet_accel_raw.add(ms.magnet_accel);
-      if (row_due) {
-        for (int i = 0; i < 3; ++i) {
-          acc.body[i].push_back(ms.body_accel[i] - ms.body_accel_geo[i]);
-          if (plant.hasCurve()) acc.body_raw[i].push_back(ms.body_accel[i]);
-        }
-        acc.magnet_rows.push_back(ms.magnet_accel - ms.magnet_accel_geo);
-      }
+      detail::accumulateAccelerations(acc, ms, row_due, plant.hasCurve());
     }
     if (row_due) {
       if (!row(t, xp, dxp, actual, ws, ms, data)) {

@@ -57,6 +57,47 @@ struct WindowAccumulator {
   long long steps = 0;
 };
 
+namespace detail {
+
+/// The events of one step boundary (SPEC 4; sim/events.h): contacts, deep saturation and out of
+/// fit per coil, the current limits per unit (of `current`). Skipped when nothing is on and no
+/// episode is open (the usual case: the marks would change nothing).
+template <class Plant>
+void markStepEvents(EventLog& events, const typename Plant::Workspace& ws, const double* current,
+                    double current_max, double t) {
+  const bool any_on = eventOn<Plant::kCoils, Plant::kUnits>(
+      ws.contact.data(), ws.deep_saturation.data(), ws.out_of_fit.data(), current, current_max);
+  if (!any_on && events.openEpisodes() == 0) return;
+  for (int c = 0; c < Plant::kCoils; ++c) {
+    events.mark(EventKind::skid_contact, c, ws.contact[c] == plant::Contact::skid, t);
+    events.mark(EventKind::rail_contact, c, ws.contact[c] == plant::Contact::rail, t);
+    events.mark(EventKind::deep_saturation, c, ws.deep_saturation[c], t);
+    events.mark(EventKind::out_of_fit, c, ws.out_of_fit[c], t);
+  }
+  for (int u = 0; u < Plant::kUnits; ++u) {
+    events.mark(EventKind::current_upper_limit, u, current[u] >= current_max, t);
+    events.mark(EventKind::current_lower_limit, u, current[u] <= 0.0, t);
+  }
+}
+
+/// The window's acceleration statistics of one step, and on row steps the rows of the Sperling
+/// signals (curve-subtracted, and raw on a curve).
+template <int NUnits>
+void accumulateAccelerations(WindowAccumulator<NUnits>& acc, const plant::MetricSignals& ms,
+                             bool row_due, bool curve) {
+  acc.magnet_accel.add(ms.magnet_accel - ms.magnet_accel_geo);
+  acc.magnet_accel_raw.add(ms.magnet_accel);
+  if (row_due) {
+    for (int i = 0; i < 3; ++i) {
+      acc.body[i].push_back(ms.body_accel[i] - ms.body_accel_geo[i]);
+      if (curve) acc.body_raw[i].push_back(ms.body_accel[i]);
+    }
+    acc.magnet_rows.push_back(ms.magnet_accel - ms.magnet_accel_geo);
+  }
+}
+
+}  // namespace detail
+
 /// Loop counters that the caller reads after the run.
 struct LoopInfo {
   RunStatus status = RunStatus::ok;
@@ -129,23 +170,7 @@ LoopInfo simulate(const Scenario& sc, const Plant& plant, std::array<Ctrl, Plant
       break;
     }
 
-    // Events, at step boundaries only; skipped when nothing is on and no episode is open (the
-    // usual case: the marks would change nothing).
-    const bool any_on = detail::eventOn<Plant::kCoils, Plant::kUnits>(
-        ws.contact.data(), ws.deep_saturation.data(), ws.out_of_fit.data(), current.data(),
-        current_max);
-    if (any_on || events.openEpisodes() > 0) {
-      for (int c = 0; c < Plant::kCoils; ++c) {
-        events.mark(EventKind::skid_contact, c, ws.contact[c] == plant::Contact::skid, t);
-        events.mark(EventKind::rail_contact, c, ws.contact[c] == plant::Contact::rail, t);
-        events.mark(EventKind::deep_saturation, c, ws.deep_saturation[c], t);
-        events.mark(EventKind::out_of_fit, c, ws.out_of_fit[c], t);
-      }
-      for (int u = 0; u < Plant::kUnits; ++u) {
-        events.mark(EventKind::current_upper_limit, u, current[u] >= current_max, t);
-        events.mark(EventKind::current_lower_limit, u, current[u] <= 0.0, t);
-      }
-    }
+    detail::markStepEvents<Plant>(events, ws, current.data(), current_max, t);
 
     const bool in_window = t >= from;
     const bool row_due = n % row_stride == 0;
@@ -165,15 +190,7 @@ LoopInfo simulate(const Scenario& sc, const Plant& plant, std::array<Ctrl, Plant
           ws.gap.data(), current.data(), target, current_max,
           {acc.err_max.data(), acc.err_sq.data(), acc.cur_max.data(), acc.cur_sq.data(),
            acc.at_limit.data()});
-      acc.magnet_accel.add(ms.magnet_accel - ms.magnet_accel_geo);
-      acc.magnet_accel_raw.add(ms.magnet_accel);
-      if (row_due) {
-        for (int i = 0; i < 3; ++i) {
-          acc.body[i].push_back(ms.body_accel[i] - ms.body_accel_geo[i]);
-          if (plant.hasCurve()) acc.body_raw[i].push_back(ms.body_accel[i]);
-        }
-        acc.magnet_rows.push_back(ms.magnet_accel - ms.magnet_accel_geo);
-      }
+      detail::accumulateAccelerations(acc, ms, row_due, plant.hasCurve());
     }
     if (row_due) {
       // A row function may return false when a value it would record is not finite (a derived
