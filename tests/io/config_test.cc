@@ -67,9 +67,9 @@ TEST(Registry, EveryFieldOnceWithDocUnitAndRange) {
   RegistryChecker checker;
   visitScenario(s, checker);
   EXPECT_TRUE(checker.problems.empty()) << ::testing::PrintToString(checker.problems);
-  // 137 fields in scenario.h: a new field needs a line in params.h (and this count bumped).
+  // 138 fields in scenario.h: a new field needs a line in params.h (and this count bumped).
   // (The [[fault]] list's entries are visited by visitFault: faultKeys().)
-  EXPECT_EQ(checker.keys.size(), 137u);
+  EXPECT_EQ(checker.keys.size(), 138u);
   EXPECT_EQ(std::set<std::string>(checker.keys.begin(), checker.keys.end()).size(),
             checker.keys.size());
   EXPECT_EQ(checker.keys, allKeys());
@@ -469,12 +469,13 @@ TEST(BadInputCount, AtLeastForty) { EXPECT_GE(kBadInputs.size(), 40u); }
 TEST(Errors, MissingFileAndDirectory) {
   TempDir dir;
   const std::string missing = (dir.path() / "missing.toml").string();
-  for (const std::string& path : {missing, dir.path().string()}) {
+  for (const auto& [path, why] : {std::pair{missing, std::string("No such file or directory")},
+                                  std::pair{dir.path().string(), std::string("is a directory, not a regular file")}}) {
     try {
       loadScenario(path);
       FAIL() << "accepted " << path;
     } catch (const ConfigError& e) {
-      EXPECT_EQ(std::string(e.what()), path + ": cannot open scenario file");
+      EXPECT_EQ(std::string(e.what()), path + ": cannot open scenario file: " + why);
       EXPECT_EQ(e.line, 0);
       EXPECT_EQ(e.key, "");
     }

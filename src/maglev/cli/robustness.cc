@@ -24,8 +24,10 @@
 #include <toml++/toml.h>
 
 #include "maglev/cli/commands.h"
+#include "maglev/cli/process.h"
 #include "maglev/io/config.h"
 #include "maglev/io/csv_writer.h"
+#include "maglev/io/files.h"
 #include "maglev/magnet/force.h"
 #include "maglev/plant/single_point.h"
 #include "maglev/plant/vehicle.h"
@@ -100,11 +102,17 @@ std::vector<std::string> strings(const toml::table& t, const char* key, const st
 }
 
 Study loadStudy(const std::string& path) {
+  std::string content;
+  try {
+    content = io::readRegularFile(path);  // a regular file only (io/files.h): never a FIFO or folder
+  } catch (const io::InputError& e) {
+    throw StudyError(path + ": cannot read the study file: " + e.reason);
+  }
   toml::table t;
   try {
-    t = toml::parse_file(path);
+    t = toml::parse(content, path);
   } catch (const toml::parse_error& e) {
-    throw StudyError(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
+    throw StudyError(path + ":" + std::to_string(e.source().begin.line) + ": " + tomlErrorMessage(e, content));
   }
   Study s;
   s.file = path;
@@ -163,6 +171,7 @@ struct Job {
   Scenario sc;
   sim::RunResult result;
   std::string error;
+  bool stopped_in_setup = false;
 };
 
 double num(const json& v) { return v.is_number() ? v.get<double>() : std::nan(""); }
@@ -318,7 +327,26 @@ int runRobustness(const RobustnessArgs& a, const std::atomic<bool>* stop) {
     std::fprintf(stderr, "maglev robustness: no condition selected (--only names none of the study's)\n");
     return kExitBadInput;
   }
-  fs::create_directories(a.out);
+  // The study's tables are one result, committed together with robustness.json last (io/files.h);
+  // an input that is one of the outputs, or an output that cannot be written (a folder named
+  // robustness.json), is refused before anything runs.
+  const std::string md_path = a.out + "/robustness.md", csv_path = a.out + "/robustness.csv",
+                    json_path = a.out + "/robustness.json";
+  std::vector<std::string> targets = {md_path, csv_path, json_path};
+  for (const auto& j : jobs)
+    for (const char* f : {"/timeseries.csv", "/metrics.json"}) targets.push_back(j.dir + f);
+  try {
+    io::refuseOutputAsInput(st.file, targets);
+    for (const auto& j : jobs) {
+      io::refuseOutputAsInput(j.file, targets);
+      for (const std::string& f : inputFiles(j.sc)) io::refuseOutputAsInput(f, targets);  // load tables
+    }
+  } catch (const io::InputError& e) {
+    std::fprintf(stderr, "maglev robustness: %s\n", e.what());
+    return kExitBadInput;
+  }
+  io::createFolder(a.out);
+  io::checkOutputTargets(targets);
   const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
   const unsigned threads = std::min<unsigned>(a.jobs > 0 ? static_cast<unsigned>(a.jobs) : hw,
                                               static_cast<unsigned>(jobs.size()));
@@ -336,6 +364,8 @@ int runRobustness(const RobustnessArgs& a, const std::atomic<bool>* stop) {
         opt.out_dir = j.dir;
         opt.stop = stop;
         j.result = sim::runScenario(j.sc, opt);
+      } catch (const sim::SetupInterrupted&) {
+        j.stopped_in_setup = true;  // stopped before its first step: no files, as interrupted
       } catch (const std::exception& e) {
         j.error = e.what();
       }
@@ -357,8 +387,9 @@ int runRobustness(const RobustnessArgs& a, const std::atomic<bool>* stop) {
       return kExitError;
     }
   for (const auto& j : jobs)
-    if (j.result.status == sim::RunStatus::interrupted) {
-      std::fprintf(stderr, "maglev robustness: interrupted; no table written\n");
+    if (j.stopped_in_setup || j.result.status == sim::RunStatus::interrupted) {
+      std::fprintf(stderr, "maglev robustness: interrupted; the run folders hold complete files up to then, "
+                           "no table written%s\n", stoppedBy().c_str());
       return kExitInterrupted;
     }
 
@@ -379,7 +410,6 @@ int runRobustness(const RobustnessArgs& a, const std::atomic<bool>* stop) {
   for (const auto& c : st.cases) cases.push_back({{"name", c.name}, {"label", c.label}});
   const json out = {{"study", st.file}, {"name", st.name}, {"wall_time_s", wall}, {"threads", threads},
                     {"overrides", a.sets}, {"cases", cases}, {"conditions", conditions}, {"rows", rows}};
-  io::writeFileAtomic(a.out + "/robustness.json", out.dump(2) + "\n");
   std::string csv = "case,condition,controller,status,verdict,max_e_front_mm,max_e_rear_mm,e_rms_front_mm,"
                     "e_rms_rear_mm,peak_current_A,peak_voltage_V,contacts,W\n";
   for (const auto& row : rows) {
@@ -392,9 +422,14 @@ int runRobustness(const RobustnessArgs& a, const std::atomic<bool>* stop) {
     csv += "," + std::to_string(row["contacts"].get<long long>()) + "," +
            (row["W"].is_number() ? fmt(row["W"].get<double>(), 4) : std::string()) + "\n";
   }
-  io::writeFileAtomic(a.out + "/robustness.csv", csv);
   const std::string md = markdownTable(st, rows, wall, threads);
-  io::writeFileAtomic(a.out + "/robustness.md", md);
+  {
+    io::PendingFile md_file(md_path), csv_file(csv_path), json_file(json_path);
+    md_file.write(md);
+    csv_file.write(csv);
+    json_file.write(out.dump(2) + "\n");
+    io::commitTogether({&md_file, &csv_file, &json_file});
+  }
 
   int rc = kExitOk;
   if (!a.no_figures) {
@@ -434,7 +469,14 @@ void addRobustnessCommand(CLI::App& app, CommandRegistry& reg) {
       ->allow_extra_args(false)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   c->add_flag("--quiet", args->quiet, "Print nothing but errors");
   c->add_flag("--no-figures", args->no_figures, "Skip DIR/figures/ (no Python needed)");
-  reg.add(c, [args, &reg] { return runRobustness(*args, reg.stop); });
+  reg.add(c, [args, &reg] {
+    try {
+      return runRobustness(*args, reg.stop);
+    } catch (const std::exception& e) {  // io::IoError: an output that cannot be written
+      std::fprintf(stderr, "maglev robustness: error: %s\n", e.what());
+      return kExitError;
+    }
+  });
 }
 
 }  // namespace maglev::cli

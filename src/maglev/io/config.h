@@ -30,6 +30,10 @@ struct ConfigError : std::runtime_error {
 ConfigError keyError(const std::string& path, const std::vector<std::string>& overrides,
                      const std::string& key, const std::string& message);
 
+/// A toml++ parse error's message; for a key given twice, the key as its line writes it (toml++
+/// 3.3 garbles quoted keys there). `text` is the parsed text.
+std::string tomlErrorMessage(const toml::parse_error& e, std::string_view text);
+
 /// Reads a TOML scenario file, applies `overrides` ("KEY=VALUE", in order), validates; throws
 /// ConfigError.
 Scenario loadScenario(const std::string& path, const std::vector<std::string>& overrides = {});
@@ -54,6 +58,10 @@ nlohmann::json getValue(const Scenario& s, const std::string& key);
 
 /// Cross-field checks (timing, gaps, run size, wavelengths); throws ConfigError naming the key.
 void validateScenario(const Scenario& s, const std::string& file);
+
+/// The files a run of `s` reads besides its scenario file: the CSV tables of the load time
+/// functions of type "table" (load.force, load.pitch_moment, load.roll_moment).
+std::vector<std::string> inputFiles(const Scenario& s);
 
 /// Every key as nested JSON objects following the dotted keys.
 nlohmann::json scenarioToJson(const Scenario& s);

@@ -1,5 +1,7 @@
 #include "maglev/io/csv_reader.h"
 
+#include "maglev/io/files.h"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -198,21 +200,14 @@ CsvError::CsvError(const std::string& path, std::size_t line, const std::string&
 
 void streamCsv(const std::string& path, const CsvHeaderFn& on_header, const CsvRowFn& on_row,
                std::size_t block_bytes) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw CsvError(path, 0, "is a directory, not a CSV file");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw CsvError(path, 0, "cannot open file for reading (missing or unreadable)");
+  // A regular file only (io/files.h): a directory or device is refused, a FIFO never blocks.
   CsvParser parser(path, on_header, on_row);
   LineSplitter lines(parser);
-  std::vector<char> block(std::max<std::size_t>(block_bytes, 1));
-  while (in) {
-    in.read(block.data(), static_cast<std::streamsize>(block.size()));
-    const auto got = static_cast<std::size_t>(in.gcount());
-    if (got > 0) lines.piece(std::string_view(block.data(), got));
+  try {
+    readRegularFileBlocks(path, [&](std::string_view block) { lines.piece(block); }, block_bytes);
+  } catch (const InputError& e) {
+    throw CsvError(path, 0, e.reason);
   }
-  if (in.bad()) throw CsvError(path, 0, "read error");
   lines.end();
 }
 

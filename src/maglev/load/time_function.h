@@ -10,11 +10,18 @@
 ///          increasing; second column the value), the end values held outside it
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "maglev/io/scenario.h"
 
 namespace maglev::load {
+
+/// The (t, value) rows of the CSV table file `path`: two columns, at least one row, t strictly
+/// increasing. Throws std::invalid_argument "PATH: what is wrong" (a missing file, not a regular
+/// file, a malformed table). Scenario validation calls it, so a bad table is refused when the
+/// scenario is read (exit status 2, nothing written), not when the run starts.
+std::pair<std::vector<double>, std::vector<double>> readTable(const std::string& path);
 
 class TimeFunction {
  public:
