@@ -9,7 +9,7 @@ DEB_PACKAGES := cmake g++ make pkg-config libeigen3-dev libcli11-dev libtomlplus
   clang libclang-rt-14-dev pybind11-dev python3-dev python3-pytest \
   libnlopt-cxx-dev libmatio-dev
 
-.PHONY: all deps build test reproduce bench clean sanitize fuzz
+.PHONY: all deps build test reproduce robustness bench clean sanitize fuzz
 
 all: build
 
@@ -59,6 +59,11 @@ fuzz: deps
 
 reproduce: build
 	$(BUILD)/bin/maglev reproduce --out out/reproduce
+
+# The robustness study of issue 17 (docs/robustness.md): both controllers under the real
+# levitation chain, scenarios/robustness/study.toml; table and figures in out/robustness.
+robustness: build
+	$(BUILD)/bin/maglev robustness --out out/robustness
 
 # Benchmarks on one core, five repetitions, medians (docs/performance.md).
 bench: build

@@ -294,5 +294,161 @@ TEST(AnalysisSimulation, VehicleTravellingWaveMatchesTheLinearGain) {
   }
 }
 
+// ---- The chain: coil actuator and real sensors (docs/analysis.md, "The actuator and the sensors")
+
+/// The scenario with the coil actuator (PI loop) and real sensors without noise and quantiser
+/// (what the linear model leaves out), the rate from `rate`.
+Scenario withChain(Scenario sc, const std::string& rate) {
+  sc.actuator.type = "coil";
+  sc.sensor.type = "real";
+  sc.sensor.rate = rate;
+  sc.sensor.gap_noise = 0.0;
+  sc.sensor.accel_noise = 0.0;
+  sc.sensor.current_noise = 0.0;
+  sc.sensor.gap_quantum = 0.0;
+  sc.sensor.gap_delay = 2;
+  return sc;
+}
+
+// The linear model names the chain's states and keeps the loop's structure: a unit current, the
+// current loop's integral, the gap filter, the delay line and the observer per unit.
+TEST(AnalysisChain, StatesOfTheChainAreNamed) {
+  const LinearSystem ls = linearize(withChain(load("paper/straight_sine_pidsat.toml"), "observer"));
+  const Lti& cl = ls.closed_discrete;
+  for (const std::string st : {"current_1L_front", "current_loop_integral_1L_front", "sensor_gap_filter_1L_front",
+                               "sensor_gap_delay_1L_front_2", "sensor_observer_rate_1L_front", "sensor_accel_filter_1L_front"})
+    EXPECT_NO_THROW(cl.state(st)) << st;
+  EXPECT_EQ(cl.state_groups[static_cast<std::size_t>(cl.state("current_1L_front"))], "unit 1L_front coil current");
+  // 46 plant + 20 currents + 20 PIDSAT integrals + 20 x (loop integral, gap filter, 2 delays,
+  // accelerometer filter, 2 observer states).
+  EXPECT_EQ(cl.nx(), 46 + 20 + 20 + 20 * 7);
+  EXPECT_LT(ls.jacobian_check, 1e-6) << ls.jacobian;
+  EXPECT_LT(ls.op.max_derivative, 1e-6);
+  EXPECT_TRUE(stable(cl));
+}
+
+// What the linear model does not describe is refused, naming the key; never linearised without.
+TEST(AnalysisChain, RefusesWhatItDoesNotCover) {
+  const Scenario base = load("single_point_pid_sine.toml");
+  auto refusal = [&](Scenario sc) -> std::string {
+    try {
+      linearize(sc);
+    } catch (const NotCovered& e) {
+      return e.what();
+    }
+    return "(linearised)";
+  };
+  Scenario v = base;
+  v.actuator.type = "voltage";
+  EXPECT_NE(refusal(v).find("key 'actuator.type'"), std::string::npos) << refusal(v);
+  Scenario p = base;
+  p.actuator.type = "coil";
+  p.actuator.current_loop = "p";
+  p.actuator.loop_kp = 100.0;
+  EXPECT_NE(refusal(p).find("key 'actuator.current_loop'"), std::string::npos) << refusal(p);
+  Scenario f = base;
+  f.faults.push_back({"amplifier_off", "unit", 1.0, 0.0, 0.0});
+  EXPECT_NE(refusal(f).find("key 'fault[0].kind'"), std::string::npos) << refusal(f);
+  Scenario m = base;
+  m.load.payload_mass = 10.0;
+  EXPECT_NE(refusal(m).find("key 'load.payload_mass'"), std::string::npos) << refusal(m);
+  Scenario b = withChain(base, "true");
+  b.sensor.gap_bias = 1e-4;
+  EXPECT_NE(refusal(b).find("key 'sensor.gap_bias'"), std::string::npos) << refusal(b);
+}
+
+// The single point with the coil, real sensors (low-pass, 2-sample delay) and each rate
+// estimator on 10-um sines: the simulated gap's amplitude and phase against the exact discrete
+// closed loop, within 2 % and 2 degrees.
+TEST(AnalysisChain, SinglePointSinesWithCoilAndRealSensors) {
+  for (const std::string rate : {"observer", "difference"}) {
+    Scenario sc = withChain(load("single_point_pid_sine.toml"), rate);
+    sc.sim.initial_gap = sc.sim.target_gap;
+    sc.sim.metrics_from = 0.0;
+    sc.output.columns = {"gap"};
+    sc.track.irregularity.amplitude = 1e-5;
+    sc.track.irregularity.onset_length = 0.0;
+    sc.track.start_time = 0.3;
+    const LinearSystem ls = linearize(sc);
+    const std::vector<double> freqs = {1.0, 5.0, 20.0, 60.0};
+    const WaveResponse h = trackWaveResponse(ls, freqs, true);
+    const int gap = static_cast<int>(std::find(h.outputs.begin(), h.outputs.end(), "gap") - h.outputs.begin());
+    for (std::size_t i = 0; i < freqs.size(); ++i) {
+      const double f = freqs[i];
+      Scenario s = sc;
+      s.track.irregularity.wavelength = s.track.speed / f;
+      // (Settled past the lift-off from zero current as well.)
+      const double settle = 3.0, periods = std::max(2.0, std::ceil(0.5 * f));
+      s.sim.duration = settle + periods / f;
+      const auto r = runKept(s);
+      double amp, phase;
+      fitSine(column(r, "t"), column(r, "gap"), f, settle, s.sim.duration + 1e-9, s.track.start_time, amp, phase);
+      const std::complex<double> lin = h.h(static_cast<int>(i), gap);
+      const double ratio = amp / s.track.irregularity.amplitude;
+      EXPECT_NEAR(ratio / std::abs(lin), 1.0, 0.02) << rate << " " << f << " Hz";
+      const double dphi = std::remainder(phase - std::arg(lin), 2 * std::numbers::pi) * 180.0 / std::numbers::pi;
+      EXPECT_LT(std::abs(dphi), 2.0) << rate << " " << f << " Hz";
+      std::printf("  chain (coil, real sensors, rate %s) sine %5.1f Hz: simulated %.5f, linear %.5f (ratio - 1 = %.1e), phase %.1e deg\n",
+                  rate.c_str(), f, ratio, std::abs(lin), ratio / std::abs(lin) - 1.0, dphi);
+    }
+  }
+}
+
+// The vehicle in the chain (coil, real sensors, observer) and a 1e-6 A step on unit 1L_front's
+// current command at 3 s: the chain starts with zero currents, and the lift-off (the chopper at
+// its limit for ~35 ms) leaves a 1.7-mm dip that rings in the lightly damped body modes (at 0.3 s
+// the step's linear prediction is off by 5-30 %, at 1.5 s by 0.5 %); by 3 s the base run is
+// within 0.14 um of the target. The runs' difference against the discrete closed loop's step
+// response over 0.5 s, within 1e-3 of its peak.
+TEST(AnalysisChain, VehicleStepWithCoilAndRealSensors) {
+  Scenario sc = withChain(load("paper/straight_sine_pidsat.toml"), "observer");
+  sc.track.irregularity.type = "none";
+  sc.eddy.coils = "none";
+  sc.sim.initial_gap = sc.sim.target_gap;
+  sc.sim.metrics_from = 0.0;
+  sc.output.columns = {"gap_*", "current_1L_front", "body_accel_center"};
+  const LinearSystem ls = linearize(sc);
+  const double amp = 1e-6, t_step = 3.0;
+  const double ff = sc.controller.pidsat.feedforward_current > 0.0 ? sc.controller.pidsat.feedforward_current : ls.op.units[0].current;
+  auto with = [&](double step) {
+    sim::RunOptions opt;
+    opt.custom_controller = [&, step](int u) -> control::ControlLaw {
+      auto pid = std::make_shared<control::PidSat>(sc.controller.pidsat, sc.controller.current_max, sc.sim.target_gap,
+                                                   ff, sc.sim.control_period);
+      const double add = u == 0 ? step : 0.0;
+      return [pid, add, t_step](const control::Measurement& m) { return pid->update(m) + (m.t >= t_step - 1e-9 ? add : 0.0); };
+    };
+    return runKept(sc, opt);
+  };
+  sc.sim.duration = t_step + 0.5;
+  const auto base = with(0.0), stepped = with(amp);
+  {
+    const auto g = column(base, "gap_1L_front"), t = column(base, "t");
+    double m = 0.0;
+    for (std::size_t k = 0; k < g.size(); ++k)
+      if (t[k] >= t_step) m = std::max(m, std::abs(g[k] - sc.sim.target_gap));
+    std::printf("  base run after the step time: max |gap_1L_front - target| %.3e m\n", m);
+  }
+  const std::vector<std::string> outs = {"gap_1L_front", "gap_1L_rear", "gap_3L_front", "current_1L_front", "body_accel_center"};
+  const int stride = static_cast<int>(std::llround(sc.output.every / sc.sim.dt));
+  const int k0 = static_cast<int>(std::llround(t_step / sc.sim.dt));
+  const int samples = static_cast<int>(std::llround(sc.sim.duration / sc.sim.dt)) - k0;
+  const Eigen::MatrixXd lin = discreteStep(ls.closed_discrete, "current_disturbance_1L_front", amp, samples, stride, outs);
+  for (std::size_t o = 0; o < outs.size(); ++o) {
+    const auto b = column(base, outs[o]), s = column(stepped, outs[o]);
+    const double scale = lin.col(static_cast<int>(o)).cwiseAbs().maxCoeff();
+    double worst = 0.0;
+    for (int k = 0; k < lin.rows(); ++k) {
+      const std::size_t row = static_cast<std::size_t>(k0 / stride + k);
+      ASSERT_LT(row, b.size());
+      worst = std::max(worst, std::abs((s[row] - b[row]) - lin(k, static_cast<int>(o))));
+    }
+    EXPECT_GT(scale, 0.0) << outs[o];
+    EXPECT_LT(worst, 1e-3 * scale) << outs[o] << ": scale " << scale;
+    std::printf("  chain step of 1e-6 A at 1L_front: %-18s peak %.3e, largest linear - nonlinear %.2e (%.2e relative)\n",
+                outs[o].c_str(), scale, worst, worst / scale);
+  }
+}
+
 }  // namespace
 }  // namespace maglev::analysis

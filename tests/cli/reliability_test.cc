@@ -671,6 +671,85 @@ TEST(Inputs, AnInputThatIsAnOutputIsRefused) {
   EXPECT_NE(r.err.find("is also an output of this command"), std::string::npos) << r.err;
 }
 
+// ---- issue 17's inputs under the same checks: load tables, sensor, actuator and fault keys ------
+
+TEST(ChainInputs, BadTablesAndKeysAreExitTwoNamingFileKeyAndRangeAndWriteNothing) {
+  const TempDir tmp;
+  std::ofstream(tmp.path() / "down.csv") << "t,N\n0,0\n1,10\n0.5,20\n";
+  std::ofstream(tmp.path() / "three.csv") << "t,N,x\n0,0,0\n";
+  fs::create_directory(tmp.path() / "adir");
+  ASSERT_EQ(::mkfifo((tmp.path() / "t.fifo").c_str(), 0644), 0);
+  struct Bad {
+    std::vector<std::string> sets;
+    std::string expected;  ///< in the message, after "key '...'"
+  };
+  const std::string table = "load.force.type=table";
+  const std::vector<Bad> cases = {
+      {{table, "load.force.table=missing.csv"}, "key 'load.force.table': missing.csv: cannot open"},
+      {{table, "load.force.table=adir"}, "key 'load.force.table': adir: is a directory, not a regular file"},
+      {{table, "load.force.table=t.fifo"}, "key 'load.force.table': t.fifo: is a FIFO, not a regular file"},
+      {{table, "load.force.table=down.csv"}, "key 'load.force.table': down.csv: t must increase strictly (data row 3)"},
+      {{table, "load.force.table=three.csv"}, "key 'load.force.table': three.csv: expected two columns"},
+      {{table}, "key 'load.force.type': load.force.type = \"table\" needs load.force.table"},
+      {{"sensor.gap_noise=-1e-6"}, "key 'sensor.gap_noise': value -1e-06 is out of range [0, 0.01] m"},
+      {{"sensor.gap_delay=65"}, "key 'sensor.gap_delay': value 65 is out of range [0, 64] periods"},
+      {{"sensor.rate=kalman"}, "key 'sensor.rate': "},
+      {{"actuator.type=coil", "actuator.loop_bandwidth=0"}, "key 'actuator.loop_bandwidth': value 0 is out of range [0.1, 100000] Hz"},
+      {{"actuator.type=coil", "actuator.current_loop=p"}, "key 'actuator.current_loop': actuator.current_loop = \"p\" (voltage control) needs its gain: set actuator.loop_kp > 0"},
+      {{"fault=[{kind=\"amplifier_off\", unit=\"unit\", time=-1}]"}, "key 'fault[1].time': value -1 is out of range [0, 100000] s"},
+  };
+  int i = 0;
+  for (const auto& c : cases) {
+    const std::string out = "o" + std::to_string(i++);
+    const Result r = maglev(shortRun(out, c.sets), tmp.path(), 10s);
+    EXPECT_EQ(r.status, 2) << c.expected << " (signal " << r.signal << "): " << r.err;
+    EXPECT_NE(r.err.find("maglev run: --set"), std::string::npos) << r.err;  // where the key was set
+    EXPECT_NE(r.err.find(c.expected), std::string::npos) << c.expected << " in " << r.err;
+    EXPECT_FALSE(fs::exists(tmp.path() / out)) << r.err;
+  }
+  // The range is in the message: the file of the key (a --set here, the scenario's line in a file).
+  std::ofstream(tmp.path() / "bad.toml") << fileText(kSinglePoint) << "\n[sensor]\ntype = \"real\"\ngap_noise = 1.0\n";
+  Result r = maglev({"run", "bad.toml", "--out", "f", "--quiet"}, tmp.path());
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("bad.toml:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("key 'sensor.gap_noise': value 1 is out of range [0, 0.01] m"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(tmp.path() / "f"));
+  // A table that is one of the run's outputs (a valid table under the name timeseries.csv) is
+  // refused as such.
+  fs::create_directory(tmp.path() / "q");
+  std::ofstream(tmp.path() / "q/timeseries.csv") << "t,N\n0,0\n1,10\n";
+  r = maglev(shortRun("q", {table, "load.force.table=q/timeseries.csv"}), tmp.path());
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("q/timeseries.csv: is also an output of this command"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(tmp.path() / "q/metrics.json"));
+  // The robustness study: a bad override is exit 2 before anything runs or is written.
+  r = maglev({"robustness", "--out", "rob", "--only", "baseline", "--no-figures", "--quiet", "--set", table, "--set",
+              "load.force.table=down.csv"},
+             tmp.path(), 30s);
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("key 'load.force.table': down.csv: t must increase strictly"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(tmp.path() / "rob"));
+  // ... and a study file that is a FIFO is refused without blocking.
+  r = maglev({"robustness", "--study", "t.fifo", "--out", "rob", "--no-figures", "--quiet"}, tmp.path(), 10s);
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("t.fifo: cannot read the study file: is a FIFO, not a regular file"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(tmp.path() / "rob"));
+}
+
+TEST(ChainInputs, AnEditedLoadTableIsNotAlreadyDone) {
+  const TempDir tmp;
+  const fs::path csv = tmp.path() / "force.csv";
+  std::ofstream(csv) << "t,N\n0,0\n0.15,100\n";
+  const fs::path sw = writeSweep(tmp.path(), "s.toml", "[vary]\n\"track.speed\" = [30.0, 31.0]\n", kSinglePoint,
+                                 "\"sim.duration=0.2\", \"sim.metrics_from=0.1\", \"load.force.type=table\", "
+                                 "\"load.force.table=" + csv.string() + "\"");
+  ASSERT_EQ(maglev({"sweep", sw.string(), "--out", "o", "--quiet"}, tmp.path()).status, 0);
+  std::ofstream(csv) << "t,N\n0,0\n0.15,200\n";  // the table's rows edited, its name the same
+  const Result r = maglev({"sweep", sw.string(), "--out", "o", "--quiet"}, tmp.path());
+  EXPECT_EQ(r.status, 2) << r.err;  // not "already done" with the old table's results
+  EXPECT_NE(r.err.find("the base scenario, its fixed sets or the values changed since"), std::string::npos) << r.err;
+}
+
 // ---- a pair that is not one commit's is refused by its readers ---------------------------------
 
 TEST(ResultPair, ReadersRefuseAPairThatDoesNotMatch) {

@@ -3,7 +3,13 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <cstdio>
+
+#include "maglev/actuator/coil.h"
 #include "maglev/analysis/beta1_rule.h"
+#include "maglev/plant/single_point.h"
+#include "maglev/plant/vehicle.h"
+#include "maglev/sensor/sensors.h"
 
 namespace maglev::analysis {
 
@@ -48,32 +54,88 @@ Lti controllerBlock(const Scenario& sc, const OperatingPoint& op, int unit, cons
 }
 
 Lti closeLoop(const Lti& plant, const std::vector<Lti>& controllers, const ModelLayout& layout,
-              const std::vector<std::string>& suffixes, int open_unit) {
+              const std::vector<std::string>& suffixes, int open_unit, const std::vector<Lti>* sensors,
+              const std::vector<Lti>* loops) {
+  const bool sensed = sensors && !sensors->empty(), looped = loops && !loops->empty();
   std::vector<const Lti*> blocks = {&plant};
   for (const Lti& c : controllers) blocks.push_back(&c);
+  if (sensed)
+    for (const Lti& b : *sensors) blocks.push_back(&b);
+  if (looped)
+    for (const Lti& b : *loops) blocks.push_back(&b);
   std::vector<Wire> wires;
   std::vector<ExternalInput> inputs;
   std::vector<std::string> outputs;
   const int nu = static_cast<int>(suffixes.size());
+  auto command = [&](const std::string& s) { return (looped ? "loop_cmd" : "current") + s; };
   for (int u = 0; u < nu; ++u) {
     const std::string& s = suffixes[u];
-    wires.push_back({"gap" + s, "ctrl_gap" + s});
-    wires.push_back({"gap_rate" + s, "ctrl_gap_rate" + s});
-    if (u != open_unit) wires.push_back({"current_cmd" + s, "current" + s});
+    if (sensed) {
+      wires.push_back({"gap" + s, "sens_gap" + s});
+      wires.push_back({"gap_rate" + s, "sens_rate" + s});
+      wires.push_back({"sensor_accel" + s, "sens_accel" + s});
+      wires.push_back({"meas_gap" + s, "ctrl_gap" + s});
+      wires.push_back({"meas_gap_rate" + s, "ctrl_gap_rate" + s});
+    } else {
+      wires.push_back({"gap" + s, "ctrl_gap" + s});
+      wires.push_back({"gap_rate" + s, "ctrl_gap_rate" + s});
+    }
+    if (looped) {
+      wires.push_back({"current" + s, "loop_meas" + s});
+      wires.push_back({"voltage_cmd" + s, "voltage" + s});
+    }
+    if (u != open_unit) wires.push_back({"current_cmd" + s, command(s)});
   }
   if (open_unit >= 0) {
-    inputs.push_back({"loop_in", "current" + suffixes[open_unit]});
+    inputs.push_back({"loop_in", command(suffixes[open_unit])});
     outputs.push_back("current_cmd" + suffixes[open_unit]);
   } else {
     for (const std::string& w : layout.exogenous) inputs.push_back({w, w});
-    for (int u = 0; u < nu; ++u) inputs.push_back({"current_disturbance" + suffixes[u], "current" + suffixes[u]});
+    for (int u = 0; u < nu; ++u) inputs.push_back({"current_disturbance" + suffixes[u], command(suffixes[u])});
     outputs = layout.outputs;
     for (int u = 0; u < nu; ++u) outputs.push_back("current_cmd" + suffixes[u]);
+    if (looped)
+      for (int u = 0; u < nu; ++u) outputs.push_back("voltage_cmd" + suffixes[u]);
   }
   return connect(blocks, wires, inputs, outputs);
 }
 
+void checkCoverage(const Scenario& sc) {
+  auto refuse = [](const std::string& key, const std::string& why) {
+    throw NotCovered("key '" + key + "': " + why +
+                     "; the linear analysis does not cover it and does not linearise the scenario without it");
+  };
+  if (!sc.faults.empty())
+    refuse("fault[0].kind", "a fault ('" + sc.faults[0].kind + "') switches the loop's structure at a time");
+  if (sc.actuator.type == "voltage")
+    refuse("actuator.type", "'voltage' (a user law drives the chopper)");
+  if (sc.actuator.type == "coil" && sc.actuator.current_loop != "pi")
+    refuse("actuator.current_loop", "'" + sc.actuator.current_loop +
+                                        "' (the P loop's static error moves the controllers' operating point)");
+  if (sc.sensor.type == "real" && sc.sensor.gap_bias != 0.0)
+    refuse("sensor.gap_bias", "a bias moves the operating point");
+  if (sc.sensor.type == "real" && sc.sensor.accel_bias != 0.0 && sc.sensor.rate == "observer")
+    refuse("sensor.accel_bias", "a bias moves the operating point (through the observer)");
+  const LoadParams& l = sc.load;
+  if (l.payload_mass != 0.0) refuse("load.payload_mass", "a payload changes the static load");
+  if (l.force.type != "none") refuse("load.force.type", "a load time function ('" + l.force.type + "')");
+  if (l.pitch_moment.type != "none")
+    refuse("load.pitch_moment.type", "a load time function ('" + l.pitch_moment.type + "')");
+  if (l.roll_moment.type != "none")
+    refuse("load.roll_moment.type", "a load time function ('" + l.roll_moment.type + "')");
+  if (l.feedforward_payload) refuse("load.feedforward_payload", "the payload-told feedforward");
+}
+
+namespace {
+
+constexpr int coilsPerUnit(const Scenario& sc) {
+  return sc.sim.plant == "vehicle" ? plant::Vehicle::kCoilsPerUnit : plant::SinglePoint::kCoilsPerUnit;
+}
+
+}  // namespace
+
 LinearSystem linearize(const Scenario& sc, const LinearOptions& opt) {
+  checkCoverage(sc);
   LinearSystem ls;
   ls.scenario = sc;
   auto model = makeContinuousModel(sc);
@@ -98,20 +160,93 @@ LinearSystem linearize(const Scenario& sc, const LinearOptions& opt) {
     ls.jacobian = "central differences";
     ls.jacobian_check = ls.jacobian_check_ab = std::nan("");
   }
-  ls.plant_discrete = zeroOrderHold(ls.plant, ls.ts);
-  for (int u = 0; u < model->nu(); ++u) {
+  const int nu = model->nu();
+  for (int u = 0; u < nu; ++u) {
     ls.controllers.push_back(controllerBlock(sc, ls.op, u, layout.units[u], ls.suffixes[u], false, ls.ts));
     ls.controllers_discrete.push_back(controllerBlock(sc, ls.op, u, layout.units[u], ls.suffixes[u], true, ls.ts));
   }
-  ls.closed_continuous = closeLoop(ls.plant, ls.controllers, layout, ls.suffixes);
-  ls.closed_discrete = closeLoop(ls.plant_discrete, ls.controllers_discrete, layout, ls.suffixes);
-  ls.model = std::move(model);
+  // The chain's components (sim/chain.h).
+  const sensor::SensorDesign sd = sensor::designSensors(sc);
+  ls.coil = sc.actuator.type == "coil";
+  ls.sensed = !sensorsArePassThrough(sd);
+  std::shared_ptr<const ContinuousModel> used = std::move(model);
+  if (ls.coil || ls.sensed) {
+    auto cm = makeContinuousModel(sc, ls.coil ? ChainMode::coil : ChainMode::sensed);
+    const int n = ls.plant.nx();
+    Eigen::VectorXd x0 = ls.op.x, u0 = ls.op.u;
+    if (ls.coil) {
+      // The currents are states at their operating values; the chopper holds U = R_u I (at rest
+      // the motion EMF is zero), the current loop's integral K_i z = U.
+      x0.conservativeResize(n + nu);
+      x0.tail(nu) = ls.op.u;
+      u0 = actuator::circuitOf(sc).resistance * ls.op.u;
+    }
+    const Lti chain = linearizeCentral(*cm, x0, u0, ls.op.w, ls.steps);
+    // Its plant part against the plant's own Jacobian (closed form where it exists).
+    const Eigen::MatrixXd& pa = ls.plant.a;
+    const Eigen::MatrixXd& pb = ls.plant.b;
+    double check = relativeDifference(pa, chain.a.topLeftCorner(n, n));
+    if (ls.coil) {
+      check = std::max(check, relativeDifference(pb.leftCols(nu), chain.a.block(0, n, n, nu)));
+      check = std::max(check, relativeDifference(pb.rightCols(pb.cols() - nu), chain.b.block(0, nu, n, pb.cols() - nu)));
+    } else {
+      check = std::max(check, relativeDifference(pb, chain.b));
+    }
+    ls.jacobian = "central differences of the chain's composed derivative (" + std::string(ls.coil ? "plant | coil currents" : "plant") +
+                  "); its plant part agrees with the plant's " + ls.jacobian;
+    ls.jacobian_check = ls.jacobian_check_ab = check;
+    std::vector<double> dx(static_cast<std::size_t>(cm->nx()));
+    cm->derivative(x0.data(), u0.data(), ls.op.w.data(), dx.data());
+    for (double v : dx) ls.op.max_derivative = std::max(ls.op.max_derivative, std::abs(v));
+    ls.op.x = x0, ls.op.u = u0;
+    ls.plant = chain;
+    used = std::move(cm);
+  }
+  ls.plant_discrete = zeroOrderHold(ls.plant, ls.ts);
+  const ModelLayout& cl = used->layout();
+  if (ls.sensed) {
+    for (int u = 0; u < nu; ++u) {
+      const UnitNames names{ls.suffixes[u], ls.suffixes[u].empty() ? "" : "unit " + cl.units[u] + " "};
+      ls.sensors.push_back(sensorBlock(sd, names, false));
+      ls.sensors_discrete.push_back(sensorBlock(sd, names, true));
+    }
+    if (!ls.coil && sd.rate == sensor::RateKind::observer) {
+      // The accelerometer reads the acceleration at t_n with the currents held over the previous
+      // period (sim/chain.h's order).
+      std::vector<std::string> acc, groups;
+      for (int u = 0; u < nu; ++u) {
+        acc.push_back("sensor_accel" + ls.suffixes[u]);
+        groups.push_back(ls.suffixes[u].empty() ? "" : "unit " + cl.units[u] + " ");
+      }
+      ls.plant_discrete = withPreviousHeldInputs(ls.plant_discrete, nu, acc, groups);
+    }
+    std::string rate = sd.rate == sensor::RateKind::truth ? "true" : sd.rate == sensor::RateKind::difference ? "difference" : "observer";
+    ls.op.notes.push_back("sensors " + sc.sensor.type + ", rate " + rate +
+                          ": filters, delay and rate estimator as exact discrete blocks; noise and quantisation left out");
+  }
+  if (ls.coil) {
+    const actuator::LoopDesign ld = actuator::designLoop(sc, coilsPerUnit(sc));
+    for (int u = 0; u < nu; ++u) {
+      const UnitNames names{ls.suffixes[u], ls.suffixes[u].empty() ? "" : "unit " + cl.units[u] + " "};
+      ls.current_loops.push_back(currentLoopBlock(ld, names, false));
+      ls.current_loops_discrete.push_back(currentLoopBlock(ld, names, true));
+    }
+    char b[200];
+    std::snprintf(b, sizeof b, "coil actuator: PI current loop K_p = %.4g V/A, K_i = %.4g V/(A s) at the control period; "
+                  "the chopper's voltage limit is left out", ld.kp, ld.ki);
+    ls.op.notes.push_back(b);
+  }
+  ls.closed_continuous = closeLoop(ls.plant, ls.controllers, cl, ls.suffixes, -1, &ls.sensors, &ls.current_loops);
+  ls.closed_discrete = closeLoop(ls.plant_discrete, ls.controllers_discrete, cl, ls.suffixes, -1, &ls.sensors_discrete,
+                                 &ls.current_loops_discrete);
+  ls.model = std::move(used);
   return ls;
 }
 
 Lti loopAtUnit(const LinearSystem& ls, int unit, bool discrete) {
   Lti l = closeLoop(discrete ? ls.plant_discrete : ls.plant, discrete ? ls.controllers_discrete : ls.controllers,
-                    ls.model->layout(), ls.suffixes, unit);
+                    ls.model->layout(), ls.suffixes, unit, discrete ? &ls.sensors_discrete : &ls.sensors,
+                    discrete ? &ls.current_loops_discrete : &ls.current_loops);
   l.c = -l.c;
   l.d = -l.d;
   l.outputs = {"loop_out"};

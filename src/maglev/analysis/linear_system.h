@@ -12,17 +12,35 @@
 ///             K = (kp + Delta k_p) / (2 I0): u = I^2 linearised, the adaptation (Delta k_p, from
 ///             b_hat) frozen at its operating value.
 /// Within the current limits; the limits, contacts and anti-windup are not in the linear model.
+///
+/// The chain (sim/chain.h, docs/analysis.md "The actuator and the sensors"): with the coil
+/// actuator the continuous part is the chain's composed derivative (states [plant | unit
+/// currents], held inputs the chopper voltages) by central differences, and every unit's current
+/// loop a discrete block; with real sensors (or an estimated rate) every unit's sensor chain a
+/// discrete block (chain_blocks.h). Noise, quantisation and the chopper's limit are left out.
+/// What the linear model cannot describe (faults, loads of load.*, voltage-mode user laws, the
+/// P-only current loop, sensor biases) is refused: NotCovered.
 
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "maglev/analysis/chain_blocks.h"
 #include "maglev/analysis/lti.h"
 #include "maglev/analysis/operating_point.h"
 #include "maglev/analysis/plant_model.h"
 #include "maglev/io/scenario.h"
 
 namespace maglev::analysis {
+
+/// A scenario with a model the linear analysis does not cover; what() names the key.
+struct NotCovered : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
+};
+
+/// Throws NotCovered for the first key of `sc` whose model the linear analysis leaves out.
+void checkCoverage(const Scenario& sc);
 
 struct LinearOptions {
   IntegratorMode integrators = IntegratorMode::automatic;
@@ -47,6 +65,11 @@ struct LinearSystem {
   std::vector<std::string> units;
   /// The unit's names: the suffix of its signals ("" for the single point's one unit).
   std::vector<std::string> suffixes;
+  /// The chain's blocks per unit (empty without them): sensor chains and current loops,
+  /// continuous approximations and exact discrete.
+  std::vector<Lti> sensors, sensors_discrete, current_loops, current_loops_discrete;
+  bool coil = false;    ///< the coil actuator's currents are states; held inputs are voltages
+  bool sensed = false;  ///< sensor blocks between plant and controllers
 };
 
 /// Linearises the scenario (plant + its controller type) at its operating point.
@@ -65,7 +88,10 @@ Lti loopAtUnit(const LinearSystem& ls, int unit, bool discrete);
 
 /// Closes the loop of `plant` (inputs [held..., exogenous...]) with `controllers`; the plant's
 /// state offset in the result is 0.
+/// With `sensors` (one block per unit) the controllers read the sensor blocks; with `loops` the
+/// current commands go to the current loops, which drive the plant's voltages.
 Lti closeLoop(const Lti& plant, const std::vector<Lti>& controllers, const ModelLayout& layout,
-              const std::vector<std::string>& suffixes, int open_unit = -1);
+              const std::vector<std::string>& suffixes, int open_unit = -1,
+              const std::vector<Lti>* sensors = nullptr, const std::vector<Lti>* loops = nullptr);
 
 }  // namespace maglev::analysis

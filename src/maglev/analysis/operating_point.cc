@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
+#include <string_view>
 
 #include <Eigen/Dense>
 
@@ -56,6 +58,9 @@ bool settledAutomatically(const Scenario& sc) {
   return corner * sc.sim.duration >= 1.0;
 }
 
+// (A named constant: GCC 12 warns, wrongly, of an over-read when the literal is pushed directly.)
+constexpr std::string_view kNoIntegralNote = "the controller has no integral action: the static equilibrium is used";
+
 OperatingPoint solveOperatingPoint(const Scenario& sc, const ContinuousModel& m, double beta1,
                                    IntegratorMode mode) {
   const int nx = m.nx(), nu = m.nu(), nw = m.nw(), ny = m.ny();
@@ -66,9 +71,12 @@ OperatingPoint solveOperatingPoint(const Scenario& sc, const ContinuousModel& m,
   op.settled = hasIntegral(sc) && (mode == IntegratorMode::settled ||
                                    (mode == IntegratorMode::automatic && settledAutomatically(sc)));
   if (mode == IntegratorMode::settled && !hasIntegral(sc))
-    op.notes.push_back("the controller has no integral action: the static equilibrium is used");
+    op.notes.push_back(std::string(kNoIntegralNote));
   const double target = m.targetGap();
-  const double ff = sc.controller.pidsat.feedforward ? m.feedforwardCurrent() : 0.0;
+  // As sim/run.cc: controller.pidsat.feedforward_current when set, else the static current.
+  const double ff = !sc.controller.pidsat.feedforward              ? 0.0
+                    : sc.controller.pidsat.feedforward_current > 0.0 ? sc.controller.pidsat.feedforward_current
+                                                                     : m.feedforwardCurrent();
   const auto& pid = sc.controller.pidsat;
   const auto& rpi = sc.controller.robustpi;
   const bool robust = isRobust(sc);

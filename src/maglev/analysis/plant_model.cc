@@ -4,12 +4,14 @@
 #include <array>
 #include <cmath>
 #include <stdexcept>
+#include <optional>
 #include <type_traits>
 
 #include "maglev/control/controller.h"
 #include "maglev/magnet/force.h"
 #include "maglev/plant/single_point.h"
 #include "maglev/plant/vehicle.h"
+#include "maglev/sim/chain.h"
 #include "maglev/track/track.h"
 
 namespace maglev::analysis {
@@ -30,11 +32,13 @@ class PlantModel final : public ContinuousModel {
   static constexpr bool kVehicle = std::is_same_v<Plant, plant::Vehicle>;
   static constexpr int kLoads = kVehicle ? 3 : 1;
 
-  explicit PlantModel(const Scenario& sc)
+  explicit PlantModel(const Scenario& sc, ChainMode mode = ChainMode::plant)
       : flat_(withFlatTrack(sc)),
         force_(flat_.force),
         track_(flat_.track, -100.0, 100.0),
-        plant_(flat_, force_, track_) {
+        plant_(flat_, force_, track_),
+        mode_(mode) {
+    if (mode_ == ChainMode::coil) chain_.emplace(flat_, plant_);
     target_gap_ = flat_.sim.target_gap;
     speed_ = flat_.track.speed;
     ModelLayout& l = layout_;
@@ -60,7 +64,15 @@ class PlantModel final : public ContinuousModel {
       l.state_groups = {"magnet bounce", "magnet bounce"};
       l.positions = 1;
     }
-    for (int u = 0; u < kU; ++u) l.held.push_back("current" + Plant::unitSuffix(u));
+    l.mechanical_states = static_cast<int>(l.states.size());
+    if (mode_ == ChainMode::coil) {
+      // The chain's actuator slice: the unit currents (sim/chain.h).
+      for (int u = 0; u < kU; ++u) {
+        l.states.push_back("current" + Plant::unitSuffix(u));
+        l.state_groups.push_back((kVehicle ? "unit " + l.units[u] + " " : std::string()) + "coil current");
+      }
+    }
+    for (int u = 0; u < kU; ++u) l.held.push_back((mode_ == ChainMode::coil ? "voltage" : "current") + Plant::unitSuffix(u));
     l.rails = kR;
     l.rail0 = 0;
     for (int c = 0; c < kR; ++c) l.exogenous.push_back(kVehicle ? "z_r_" + coils[c] : "z_r");
@@ -86,6 +98,8 @@ class PlantModel final : public ContinuousModel {
     }
     l.current0 = static_cast<int>(l.outputs.size());
     for (int u = 0; u < kU; ++u) l.outputs.push_back("current" + Plant::unitSuffix(u));
+    if (mode_ != ChainMode::plant)
+      for (int u = 0; u < kU; ++u) l.outputs.push_back("sensor_accel" + Plant::unitSuffix(u));
     for (int c = 0; c < kR; ++c) {
       if constexpr (kVehicle) {
         constexpr int per = plant::Vehicle::kCoilsPerModule;
@@ -99,14 +113,17 @@ class PlantModel final : public ContinuousModel {
   void derivative(const double* x, const double* u, const double* w, double* dx) const override {
     typename Plant::Workspace ws;
     typename Plant::State xs, ds;
-    evaluate(x, u, w, xs, ds, ws);
+    std::array<double, kU> didt{};
+    evaluate(x, u, w, xs, ds, ws, didt.data());
     std::copy(ds.begin(), ds.end(), dx);
+    if (mode_ == ChainMode::coil) std::copy(didt.begin(), didt.end(), dx + kN);
   }
 
   void output(const double* x, const double* u, const double* w, double* y) const override {
     typename Plant::Workspace ws;
     typename Plant::State xs, ds;
-    evaluate(x, u, w, xs, ds, ws);
+    std::array<double, kU> didt{};
+    evaluate(x, u, w, xs, ds, ws, didt.data());
     std::array<control::Measurement, kU> meas;
     plant_.senseFrom(kBeforeEvents, ws, meas);
     int k = 0;
@@ -125,7 +142,14 @@ class PlantModel final : public ContinuousModel {
     } else {
       y[k++] = ds[1];
     }
-    for (int i = 0; i < kU; ++i) y[k++] = u[i];
+    // The actual currents: the held commands, or the coil's current states.
+    for (int i = 0; i < kU; ++i) y[k++] = mode_ == ChainMode::coil ? x[kN + i] : u[i];
+    if (mode_ != ChainMode::plant) {
+      // What the accelerometers read (the chain's sensors: Plant::unitAccelerations).
+      std::array<double, kU> acc{};
+      plant_.unitAccelerations(ds.data(), acc.data());
+      for (int i = 0; i < kU; ++i) y[k++] = acc[i];
+    }
   }
 
   double feedforwardCurrent() const override { return plant_.feedforwardCurrent(); }
@@ -133,7 +157,7 @@ class PlantModel final : public ContinuousModel {
 
  private:
   void evaluate(const double* x, const double* u, const double* w, typename Plant::State& xs,
-                typename Plant::State& ds, typename Plant::Workspace& ws) const {
+                typename Plant::State& ds, typename Plant::Workspace& ws, double* didt) const {
     typename Plant::Sample smp;
     smp.t = kBeforeEvents;
     for (int c = 0; c < kC; ++c) {
@@ -141,10 +165,24 @@ class PlantModel final : public ContinuousModel {
       smp.rail[c] = w[layout_.rail0 + r], smp.rail_rate[c] = w[layout_.rail_rate0 + r];
     }
     std::copy(x, x + kN, xs.begin());
-    typename Plant::Currents cur;
-    std::copy(u, u + kU, cur.begin());
-    plant_.kinematics(xs, smp, ws);
-    plant_.dynamics(kBeforeEvents, xs, cur, ws, ds, false);
+    if (mode_ == ChainMode::coil) {
+      // The chain's composed derivative (sim/chain.h): plant with the current states, the
+      // circuit equation for dI/dt with the held chopper voltages.
+      using C = sim::Chain<Plant>;
+      typename C::State xc{}, dc{};
+      std::copy(x, x + kN, xc.begin() + C::Layout::kPlantAt);
+      std::copy(x + kN, x + kN + kU, xc.begin() + C::Layout::kActuatorAt);
+      typename C::Held held;
+      std::copy(u, u + kU, held.voltage.begin());
+      chain_->derivative(kBeforeEvents, xc, held, smp, ws, dc, false);
+      std::copy(dc.begin() + C::Layout::kPlantAt, dc.begin() + C::Layout::kPlantAt + kN, ds.begin());
+      std::copy(dc.begin() + C::Layout::kActuatorAt, dc.begin() + C::Layout::kActuatorAt + kU, didt);
+    } else {
+      typename Plant::Currents cur;
+      std::copy(u, u + kU, cur.begin());
+      plant_.kinematics(xs, smp, ws);
+      plant_.dynamics(kBeforeEvents, xs, cur, ws, ds, false);
+    }
     // The loads only when there are any: then the plant's own derivative comes out bit for bit
     // (the beta1 rule's matrices, and so the shipped RobustPI runs, depend on it).
     const double* load = w + layout_.loads0;
@@ -162,13 +200,15 @@ class PlantModel final : public ContinuousModel {
   magnet::LevitationForce force_;
   track::Track track_;
   Plant plant_;
+  ChainMode mode_;
+  std::optional<sim::Chain<Plant>> chain_;  ///< the chain with the coil actuator (mode coil)
 };
 
 }  // namespace
 
-std::unique_ptr<ContinuousModel> makeContinuousModel(const Scenario& sc) {
-  if (sc.sim.plant == "vehicle") return std::make_unique<PlantModel<plant::Vehicle>>(sc);
-  return std::make_unique<PlantModel<plant::SinglePoint>>(sc);
+std::unique_ptr<ContinuousModel> makeContinuousModel(const Scenario& sc, ChainMode mode) {
+  if (sc.sim.plant == "vehicle") return std::make_unique<PlantModel<plant::Vehicle>>(sc, mode);
+  return std::make_unique<PlantModel<plant::SinglePoint>>(sc, mode);
 }
 
 Lti linearizeCentral(const ContinuousModel& m, const Eigen::VectorXd& x0, const Eigen::VectorXd& u0,
@@ -198,7 +238,12 @@ Lti linearizeCentral(const ContinuousModel& m, const Eigen::VectorXd& x0, const 
     for (int r = 0; r < n; ++r) f(r, col) = (dp[r] - dm[r]) / (2 * h);
     for (int r = 0; r < ny; ++r) g(r, col) = (yp[r] - ym[r]) / (2 * h);
   };
-  for (int i = 0; i < n; ++i) column(0, i, rule.state, i);
+  for (int i = 0; i < n; ++i) {
+    // Mechanical states by the absolute step; further states (the coil currents) relative.
+    const double h = i < l.mechanical_states || l.mechanical_states < 0 ? rule.state
+                     : x0(i) != 0.0 ? rule.held_relative * std::abs(x0(i)) : rule.held_relative;
+    column(0, i, h, i);
+  }
   for (int i = 0; i < nu; ++i) {
     const double h = u0(i) != 0.0 ? rule.held_relative * std::abs(u0(i)) : rule.held_relative;
     column(1, i, h, i);

@@ -35,7 +35,17 @@ struct ModelLayout {
   int loads0 = 0;      ///< index in w of the first load (force or moment)
   int gap0 = 0, gap_rate0 = 0, current0 = 0;  ///< first unit's gap, gap rate, current in y
   int positions = 0;   ///< the first `positions` states are coordinates, the next as many their rates
+  /// The plant's own states come first; states from this index on are the actuator's (the coil
+  /// currents), differenced with a relative step. -1: all mechanical.
+  int mechanical_states = -1;
 };
+
+/// Which part of the chain (sim/chain.h) the continuous model is:
+///   plant   the plant with the ideal current source (held inputs: currents), Part I's outputs;
+///   sensed  the same with every unit's accelerometer reading as extra outputs sensor_accel<unit>;
+///   coil    the chain's composed derivative with the coil actuator: states [plant | unit
+///           currents], held inputs the chopper voltages voltage<unit>, outputs as sensed.
+enum class ChainMode { plant, sensed, coil };
 
 /// The continuous part of a scenario on a flat track (irregularity and curve off: the track
 /// enters only through w).
@@ -63,7 +73,7 @@ class ContinuousModel {
 };
 
 /// The scenario's continuous model (plant with the ideal current source, on its flat track).
-std::unique_ptr<ContinuousModel> makeContinuousModel(const Scenario& sc);
+std::unique_ptr<ContinuousModel> makeContinuousModel(const Scenario& sc, ChainMode mode = ChainMode::plant);
 
 /// Step rule of the central differences (docs/analysis.md): h = 1e-7 for states and rail
 /// inputs (SI units: m, rad, m/s, rad/s), h = 1e-6 |u_i| (1e-6 when u_i = 0) for held inputs,

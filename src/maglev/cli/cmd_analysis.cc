@@ -156,10 +156,11 @@ int cmdLinearize(const LinearizeArgs& a) {
     std::printf("%s: %s, %s, v = %g m/s, control period %g ms\n", sc.name.c_str(), sc.sim.plant.c_str(),
                 sc.controller.type.c_str(), sc.track.speed, ls.ts * 1e3);
     printOperatingPoint(ls);
-    std::printf("plant: %d states, %d inputs (%zu held currents, %zu exogenous), %d outputs; Jacobian %s",
-                ls.plant.nx(), ls.plant.nu(), ls.units.size(), ls.model->layout().exogenous.size(), ls.plant.ny(),
+    std::printf("plant: %d states, %d inputs (%zu held %s, %zu exogenous), %d outputs; Jacobian %s",
+                ls.plant.nx(), ls.plant.nu(), ls.units.size(), ls.coil ? "voltages" : "currents", ls.model->layout().exogenous.size(), ls.plant.ny(),
                 ls.jacobian.c_str());
-    if (std::isfinite(ls.jacobian_check)) std::printf(" (central differences agree to %.1e relative)", ls.jacobian_check);
+    if (std::isfinite(ls.jacobian_check))
+      std::printf(ls.coil || ls.sensed ? " to %.1e relative" : " (central differences agree to %.1e relative)", ls.jacobian_check);
     std::printf("\n");
     const auto mc = analysis::modes(ls.closed_continuous), md = analysis::modes(ls.closed_discrete);
     std::printf("closed loop: %d states; continuous approximation %s (max Re(s) %.4g 1/s); discrete at Ts %s (spectral radius %s)\n",

@@ -89,7 +89,9 @@ int cmdRun(const RunArgs& a, const std::atomic<bool>* stop) {
     sc = loadScenario(a.scenario, a.sets);
     sim::resolveColumns(sc);
     if (out.empty()) out = "out/" + std::filesystem::path(a.scenario).stem().string();
-    io::refuseOutputAsInput(a.scenario, {out + "/timeseries.csv", out + "/metrics.json"});
+    const std::vector<std::string> outputs = {out + "/timeseries.csv", out + "/metrics.json"};
+    io::refuseOutputAsInput(a.scenario, outputs);
+    for (const std::string& f : inputFiles(sc)) io::refuseOutputAsInput(f, outputs);  // load tables
   } catch (const io::InputError& e) {
     std::fprintf(stderr, "maglev run: %s\n", e.what());
     return kExitBadInput;
@@ -225,6 +227,7 @@ int cmdKeys(const KeysArgs& a) {
     std::cout << keysMarkdown();
   } else {
     for (const auto& k : allKeys()) std::cout << k << "\n";
+    for (const auto& k : faultKeys()) std::cout << k << "\n";
   }
   return kExitOk;
 }

@@ -61,6 +61,8 @@ void addPlotCommand(CLI::App& app, CommandRegistry& reg);
 void addAnalysisCommands(CLI::App& app, CommandRegistry& reg);
 /// tune: controller tuning with NLopt (cmd_tune.cc).
 void addTuneCommand(CLI::App& app, CommandRegistry& reg);
+/// robustness: the two controllers under the real levitation chain (robustness.cc).
+void addRobustnessCommand(CLI::App& app, CommandRegistry& reg);
 
 int cmdRun(const RunArgs& a, const std::atomic<bool>* stop);
 int cmdSperling(const SperlingArgs& a);

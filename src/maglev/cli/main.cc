@@ -60,6 +60,7 @@ int main(int argc, char** argv) {
   addAnalysisCommands(app, reg);
   addTuneCommand(app, reg);
   addPlotCommand(app, reg);
+  addRobustnessCommand(app, reg);
 
   // Handlers first: a signal while the arguments are parsed is then already handled.
   installSignalHandlers();

@@ -59,6 +59,10 @@ nlohmann::json getValue(const Scenario& s, const std::string& key);
 /// Cross-field checks (timing, gaps, run size, wavelengths); throws ConfigError naming the key.
 void validateScenario(const Scenario& s, const std::string& file);
 
+/// The files a run of `s` reads besides its scenario file: the CSV tables of the load time
+/// functions of type "table" (load.force, load.pitch_moment, load.roll_moment).
+std::vector<std::string> inputFiles(const Scenario& s);
+
 /// Every key as nested JSON objects following the dotted keys.
 nlohmann::json scenarioToJson(const Scenario& s);
 
@@ -68,7 +72,18 @@ std::string scenarioToToml(const Scenario& s);
 /// Markdown table `| key | default | unit | valid range | description |` of every key.
 std::string keysMarkdown();
 
-/// Every dotted key, in registry order.
+/// Every dotted key, in registry order (the [[fault]] list, key "fault", is not among them:
+/// getValue, setValue and applyOverride take it as a whole list; faultKeys() names its fields).
 std::vector<std::string> allKeys();
+
+/// The fields of one [[fault]] entry as "fault[].kind", ... (for `maglev keys`).
+std::vector<std::string> faultKeys();
+
+/// The [[fault]] list as JSON: an array of {kind, unit, time, value, duration}.
+nlohmann::json faultsToJson(const std::vector<FaultParams>& faults);
+
+/// The control units' names of the scenario's plant ("unit"; "1L_front" .. "5R_rear"), as the
+/// plants name them in metrics.json.
+std::vector<std::string> unitNamesOf(const Scenario& s);
 
 }  // namespace maglev

@@ -77,17 +77,38 @@ class Vehicle {
   /// depend on the currents).
   void kinematics(double t, const State& x, Workspace& ws) const;
   /// The same from a track sample taken at that time (see TrackCache).
-  void kinematics(const State& x, const Sample& track, Workspace& ws) const;
+  void kinematics(const State& x, const Sample& track, Workspace& ws) const {
+    kinematicsAt(x.data(), track, ws);
+  }
+  /// The same on the kStates doubles at `x` (a loop that composes the plant's state into a
+  /// larger one passes its slice; sim/chain.h).
+  void kinematicsAt(const double* x, const Sample& track, Workspace& ws) const;
   /// Everything the track gives at time t: rails under the coils, levelling corrections.
   void trackSample(double t, Sample& s) const;
   /// The state derivative from the kinematics in `ws`; fills forces, contacts and (when
   /// `flags`) the event flags of `ws`.
   void dynamics(double t, const State& x, const Currents& current, Workspace& ws, State& dx,
-                bool flags) const;
+                bool flags) const {
+    dynamicsAt(t, x.data(), current, ws, dx.data(), flags);
+  }
+  /// The same on the kStates doubles at `x` and `dx`.
+  void dynamicsAt(double t, const double* x, const Currents& current, Workspace& ws, double* dx,
+                  bool flags) const;
   /// Each unit's sensor: the mean of its two coils' gaps and gap rates.
   void sense(double t, const State& x, std::array<control::Measurement, kUnits>& m) const;
   /// The sensors from precomputed kinematics.
   void senseFrom(double t, const Workspace& ws, std::array<control::Measurement, kUnits>& m) const;
+
+  /// Each unit's accelerometer signal from a state derivative `dx`: its module's vertical
+  /// acceleration at the unit's point (the mean position of its two coils, +-0.7 m), z down.
+  void unitAccelerations(const double* dx, double* accel) const {
+    const double* acc = dx + kDof;
+    const double xu = 0.5 * (coil_x_[0] + coil_x_[1]);
+    for (int u = 0; u < kUnits; ++u) {
+      const int m = u / 2;
+      accel[u] = acc[moduleZ(m)] - (u % 2 == 0 ? xu : -xu) * acc[modulePitch(m)];
+    }
+  }
 
   /// Static-equilibrium current per coil at the target gap (phi = 1, nominal load) [A].
   double feedforwardCurrent() const;
@@ -149,7 +170,7 @@ class Vehicle {
   std::vector<track::RailProbe> probes_;
 
   /// eq. (22)/(23) from given levelling corrections (`defl`, `rate` hold them on entry).
-  void addSpringGeometry(const State& x, std::array<double, kSprings>& defl,
+  void addSpringGeometry(const double* x, std::array<double, kSprings>& defl,
                          std::array<double, kSprings>& rate) const;
 };
 

@@ -19,6 +19,7 @@
 #include "maglev/plant/single_point.h"
 #include "maglev/plant/vehicle.h"
 #include "maglev/track/track.h"
+#include "maglev/sim/chain.h"
 
 namespace maglev::sim {
 
@@ -58,12 +59,27 @@ struct Rig {
 /// Controller columns recorded per unit for RobustPI.
 constexpr const char* kControllerSignals[] = {"b_hat", "adaptive_gain", "adaptive_share"};
 
+/// Chain columns per unit (docs/formats.md): with the coil or voltage actuator the chopper
+/// voltage and the current command; in every chain run what the controllers saw.
+constexpr const char* kActuatorSignals[] = {"voltage", "current_cmd"};
+constexpr const char* kMeasurementSignals[] = {"gap_meas", "gap_rate_meas", "accel_meas",
+                                               "current_meas"};
+bool hasActuatorColumns(const Scenario& sc) { return sc.actuator.type != "ideal"; }
+
 template <class Plant>
 std::vector<std::string> allColumnsOf(const Scenario& sc) {
   std::vector<std::string> cols{"t"};
   for (auto& n : Plant::signalNames()) cols.push_back(n);
   if (isRobust(sc)) {
     for (const char* sig : kControllerSignals)
+      for (int u = 0; u < Plant::kUnits; ++u) cols.push_back(sig + Plant::unitSuffix(u));
+  }
+  if (hasActuatorColumns(sc)) {
+    for (const char* sig : kActuatorSignals)
+      for (int u = 0; u < Plant::kUnits; ++u) cols.push_back(sig + Plant::unitSuffix(u));
+  }
+  if (usesChain(sc)) {
+    for (const char* sig : kMeasurementSignals)
       for (int u = 0; u < Plant::kUnits; ++u) cols.push_back(sig + Plant::unitSuffix(u));
   }
   return cols;
@@ -78,6 +94,14 @@ std::vector<std::string> defaultColumnsOf(const Scenario& sc) {
       cols.push_back("b_hat" + Plant::unitSuffix(u));
       cols.push_back("adaptive_gain" + Plant::unitSuffix(u));
     }
+  }
+  if (hasActuatorColumns(sc)) {
+    for (int u : Plant::defaultControllerUnits())
+      for (const char* sig : kActuatorSignals) cols.push_back(sig + Plant::unitSuffix(u));
+  }
+  if (sc.sensor.type != "ideal" || sc.sensor.rate != "true") {
+    for (int u : Plant::defaultControllerUnits())
+      for (const char* sig : {"gap_meas", "gap_rate_meas"}) cols.push_back(sig + Plant::unitSuffix(u));
   }
   return cols;
 }
@@ -189,7 +213,77 @@ void nullNonFinite(nlohmann::json& j, const std::string& path, nlohmann::json& p
   }
 }
 
-template <class Plant, class Ctrl>
+/// The chain's additions to metrics.json (docs/formats.md 3.6): per unit the voltage and
+/// power figures, the run's energy balance and energy per km, and the components' derived
+/// parameters.
+template <class Plant>
+void chainMetrics(const Scenario& sc, const Chain<Plant>& chain,
+                  const ChainAccumulator<Plant::kUnits>& cacc, const WindowAccumulator<Plant::kUnits>& acc,
+                  const std::vector<std::string>& units, nlohmann::json& m) {
+  using nlohmann::json;
+  const auto& ld = chain.loopDesign();
+  json act = {{"type", sc.actuator.type}};
+  if (chain.currentIsState()) {
+    const double steps = static_cast<double>(std::max<long long>(acc.steps, 1));
+    for (int u = 0; u < Plant::kUnits; ++u) {
+      json& uj = m["units"][units[u]];
+      uj["peak_voltage"] = cacc.volt_max[u];
+      uj["rms_voltage"] = std::sqrt(cacc.volt_sq[u] / steps);
+      uj["time_at_voltage_limit"] = static_cast<double>(cacc.at_volt_limit[u]) * sc.sim.dt;
+      uj["power_mean"] = cacc.power_sum[u] / steps;
+      uj["power_peak"] = cacc.power_max[u];
+    }
+    const double window_energy = cacc.energy_last - cacc.energy_first;
+    const double balance = cacc.e_in - cacc.e_resistive - cacc.e_mech - (cacc.w_end - cacc.w_start);
+    m["energy"] = {
+        {"electrical_J", cacc.e_in},
+        {"resistive_J", cacc.e_resistive},
+        {"mechanical_J", cacc.e_mech},
+        {"magnetic_start_J", cacc.w_start},
+        {"magnetic_end_J", cacc.w_end},
+        {"balance_residual_J", balance},
+        {"balance_residual_relative", cacc.e_in != 0.0 ? balance / std::abs(cacc.e_in) : 0.0},
+        {"window_electrical_J", window_energy},
+        {"per_km_kWh", cacc.window_distance > 0.0
+                           ? json(window_energy / cacc.window_distance * 1000.0 / 3.6e6)
+                           : json(nullptr)}};
+    act["current_loop"] = sc.actuator.current_loop;
+    act["kp"] = ld.kp;
+    act["ki"] = ld.ki;
+    act["unit_inductance_target_H"] = ld.inductance;
+    act["loop_pole"] = ld.pole;
+    act["loop_time_constant_s"] = ld.time_constant;
+    act["loop_static_gain"] = ld.static_gain;
+  }
+  const auto& sd = chain.sensorDesign();
+  json sens = {{"type", sc.sensor.type}, {"rate", sc.sensor.rate}};
+  if (sd.real) {
+    sens["gap_filter_pole"] = sd.gap_a;
+    sens["gap_delay_periods"] = sd.gap_delay;
+    sens["accel_filter_pole"] = sd.accel_a;
+  }
+  if (sd.rate == sensor::RateKind::difference) sens["rate_filter_pole"] = sd.rate_a;
+  if (sd.rate == sensor::RateKind::observer) {
+    sens["observer_l1"] = sd.l1;
+    sens["observer_l2"] = sd.l2;
+    sens["observer_phi"] = {{sd.phi[0][0], sd.phi[0][1]}, {sd.phi[1][0], sd.phi[1][1]}};
+    sens["observer_gamma"] = {{sd.gamma[0][0], sd.gamma[0][1]}, {sd.gamma[1][0], sd.gamma[1][1]}};
+  }
+  json loads = {{"payload_mass", sc.load.payload_mass},
+                {"feedforward_payload", sc.load.feedforward_payload},
+                {"force", sc.load.force.type}};
+  if (Plant::kHasBody) {
+    loads["payload_x"] = sc.load.payload_x;
+    loads["payload_y"] = sc.load.payload_y;
+    loads["pitch_moment"] = sc.load.pitch_moment.type;
+    loads["roll_moment"] = sc.load.roll_moment.type;
+  }
+  m["chain"] = {{"actuator", act}, {"sensors", sens}, {"loads", loads}};
+}
+
+/// Runs `ctrls` on the rig's plant in the loop of sim/simulation.h (kChain false: every Part II
+/// model off) or in the chain loop of sim/chain.h (kChain true), and builds the report.
+template <bool kChain, class Plant, class Ctrl>
 RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Plant::kUnits>& ctrls,
                   const RunOptions& opt, double beta1) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -200,6 +294,20 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   for (const auto& c : res.columns)
     pick.push_back(static_cast<int>(std::find(all.begin(), all.end(), c) - all.begin()));
 
+  const Plant& plant = rig.plant;
+  // The chain's model (built before any file is created: a bad setup throws here).
+  std::unique_ptr<Chain<Plant>> chain;
+  std::unique_ptr<ChainData<Plant>> data;
+  if constexpr (kChain) {
+    chain = std::make_unique<Chain<Plant>>(sc, plant);
+    data = std::make_unique<ChainData<Plant>>(*chain, sc, plant.unitNames());
+    data->need_accel = control::kIsUnitController<Ctrl> || sc.sensor.type == "real" ||
+                       sc.sensor.rate == "observer";
+    if constexpr (control::kIsUnitController<Ctrl>) {
+      for (int u = 0; u < Plant::kUnits; ++u) data->voltage_out[u] = ctrls[u].outputsVoltage() ? 1 : 0;
+    }
+  }
+
   std::unique_ptr<io::CsvWriter> csv;
   if (!opt.out_dir.empty()) {
     io::createFolder(opt.out_dir);
@@ -207,24 +315,29 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   }
   if (opt.keep_series) res.series.assign(res.columns.size(), {});
 
-  const Plant& plant = rig.plant;
   const int n_plant = static_cast<int>(Plant::signalNames().size());
   std::vector<double> values(all.size()), row(pick.size());
   WindowAccumulator<Plant::kUnits> acc;
+  ChainAccumulator<Plant::kUnits> cacc;
   const int places = std::max(Plant::kCoils, Plant::kUnits);
   EventLog events(places, sc.sim.dt, sc.sim.metrics_from);
+  const bool actuator_columns = hasActuatorColumns(sc);
+  const bool measurement_columns = usesChain(sc);
 
-  auto on_row = [&](double t, const typename Plant::State& x, const typename Plant::State& dx,
-                    const typename Plant::Currents& cur, const typename Plant::Workspace& ws,
-                    const plant::MetricSignals&) {
+  // Fills the plant's and the controllers' columns; returns the index after them.
+  auto fill = [&](double t, const typename Plant::State& x, const typename Plant::State& dx,
+                  const typename Plant::Currents& cur, const typename Plant::Workspace& ws) {
     values[0] = t;
     plant.signals(t, x, dx, cur, ws, values.data() + 1);
+    int k = 1 + n_plant;
     if constexpr (kRobustCtrl<Ctrl>) {
-      int k = 1 + n_plant;
       for (int u = 0; u < Plant::kUnits; ++u) values[k++] = ctrls[u].telemetry().b_hat;
       for (int u = 0; u < Plant::kUnits; ++u) values[k++] = ctrls[u].telemetry().adaptive_gain;
       for (int u = 0; u < Plant::kUnits; ++u) values[k++] = ctrls[u].telemetry().adaptive_share;
     }
+    return k;
+  };
+  auto emit = [&]() {
     bool finite = true;
     for (std::size_t i = 0; i < pick.size(); ++i) {
       row[i] = values[pick[i]];
@@ -237,7 +350,35 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
     return true;
   };
 
-  const LoopInfo info = simulate(sc, plant, ctrls, acc, events, on_row, opt.stop, opt.progress);
+  LoopInfo info;
+  if constexpr (kChain) {
+    auto on_row = [&](double t, const typename Plant::State& x, const typename Plant::State& dx,
+                      const typename Plant::Currents& cur, const typename Plant::Workspace& ws,
+                      const plant::MetricSignals&, const ChainData<Plant>& d) {
+      int k = fill(t, x, dx, cur, ws);
+      if (actuator_columns) {
+        for (int u = 0; u < Plant::kUnits; ++u) values[k++] = d.held.voltage[u];
+        for (int u = 0; u < Plant::kUnits; ++u) values[k++] = d.commanded[u];
+      }
+      if (measurement_columns) {
+        for (int u = 0; u < Plant::kUnits; ++u) values[k++] = d.meas[u].gap;
+        for (int u = 0; u < Plant::kUnits; ++u) values[k++] = d.meas[u].gap_rate;
+        for (int u = 0; u < Plant::kUnits; ++u) values[k++] = d.meas[u].accel;
+        for (int u = 0; u < Plant::kUnits; ++u) values[k++] = d.meas[u].current;
+      }
+      return emit();
+    };
+    info = simulateChain(sc, *chain, ctrls, *data, acc, cacc, events, on_row, opt.stop, opt.progress);
+    if (data->error) std::rethrow_exception(data->error);
+  } else {
+    auto on_row = [&](double t, const typename Plant::State& x, const typename Plant::State& dx,
+                      const typename Plant::Currents& cur, const typename Plant::Workspace& ws,
+                      const plant::MetricSignals&) {
+      fill(t, x, dx, cur, ws);
+      return emit();
+    };
+    info = simulate(sc, plant, ctrls, acc, events, on_row, opt.stop, opt.progress);
+  }
   res.status = info.status;
 
   // ---- metrics.json ----
@@ -294,7 +435,10 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
     ctrl["b_hat_front_final"] = ctrls[Plant::kFrontUnit].bHat();
     ctrl["adaptive_share_front_final"] = ctrls[Plant::kFrontUnit].telemetry().adaptive_share;
   } else {
-    ctrl["feedforward_current"] = sc.controller.pidsat.feedforward ? plant.feedforwardCurrent() : 0.0;
+    ctrl["feedforward_current"] = !sc.controller.pidsat.feedforward ? 0.0
+                                  : sc.controller.pidsat.feedforward_current > 0.0
+                                      ? sc.controller.pidsat.feedforward_current
+                                      : plant.feedforwardCurrent();
   }
   if constexpr (control::kIsUnitController<Ctrl>) {
     json custom = json::array();
@@ -304,6 +448,11 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   }
   m["controller"] = ctrl;
   m["eddy_factor_lead"] = plant.leadEddyFactor();
+  // The chain's metrics when a Part II model is on (a run in the chain only for its user laws
+  // reports what the ideal loop reports).
+  if constexpr (kChain) {
+    if (usesChain(sc)) chainMetrics(sc, *chain, cacc, acc, units, m);
+  }
   json non_finite = json::array();
   nullNonFinite(m, "metrics", non_finite);
   m["not_finite"] = non_finite;  // [] unless a metric could not be computed as a number
@@ -317,6 +466,10 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
                 {"run", {{"steps", info.steps_done},
                          {"t_end", info.t_end},
                          {"version", MAGLEV_VERSION}}}};
+  if constexpr (kChain) {
+    res.report["run"]["loop"] = "chain";
+    if (usesChain(sc)) res.report["events"]["faults"] = data->faults.toJson(units, sc.sim.control_period);
+  }
   res.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   res.report["run"]["wall_time_s"] = res.wall_time;
   if (csv) {
@@ -336,21 +489,57 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
 }
 
 /// Runs with the built-in controllers `make(u)`, or, when `laws` holds a user law for some unit,
-/// with UnitControllers: the user law there, the built-in controller elsewhere.
+/// with UnitControllers: the user law there, the built-in controller elsewhere. Runs with user
+/// laws, or with some Part II model on, go through the chain loop (sim/chain.h: it measures
+/// every field of control::Measurement); the others through the loop of sim/simulation.h.
 template <class Plant, class Builtin, class Make>
 RunResult runControllers(const Scenario& sc, const Rig<Plant>& rig, const RunOptions& opt,
                          double beta1, std::vector<control::ControlLaw>& laws, Make&& make) {
   constexpr auto seq = std::make_index_sequence<Plant::kUnits>{};
+  const bool voltage = sc.actuator.type == "voltage";
   if (std::none_of(laws.begin(), laws.end(), [](const control::ControlLaw& l) { return bool(l); })) {
+    if (voltage)
+      throw std::invalid_argument(
+          "key 'actuator.type': \"voltage\" takes the chopper voltage from a user controller "
+          "(Python, or a C++ control::ControlLaw) and this run has none; \"coil\" puts the "
+          "built-in controllers behind the current loop");
     auto ctrls = makeControllers<Plant, Builtin>(seq, make);
-    return runWith(sc, rig, ctrls, opt, beta1);
+    if (opt.force_chain || usesChain(sc)) return runWith<true>(sc, rig, ctrls, opt, beta1);
+    return runWith<false>(sc, rig, ctrls, opt, beta1);
   }
   using Unit = control::UnitController<Builtin>;
   auto ctrls = makeControllers<Plant, Unit>(seq, [&](int u) {
-    return laws[u] ? Unit(control::CustomController(std::move(laws[u]), sc.controller.current_max))
-                   : Unit(make(u));
+    if (!laws[u]) return Unit(make(u));
+    return voltage ? Unit(control::CustomController::voltageLaw(std::move(laws[u])))
+                   : Unit(control::CustomController(std::move(laws[u]), sc.controller.current_max));
   });
-  return runWith(sc, rig, ctrls, opt, beta1);
+  return runWith<true>(sc, rig, ctrls, opt, beta1);
+}
+
+/// PIDSAT's feedforward per unit told the payload (load.feedforward_payload): each unit's
+/// static-equilibrium current at the target gap for its share of the loaded weight. The
+/// vehicle's body, rigid on 20 equal springs, shares the payload's weight as
+/// Loads::springShares; a module carries its two springs and itself on its two units, which at
+/// +-0.7 m balance the springs' moment about its centre (+-1.3 m).
+template <class Plant>
+std::vector<double> payloadFeedforward(const Scenario& sc, const Plant& plant,
+                                       const magnet::LevitationForce& force) {
+  const double g = sc.sim.gravity, gap = sc.sim.target_gap, mp = sc.load.payload_mass;
+  std::vector<double> out(Plant::kUnits);
+  if constexpr (Plant::kHasBody) {
+    const auto shares = load::Loads<Plant>::springShares(plant, mp, sc.load.payload_x, sc.load.payload_y, g);
+    const double preload = sc.vehicle.body_mass * g / Plant::kSprings;
+    const double ratio = plant.springX(0) / (0.5 * (plant.coilX(0) + plant.coilX(1)));
+    for (int m = 0; m < Plant::kModules; ++m) {
+      const double sa = preload + shares[2 * m], sb = preload + shares[2 * m + 1];
+      const double total = sa + sb + sc.vehicle.module_mass * g, diff = ratio * (sa - sb);
+      out[2 * m] = force.equilibriumCurrent(gap, 0.25 * (total + diff), 1.0);
+      out[2 * m + 1] = force.equilibriumCurrent(gap, 0.25 * (total - diff), 1.0);
+    }
+  } else {
+    out[0] = force.equilibriumCurrent(gap, (sc.single_point.mass + mp) * g / Plant::kCoils, 1.0);
+  }
+  return out;
 }
 
 template <class Plant>
@@ -383,10 +572,22 @@ RunResult runPlant(const Scenario& sc, const RunOptions& opt) {
                                sc.sim.target_gap, ts);
     });
   }
-  const double ff = sc.controller.pidsat.feedforward ? plant.feedforwardCurrent() : 0.0;
-  return runControllers<Plant, control::PidSat>(sc, *rig, opt, 0.0, laws, [&](int) {
+  const double ff = !sc.controller.pidsat.feedforward             ? 0.0
+                    : sc.controller.pidsat.feedforward_current > 0.0 ? sc.controller.pidsat.feedforward_current
+                                                                     : plant.feedforwardCurrent();
+  std::vector<double> ffs(Plant::kUnits, ff);
+  if (sc.controller.pidsat.feedforward && sc.controller.pidsat.feedforward_current == 0.0 &&
+      sc.load.feedforward_payload && sc.load.payload_mass != 0.0) {
+    try {
+      ffs = payloadFeedforward(sc, plant, rig->force);
+    } catch (const std::domain_error& e) {
+      throw std::invalid_argument(std::string("key 'load.feedforward_payload': the payload's static "
+                                              "load cannot be levitated at sim.target_gap: ") + e.what());
+    }
+  }
+  return runControllers<Plant, control::PidSat>(sc, *rig, opt, 0.0, laws, [&](int u) {
     return control::PidSat(sc.controller.pidsat, sc.controller.current_max, sc.sim.target_gap,
-                           ff, ts);
+                           ffs[u], ts);
   });
 }
 

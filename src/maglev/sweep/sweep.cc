@@ -142,7 +142,13 @@ std::string idsDigest(const std::vector<std::string>& ids_in_order) {
 }
 
 /// The content hash of a resolved scenario: FNV-1a 64 of its JSON (every key's value).
-std::string contentHash(const Scenario& sc) { return hex16(fnv1a(scenarioToJson(sc).dump())); }
+std::string contentHash(const Scenario& sc) {
+  std::string text = scenarioToJson(sc).dump();
+  // A load table's rows are part of the run's content (an edited table is another run); without
+  // tables the text, and so every id, is what it was before tables existed.
+  for (const std::string& f : inputFiles(sc)) text += "\n" + f + " " + io::fileDigest(f).hex();
+  return hex16(fnv1a(text));
+}
 
 /// A run index cell: a whole decimal number, or SweepError "WHERE: ..." naming it.
 std::int64_t parseIndex(const std::string& cell, const std::string& where_text) {
