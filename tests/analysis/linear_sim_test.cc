@@ -225,8 +225,10 @@ void fitSine(const std::vector<double>& t, const std::vector<double>& y, double 
 // Sine irregularity of 10 um at 7 frequencies on the single point (PIDSAT's paper gains, eddy loss
 // on: linearised at its standing-error operating point): the gap error's amplitude against the
 // discrete closed loop's |H| within 2 %, and its phase within 2 degrees.
-TEST(AnalysisSimulation, SineResponseMatchesTheLinearGain) {
-  Scenario sc = load("single_point_pid_sine.toml");
+/// The single point `sc` on 10-um sines at `freqs`, started at the target gap, measured after
+/// `settle` s: the gap's amplitude and phase against the discrete closed loop's, within 2 % and
+/// 2 degrees.
+void expectSinesMatch(Scenario sc, const std::vector<double>& freqs, double settle, const std::string& label) {
   sc.sim.initial_gap = sc.sim.target_gap;
   sc.sim.metrics_from = 0.0;
   sc.output.columns = {"gap"};
@@ -234,27 +236,29 @@ TEST(AnalysisSimulation, SineResponseMatchesTheLinearGain) {
   sc.track.irregularity.onset_length = 0.0;
   sc.track.start_time = 0.3;
   const LinearSystem ls = linearize(sc);
-  const std::vector<double> freqs = {0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 40.0};
   const WaveResponse h = trackWaveResponse(ls, freqs, true);
   const int gap = static_cast<int>(std::find(h.outputs.begin(), h.outputs.end(), "gap") - h.outputs.begin());
   for (std::size_t i = 0; i < freqs.size(); ++i) {
     const double f = freqs[i];
     Scenario s = sc;
     s.track.irregularity.wavelength = s.track.speed / f;
-    const double settle = 1.3, periods = std::max(2.0, std::ceil(0.5 * f));
+    const double periods = std::max(2.0, std::ceil(0.5 * f));
     s.sim.duration = settle + periods / f;
     const auto r = runKept(s);
     double amp, phase;
     fitSine(column(r, "t"), column(r, "gap"), f, settle, s.sim.duration + 1e-9, s.track.start_time, amp, phase);
     const std::complex<double> lin = h.h(static_cast<int>(i), gap);
     const double ratio = amp / s.track.irregularity.amplitude;
-    EXPECT_NEAR(ratio / std::abs(lin), 1.0, 0.02) << f << " Hz";
-    double dphi = phase - std::arg(lin);
-    dphi = std::remainder(dphi, 2 * std::numbers::pi);
-    EXPECT_LT(std::abs(dphi) * 180.0 / std::numbers::pi, 2.0) << f << " Hz";
-    std::printf("  sine %5.1f Hz: simulated |e|/|z_r| %.5f, linear %.5f (ratio - 1 = %.1e), phase difference %.1e deg\n", f,
-                ratio, std::abs(lin), ratio / std::abs(lin) - 1.0, dphi * 180.0 / std::numbers::pi);
+    EXPECT_NEAR(ratio / std::abs(lin), 1.0, 0.02) << label << f << " Hz";
+    const double dphi = std::remainder(phase - std::arg(lin), 2 * std::numbers::pi) * 180.0 / std::numbers::pi;
+    EXPECT_LT(std::abs(dphi), 2.0) << label << f << " Hz";
+    std::printf("  %ssine %5.1f Hz: simulated |e|/|z_r| %.5f, linear %.5f (ratio - 1 = %.1e), phase difference %.1e deg\n",
+                label.c_str(), f, ratio, std::abs(lin), ratio / std::abs(lin) - 1.0, dphi);
   }
+}
+
+TEST(AnalysisSimulation, SineResponseMatchesTheLinearGain) {
+  expectSinesMatch(load("single_point_pid_sine.toml"), {0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 40.0}, 1.3, "");
 }
 
 // The vehicle (PIDSAT's paper gains, eddy loss on) on a 10-um sine wave at 4 frequencies: each
@@ -361,37 +365,10 @@ TEST(AnalysisChain, RefusesWhatItDoesNotCover) {
 // estimator on 10-um sines: the simulated gap's amplitude and phase against the exact discrete
 // closed loop, within 2 % and 2 degrees.
 TEST(AnalysisChain, SinglePointSinesWithCoilAndRealSensors) {
-  for (const std::string rate : {"observer", "difference"}) {
-    Scenario sc = withChain(load("single_point_pid_sine.toml"), rate);
-    sc.sim.initial_gap = sc.sim.target_gap;
-    sc.sim.metrics_from = 0.0;
-    sc.output.columns = {"gap"};
-    sc.track.irregularity.amplitude = 1e-5;
-    sc.track.irregularity.onset_length = 0.0;
-    sc.track.start_time = 0.3;
-    const LinearSystem ls = linearize(sc);
-    const std::vector<double> freqs = {1.0, 5.0, 20.0, 60.0};
-    const WaveResponse h = trackWaveResponse(ls, freqs, true);
-    const int gap = static_cast<int>(std::find(h.outputs.begin(), h.outputs.end(), "gap") - h.outputs.begin());
-    for (std::size_t i = 0; i < freqs.size(); ++i) {
-      const double f = freqs[i];
-      Scenario s = sc;
-      s.track.irregularity.wavelength = s.track.speed / f;
-      // (Settled past the lift-off from zero current as well.)
-      const double settle = 3.0, periods = std::max(2.0, std::ceil(0.5 * f));
-      s.sim.duration = settle + periods / f;
-      const auto r = runKept(s);
-      double amp, phase;
-      fitSine(column(r, "t"), column(r, "gap"), f, settle, s.sim.duration + 1e-9, s.track.start_time, amp, phase);
-      const std::complex<double> lin = h.h(static_cast<int>(i), gap);
-      const double ratio = amp / s.track.irregularity.amplitude;
-      EXPECT_NEAR(ratio / std::abs(lin), 1.0, 0.02) << rate << " " << f << " Hz";
-      const double dphi = std::remainder(phase - std::arg(lin), 2 * std::numbers::pi) * 180.0 / std::numbers::pi;
-      EXPECT_LT(std::abs(dphi), 2.0) << rate << " " << f << " Hz";
-      std::printf("  chain (coil, real sensors, rate %s) sine %5.1f Hz: simulated %.5f, linear %.5f (ratio - 1 = %.1e), phase %.1e deg\n",
-                  rate.c_str(), f, ratio, std::abs(lin), ratio / std::abs(lin) - 1.0, dphi);
-    }
-  }
+  // (Measured from 3 s: past the lift-off from zero current as well.)
+  for (const std::string rate : {"observer", "difference"})
+    expectSinesMatch(withChain(load("single_point_pid_sine.toml"), rate), {1.0, 5.0, 20.0, 60.0}, 3.0,
+                     "chain (coil, real sensors, rate " + rate + ") ");
 }
 
 // The vehicle in the chain (coil, real sensors, observer) and a 1e-6 A step on unit 1L_front's

@@ -61,3 +61,21 @@ def test_design_and_errors():
         maglev.linearize(SCENARIOS / "single_point_pid_sine.toml", set=["controller.pidsat.kpp=1"])
     with pytest.raises(ValueError, match="integrators"):
         maglev.linearize(SCENARIOS / "single_point_pid_sine.toml", integrators="sometimes")
+
+
+def test_the_chain_is_linearised_as_the_cli_and_what_is_not_covered_is_refused(cli, tmp_path):
+    path = SCENARIOS / "single_point_pid_sine.toml"
+    sets = ["actuator.type=coil", "sensor.type=real", "sensor.rate=observer"]
+    lin = maglev.linearize(path, set=sets)
+    assert lin.plant.states[-1] == "current" and lin.plant.inputs[0] == "voltage"
+    cl = lin.closed_loop_discrete
+    for name in ("current_loop_integral", "sensor_gap_filter", "sensor_gap_delay_1", "sensor_observer_rate"):
+        cl.state(name)
+    cli("linearize", path, "--out", tmp_path / "lin", "--quiet", *[a for s in sets for a in ("--set", s)])
+    ref = json.loads((tmp_path / "lin" / "linear.json").read_text())
+    np.testing.assert_array_equal(cl.A, np.array(ref["closed_loop_discrete"]["A"], dtype=float).reshape(cl.A.shape))
+    assert cl.states == ref["closed_loop_discrete"]["states"]
+    with pytest.raises(ValueError, match="key 'actuator.type'"):
+        maglev.linearize(path, set=["actuator.type=voltage"])
+    proc = cli("linearize", path, "--out", tmp_path / "v", "--set", "actuator.type=voltage", check=False)
+    assert proc.returncode == 2 and "key 'actuator.type'" in proc.stderr and not (tmp_path / "v").exists()
