@@ -58,6 +58,19 @@ Eigen::MatrixXd discreteStep(const Lti& d, const std::string& in, double amp, in
   return y;
 }
 
+/// A run of `sc` under PIDSAT (feedforward `ff`) in every unit, with `step` [A] added to the
+/// first unit's command from `t_step` on.
+sim::RunResult runWithStep(const Scenario& sc, double ff, double step, double t_step) {
+  sim::RunOptions opt;
+  opt.custom_controller = [&sc, ff, step, t_step](int u) -> control::ControlLaw {
+    auto pid = std::make_shared<control::PidSat>(sc.controller.pidsat, sc.controller.current_max, sc.sim.target_gap, ff,
+                                                 sc.sim.control_period);
+    const double add = u == 0 ? step : 0.0;
+    return [pid, add, t_step](const control::Measurement& m) { return pid->update(m) + (m.t >= t_step - 1e-9 ? add : 0.0); };
+  };
+  return runKept(sc, opt);
+}
+
 // A step of 1e-6 A on unit 1L_front's current, every unit under PIDSAT, from the operating point
 // (eddy loss off, so that the levitated rest state at the static current is the equilibrium):
 // the nonlinear runs' difference (with and without the step) against the discrete closed loop,
@@ -73,17 +86,7 @@ TEST(AnalysisSimulation, VehicleStepOfOneUnitsCurrent) {
   const LinearSystem ls = linearize(sc);
   const double amp = 1e-6;
   const double ff = ls.op.u(0);
-  auto with = [&](double step) {
-    sim::RunOptions opt;
-    opt.custom_controller = [&, step](int u) -> control::ControlLaw {
-      auto pid = std::make_shared<control::PidSat>(sc.controller.pidsat, sc.controller.current_max, sc.sim.target_gap,
-                                                   ff, sc.sim.control_period);
-      const double add = u == 0 ? step : 0.0;
-      return [pid, add](const control::Measurement& m) { return pid->update(m) + add; };
-    };
-    return runKept(sc, opt);
-  };
-  const auto base = with(0.0), stepped = with(amp);
+  const auto base = runWithStep(sc, ff, 0.0, 0.0), stepped = runWithStep(sc, ff, amp, 0.0);
   const std::vector<std::string> outs = {"gap_1L_front", "gap_1L_rear", "gap_1R_front", "gap_3L_front", "body_accel_center"};
   const int stride = static_cast<int>(std::llround(sc.output.every / sc.sim.dt));
   const int samples = static_cast<int>(std::llround(sc.sim.duration / sc.sim.dt));
@@ -387,18 +390,8 @@ TEST(AnalysisChain, VehicleStepWithCoilAndRealSensors) {
   const LinearSystem ls = linearize(sc);
   const double amp = 1e-6, t_step = 3.0;
   const double ff = sc.controller.pidsat.feedforward_current > 0.0 ? sc.controller.pidsat.feedforward_current : ls.op.units[0].current;
-  auto with = [&](double step) {
-    sim::RunOptions opt;
-    opt.custom_controller = [&, step](int u) -> control::ControlLaw {
-      auto pid = std::make_shared<control::PidSat>(sc.controller.pidsat, sc.controller.current_max, sc.sim.target_gap,
-                                                   ff, sc.sim.control_period);
-      const double add = u == 0 ? step : 0.0;
-      return [pid, add, t_step](const control::Measurement& m) { return pid->update(m) + (m.t >= t_step - 1e-9 ? add : 0.0); };
-    };
-    return runKept(sc, opt);
-  };
   sc.sim.duration = t_step + 0.5;
-  const auto base = with(0.0), stepped = with(amp);
+  const auto base = runWithStep(sc, ff, 0.0, t_step), stepped = runWithStep(sc, ff, amp, t_step);
   {
     const auto g = column(base, "gap_1L_front"), t = column(base, "t");
     double m = 0.0;
