@@ -195,6 +195,17 @@ void BM_Run10sStraightRandomPidsatCoil(benchmark::State& st) {
 void BM_Run10sStraightRandomPidsatRealSensors(benchmark::State& st) {
   runCase(st, paper("straight_random_pidsat"), {"sensor.type=real", "sensor.rate=observer"});
 }
+// Real sensors with the difference estimator: nobody reads the accelerometer or the current
+// sensor (PIDSAT, ideal actuator), so they are not sampled; ...Sampled records their columns,
+// which makes the loop sample them (one more plant evaluation and two noise draws per unit per
+// sample: the work every real-sensor run did before).
+void BM_Run10sStraightRandomPidsatRealSensorsDifference(benchmark::State& st) {
+  runCase(st, paper("straight_random_pidsat"), {"sensor.type=real", "sensor.rate=difference"});
+}
+void BM_Run10sStraightRandomPidsatRealSensorsDifferenceSampled(benchmark::State& st) {
+  runCase(st, paper("straight_random_pidsat"),
+          {"sensor.type=real", "sensor.rate=difference", "output.columns=default,accel_meas_*,current_meas_*"});
+}
 void BM_Run5sSinglePointPidsat(benchmark::State& st) {
   runCase(st, std::string(MAGLEV_SOURCE_DIR) + "/scenarios/single_point_pid_sine.toml");
 }
@@ -218,6 +229,8 @@ BENCHMARK(BM_Run5sSinglePointPidsat)->Unit(benchmark::kMillisecond)->UseRealTime
 BENCHMARK(BM_Run10sStraightRandomPidsatCoilRealSensors)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Run10sStraightRandomPidsatCoil)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Run10sStraightRandomPidsatRealSensors)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Run10sStraightRandomPidsatRealSensorsDifference)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Run10sStraightRandomPidsatRealSensorsDifferenceSampled)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

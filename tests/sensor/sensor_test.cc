@@ -212,6 +212,25 @@ TEST(GapSensor, FaultsActOnTheHead) {
   EXPECT_EQ(m.accel, 0.0);
 }
 
+TEST(SensorBank, UnreadSensorsPassTheirInputThroughAndDrawNoNoise) {
+  const SensorDesign d = designSensors(realSensors({}));
+  SensorBank<2> read(d), unread(d);
+  unread.setReaders(false, false);
+  const double g[2] = {0.010, 0.011}, zero[2] = {0.0, 0.0}, a[2] = {0.5, -0.25}, i[2] = {20.0, 21.0};
+  control::Measurement mr[2], mu[2];
+  for (int k = 0; k < 200; ++k) {
+    read.sample(g, zero, a, i, nullptr, mr);
+    unread.sample(g, zero, a, i, nullptr, mu);
+    for (int u = 0; u < 2; ++u) {
+      EXPECT_EQ(mu[u].gap, mr[u].gap);  // the gap sensor's own stream: the same bits
+      EXPECT_EQ(mu[u].accel, a[u]);     // no filter, bias or noise
+      EXPECT_EQ(mu[u].current, i[u]);
+    }
+  }
+  EXPECT_NE(mr[0].accel, a[0]);
+  EXPECT_NE(mr[0].current, i[0]);
+}
+
 // ---- in closed-loop runs ----
 
 const std::vector<double>& column(const sim::RunResult& r, const std::string& name) {
@@ -262,6 +281,35 @@ TEST(SensorsInTheLoop, NoiseChangesTheRunAndTheSeedIsRepeatable) {
   EXPECT_EQ(0, std::memcmp(ga.data(), column(b, "gap_meas").data(), ga.size() * sizeof(double)));
   EXPECT_NE(0, std::memcmp(ga.data(), column(c, "gap_meas").data(), ga.size() * sizeof(double)));
   EXPECT_EQ(a.report["metrics"]["chain"]["sensors"]["type"], "real");
+}
+
+TEST(SensorsInTheLoop, UnreadSensorsAreNotSampledAndChangeNoBits) {
+  // Real sensors with the difference estimator, the ideal actuator and PIDSAT: nobody reads the
+  // accelerometer or the current sensor unless their columns are recorded. Recording them (so
+  // that they are sampled, their noise drawn) changes none of the other columns' bits.
+  const std::string file = std::string(MAGLEV_SOURCE_DIR) + "/scenarios/single_point_pid_sine.toml";
+  const std::vector<std::string> base = {"sim.duration=0.5", "sim.metrics_from=0.2", "sensor.type=real",
+                                         "sensor.rate=difference", "output.every=1e-4"};
+  auto with = [&](const std::string& columns) {
+    auto s = base;
+    s.push_back("output.columns=" + columns);
+    return runKeep(loadScenario(file, s));
+  };
+  const auto lean = with("gap,current,gap_meas,gap_rate_meas");
+  const auto full = with("gap,current,gap_meas,gap_rate_meas,accel_meas,current_meas");
+  for (const char* c : {"t", "gap", "current", "gap_meas", "gap_rate_meas"}) {
+    const auto& a = column(lean, c);
+    ASSERT_EQ(a.size(), column(full, c).size()) << c;
+    EXPECT_EQ(0, std::memcmp(a.data(), column(full, c).data(), a.size() * sizeof(double))) << c;
+  }
+  EXPECT_EQ(lean.report["metrics"]["max_e_front_mm"], full.report["metrics"]["max_e_front_mm"]);
+  // Recorded, they are the real sensors': noisy (the true current is smooth at 0.1 ms).
+  const auto& cur = column(full, "current");
+  const auto& meas = column(full, "current_meas");
+  double worst = 0.0;
+  for (std::size_t i = 0; i < cur.size(); ++i) worst = std::max(worst, std::abs(meas[i] - cur[i]));
+  EXPECT_GT(worst, 0.1);  // sensor.current_noise = 0.1 A RMS over 5000 samples
+  EXPECT_NE(column(full, "accel_meas")[100], 0.0);
 }
 
 TEST(SensorsInTheLoop, SweepGivesTheSameBitsWithOneAndTwoJobs) {

@@ -112,7 +112,7 @@ MAGLEV_TARGET_CLONES void sampleSensors(const SensorDesign& d, SensorState& s, i
     for (int u = 0; u < n; ++u) g[u] = y[u];
   }
   // Accelerometer.
-  if (d.real) {
+  if (d.real && d.accel_read) {
     if (d.accel_filter && !s.first) {
       for (int u = 0; u < n; ++u) s.acc_f[u] = d.accel_a * s.acc_f[u] + (1.0 - d.accel_a) * accel[u];
     } else {
@@ -130,7 +130,7 @@ MAGLEV_TARGET_CLONES void sampleSensors(const SensorDesign& d, SensorState& s, i
     for (int u = 0; u < n; ++u)
       if (faults[u].accel_off) a[u] = 0.0;
   // Current sensor.
-  if (d.real && d.current_sigma > 0.0) {
+  if (d.real && d.current_read && d.current_sigma > 0.0) {
     const double* w = s.current_noise.next();
     for (int u = 0; u < n; ++u) out[u].current = current[u] + d.current_sigma * w[u];
   } else {

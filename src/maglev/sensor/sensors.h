@@ -49,6 +49,10 @@ struct SensorDesign {
   double l1 = 0.0, l2 = 0.0;
   std::array<std::array<double, 2>, 2> phi{}, gamma{};
   std::int64_t noise_seed = 1;
+  /// Whether anybody reads the accelerometer and the current sensor (SensorBank::setReaders):
+  /// a sensor nobody reads is not sampled, so its noise is not drawn (its stream is its own, so
+  /// the other sensors' readings are the same bits either way).
+  bool accel_read = true, current_read = true;
 };
 
 /// Resolves the scenario's sensor keys into the discrete models.
@@ -121,6 +125,13 @@ class SensorBank {
     s_.current_noise.seed(d.noise_seed, SensorKind::current, NUnits);
   }
   const SensorDesign& design() const { return d_; }
+  /// Who reads the accelerometer (the observer, a user law, an accel_meas column) and the current
+  /// sensor (the coil's current loop, a user law, a current_meas column); an unread one passes
+  /// its input through without filter or noise.
+  void setReaders(bool accel, bool current) {
+    d_.accel_read = accel;
+    d_.current_read = current;
+  }
 
   /// One sample: true gaps, gap rates, accelerations and currents per unit in; the unit's
   /// measurements out (t set by the caller). `faults` may be null (none).

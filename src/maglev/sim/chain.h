@@ -248,8 +248,8 @@ struct ChainData {
   std::array<double, kUnits> commanded{};
   std::array<double, kUnits> command_voltage{};  ///< a voltage-driven unit's output before the chopper
   std::array<control::Measurement, kUnits> meas{};  ///< what the controllers saw last
-  /// Somebody reads the accelerometer (a user law, the observer, the real sensors' columns):
-  /// with the ideal actuator it costs one more plant evaluation per control sample.
+  /// Somebody reads the accelerometer (a user law, the observer, an accel_meas column): with the
+  /// ideal actuator it costs one more plant evaluation per control sample.
   bool need_accel = true;
   /// An exception thrown inside the loop, for the caller to rethrow (simulateChain).
   std::exception_ptr error;

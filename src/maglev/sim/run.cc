@@ -301,8 +301,17 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   if constexpr (kChain) {
     chain = std::make_unique<Chain<Plant>>(sc, plant);
     data = std::make_unique<ChainData<Plant>>(*chain, sc, plant.unitNames());
-    data->need_accel = control::kIsUnitController<Ctrl> || sc.sensor.type == "real" ||
-                       sc.sensor.rate == "observer";
+    // The accelerometer and the current sensor are sampled only when read: by the observer or
+    // the coil's current loop, a user law, or a recorded column (the other sensors' bits do not
+    // depend on it: each sensor's noise is its own stream).
+    auto recorded = [&](const char* prefix) {
+      return std::any_of(res.columns.begin(), res.columns.end(),
+                         [&](const std::string& c) { return c.rfind(prefix, 0) == 0; });
+    };
+    data->need_accel = control::kIsUnitController<Ctrl> || sc.sensor.rate == "observer" ||
+                       recorded("accel_meas");
+    data->sensors.setReaders(data->need_accel, control::kIsUnitController<Ctrl> || chain->currentIsState() ||
+                                                   recorded("current_meas"));
     if constexpr (control::kIsUnitController<Ctrl>) {
       for (int u = 0; u < Plant::kUnits; ++u) data->voltage_out[u] = ctrls[u].outputsVoltage() ? 1 : 0;
     }
