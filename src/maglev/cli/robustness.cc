@@ -67,8 +67,8 @@ struct Study {
 };
 
 /// A bad study file: what() names the file and the entry.
-struct StudyError : std::runtime_error {
-  using std::runtime_error::runtime_error;
+struct StudyError : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
 };
 
 std::string findStudy(const std::string& given) {
@@ -272,6 +272,10 @@ std::string markdownTable(const Study& st, const json& rows, double wall, unsign
 int runRobustness(const RobustnessArgs& a, const std::atomic<bool>* stop) {
   Study st;
   std::vector<Job> jobs;
+  // The study's tables are one result, committed together with robustness.json last (io/files.h).
+  const std::string md_path = a.out + "/robustness.md", csv_path = a.out + "/robustness.csv",
+                    json_path = a.out + "/robustness.json";
+  std::vector<std::string> targets = {md_path, csv_path, json_path};
   try {
     st = loadStudy(findStudy(a.study));
     std::map<std::string, std::pair<double, double>> nominal;  // file -> (ff, beta1)
@@ -313,9 +317,14 @@ int runRobustness(const RobustnessArgs& a, const std::atomic<bool>* stop) {
         }
       }
     }
-  } catch (const StudyError& e) {
-    std::fprintf(stderr, "maglev robustness: %s\n", e.what());
-    return kExitBadInput;
+    // An input that is one of the outputs is refused before anything runs (io::InputError).
+    for (const auto& j : jobs)
+      for (const char* f : {"/timeseries.csv", "/metrics.json"}) targets.push_back(j.dir + f);
+    io::refuseOutputAsInput(st.file, targets);
+    for (const auto& j : jobs) {
+      io::refuseOutputAsInput(j.file, targets);
+      for (const std::string& f : inputFiles(j.sc)) io::refuseOutputAsInput(f, targets);  // load tables
+    }
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "maglev robustness: %s\n", e.what());
     return kExitBadInput;
@@ -327,24 +336,7 @@ int runRobustness(const RobustnessArgs& a, const std::atomic<bool>* stop) {
     std::fprintf(stderr, "maglev robustness: no condition selected (--only names none of the study's)\n");
     return kExitBadInput;
   }
-  // The study's tables are one result, committed together with robustness.json last (io/files.h);
-  // an input that is one of the outputs, or an output that cannot be written (a folder named
-  // robustness.json), is refused before anything runs.
-  const std::string md_path = a.out + "/robustness.md", csv_path = a.out + "/robustness.csv",
-                    json_path = a.out + "/robustness.json";
-  std::vector<std::string> targets = {md_path, csv_path, json_path};
-  for (const auto& j : jobs)
-    for (const char* f : {"/timeseries.csv", "/metrics.json"}) targets.push_back(j.dir + f);
-  try {
-    io::refuseOutputAsInput(st.file, targets);
-    for (const auto& j : jobs) {
-      io::refuseOutputAsInput(j.file, targets);
-      for (const std::string& f : inputFiles(j.sc)) io::refuseOutputAsInput(f, targets);  // load tables
-    }
-  } catch (const io::InputError& e) {
-    std::fprintf(stderr, "maglev robustness: %s\n", e.what());
-    return kExitBadInput;
-  }
+  // An output that cannot be written (a folder named robustness.json) fails now, not at the end.
   io::createFolder(a.out);
   io::checkOutputTargets(targets);
   const unsigned hw = std::max(1u, std::thread::hardware_concurrency());

@@ -10,6 +10,16 @@ namespace maglev::sensor {
 namespace {
 constexpr double kTwoPi = 2.0 * 3.14159265358979323846;
 double lowPassPole(double cutoff, double ts) { return std::exp(-kTwoPi * cutoff * ts); }
+
+/// One sample of n first-order low-passes: y_n = a y_{n-1} + (1 - a) u_n; the input itself at
+/// the first sample (the filters start at their first input) or without a filter.
+inline void lowPass(bool filter, bool first, double a, int n, const double* in, double* y) {
+  if (filter && !first) {
+    for (int u = 0; u < n; ++u) y[u] = a * y[u] + (1.0 - a) * in[u];
+  } else {
+    for (int u = 0; u < n; ++u) y[u] = in[u];
+  }
+}
 }  // namespace
 
 SensorDesign designSensors(const Scenario& sc) {
@@ -70,11 +80,7 @@ MAGLEV_TARGET_CLONES void sampleSensors(const SensorDesign& d, SensorState& s, i
   double y[kMaxSensorUnits], a[kMaxSensorUnits], g[kMaxSensorUnits];
   // Gap sensor head: low-pass, bias, noise.
   if (d.real) {
-    if (d.gap_filter && !s.first) {
-      for (int u = 0; u < n; ++u) s.gap_f[u] = d.gap_a * s.gap_f[u] + (1.0 - d.gap_a) * gap[u];
-    } else {
-      for (int u = 0; u < n; ++u) s.gap_f[u] = gap[u];
-    }
+    lowPass(d.gap_filter, s.first, d.gap_a, n, gap, s.gap_f.data());
     for (int u = 0; u < n; ++u) y[u] = s.gap_f[u] + d.gap_bias;
     if (d.gap_sigma > 0.0) {
       const double* w = s.gap_noise.next();
@@ -113,11 +119,7 @@ MAGLEV_TARGET_CLONES void sampleSensors(const SensorDesign& d, SensorState& s, i
   }
   // Accelerometer.
   if (d.real && d.accel_read) {
-    if (d.accel_filter && !s.first) {
-      for (int u = 0; u < n; ++u) s.acc_f[u] = d.accel_a * s.acc_f[u] + (1.0 - d.accel_a) * accel[u];
-    } else {
-      for (int u = 0; u < n; ++u) s.acc_f[u] = accel[u];
-    }
+    lowPass(d.accel_filter, s.first, d.accel_a, n, accel, s.acc_f.data());
     for (int u = 0; u < n; ++u) a[u] = s.acc_f[u] + d.accel_bias;
     if (d.accel_sigma > 0.0) {
       const double* w = s.accel_noise.next();

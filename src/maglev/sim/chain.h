@@ -294,16 +294,7 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
   odeint::runge_kutta4<State, double, State, double, odeint::array_algebra> stepper;
   const Plant& plant = chain.plant();
 
-  const double dt = sc.sim.dt;
-  const std::int64_t n_steps = std::llround(sc.sim.duration / dt);
-  const std::int64_t ctrl_stride = std::max<std::int64_t>(1, std::llround(sc.sim.control_period / dt));
-  const std::int64_t row_stride = std::max<std::int64_t>(1, std::llround(sc.output.every / dt));
-  const double from = sc.sim.metrics_from - 0.5 * dt;
-  const double target = sc.sim.target_gap;
-  const double current_max = sc.controller.current_max;
-  const std::int64_t window_rows = (n_steps - std::llround(sc.sim.metrics_from / dt)) / row_stride + 2;
-  for (auto& v : acc.body) v.reserve(static_cast<std::size_t>(std::max<std::int64_t>(window_rows, 0)));
-  acc.magnet_rows.reserve(static_cast<std::size_t>(std::max<std::int64_t>(window_rows, 0)));
+  const auto [dt, n_steps, ctrl_stride, row_stride, from, target, current_max] = detail::loopTiming(sc, acc);
   const bool is_state = chain.currentIsState();
   // The accelerometer with the ideal actuator reads the derivative with the currents held over
   // the previous step: one more plant evaluation per sample, done only when it is read.

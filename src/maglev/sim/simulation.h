@@ -59,6 +59,28 @@ struct WindowAccumulator {
 
 namespace detail {
 
+/// A run's step size and count, control and row strides (in steps), the metrics window's start
+/// (half a step early, so that the step at metrics_from is in), target gap and current limit:
+/// what both loops (this one and sim/chain.h's) read from the scenario.
+struct LoopTiming {
+  double dt;
+  std::int64_t n_steps, ctrl_stride, row_stride;
+  double from, target, current_max;
+};
+
+/// The scenario's LoopTiming; reserves the window's rows in `acc` (no allocation per step).
+template <class Acc>
+LoopTiming loopTiming(const Scenario& sc, Acc& acc) {
+  const double dt = sc.sim.dt;
+  const std::int64_t n_steps = std::llround(sc.sim.duration / dt);
+  const std::int64_t row_stride = std::max<std::int64_t>(1, std::llround(sc.output.every / dt));
+  const std::int64_t window_rows = (n_steps - std::llround(sc.sim.metrics_from / dt)) / row_stride + 2;
+  for (auto& v : acc.body) v.reserve(static_cast<std::size_t>(std::max<std::int64_t>(window_rows, 0)));
+  acc.magnet_rows.reserve(static_cast<std::size_t>(std::max<std::int64_t>(window_rows, 0)));
+  return {dt, n_steps, std::max<std::int64_t>(1, std::llround(sc.sim.control_period / dt)), row_stride,
+          sc.sim.metrics_from - 0.5 * dt, sc.sim.target_gap, sc.controller.current_max};
+}
+
 /// The events of one step boundary (SPEC 4; sim/events.h): contacts, deep saturation and out of
 /// fit per coil, the current limits per unit (of `current`). Skipped when nothing is on and no
 /// episode is open (the usual case: the marks would change nothing).
@@ -119,16 +141,7 @@ LoopInfo simulate(const Scenario& sc, const Plant& plant, std::array<Ctrl, Plant
   namespace odeint = boost::numeric::odeint;
   odeint::runge_kutta4<State, double, State, double, odeint::array_algebra> stepper;
 
-  const double dt = sc.sim.dt;
-  const std::int64_t n_steps = std::llround(sc.sim.duration / dt);
-  const std::int64_t ctrl_stride = std::max<std::int64_t>(1, std::llround(sc.sim.control_period / dt));
-  const std::int64_t row_stride = std::max<std::int64_t>(1, std::llround(sc.output.every / dt));
-  const double from = sc.sim.metrics_from - 0.5 * dt;
-  const double target = sc.sim.target_gap;
-  const double current_max = sc.controller.current_max;
-  const std::int64_t window_rows = (n_steps - std::llround(sc.sim.metrics_from / dt)) / row_stride + 2;
-  for (auto& v : acc.body) v.reserve(static_cast<std::size_t>(std::max<std::int64_t>(window_rows, 0)));
-  acc.magnet_rows.reserve(static_cast<std::size_t>(std::max<std::int64_t>(window_rows, 0)));
+  const auto [dt, n_steps, ctrl_stride, row_stride, from, target, current_max] = detail::loopTiming(sc, acc);
 
   State x = plant.initialState();
   State dx{};
