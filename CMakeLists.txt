@@ -20,6 +20,12 @@ find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(Boost 1.74 REQUIRED)
+# Result files (docs/formats.md 2.6, docs/dependencies.md): HDF5 for timeseries.h5, matio for
+# the .mat export (both from Debian: libhdf5-dev, libmatio-dev).
+# Through pkg-config: CMake's FindHDF5 needs the C language enabled.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 
 # Determinism (SPEC 5): no fused multiply-add contraction, no fast-math, in every build.
 set(MAGLEV_FP_FLAGS -ffp-contract=off -fno-fast-math -fno-trapping-math)
@@ -42,7 +48,7 @@ target_compile_options(maglev_core PRIVATE ${MAGLEV_WARN_FLAGS} PUBLIC ${MAGLEV_
 target_compile_definitions(maglev_core PUBLIC MAGLEV_VERSION="${PROJECT_VERSION}" MAGLEV_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 # Third-party headers are SYSTEM so that -Werror applies to our code only.
 target_link_libraries(maglev_core PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus
-  nlohmann_json::nlohmann_json Boost::headers CLI11::CLI11)
+  nlohmann_json::nlohmann_json Boost::headers CLI11::CLI11 PRIVATE PkgConfig::HDF5 PkgConfig::MATIO)
 set_target_properties(maglev_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_executable(maglev ${CMAKE_SOURCE_DIR}/src/maglev/cli/main.cc)
@@ -58,7 +64,8 @@ if(MAGLEV_BUILD_TESTS)
   file(GLOB_RECURSE MAGLEV_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*_test.cc)
   add_executable(maglev_tests ${MAGLEV_TEST_SOURCES})
   target_compile_options(maglev_tests PRIVATE ${MAGLEV_WARN_FLAGS})
-  target_link_libraries(maglev_tests PRIVATE maglev_core GTest::gtest_main Threads::Threads)
+  target_link_libraries(maglev_tests PRIVATE maglev_core GTest::gtest_main Threads::Threads
+    PkgConfig::MATIO)  # the .mat export is read back with matio's own reader
   target_include_directories(maglev_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests)
   target_compile_definitions(maglev_tests PRIVATE MAGLEV_BINARY="$<TARGET_FILE:maglev>")
   add_dependencies(maglev_tests maglev)
@@ -79,6 +86,14 @@ if(MAGLEV_BUILD_TESTS)
            COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/gen_keys_doc.sh --check $<TARGET_FILE:maglev>)
 endif()
 
+if(MAGLEV_BUILD_TESTS)
+  # A real single-node Slurm cluster runs docs/sweeps.md's job array (scripts/slurm_cluster_test.sh;
+  # skipped, with the reason printed, where the daemons cannot start).
+  add_test(NAME cluster.slurm
+           COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/slurm_cluster_test.sh $<TARGET_FILE:maglev>)
+  set_tests_properties(cluster.slurm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()
+
 # Python package `maglev` (python/, docs/python.md): built when pybind11 and the Python headers
 # are found (Debian's /usr/bin/python3 by default), skipped with a message otherwise.
 option(MAGLEV_BUILD_PYTHON "Build the Python package (needs pybind11-dev and python3-dev)" ON)
@@ -92,6 +107,13 @@ if(MAGLEV_BUILD_TESTS AND MAGLEV_PYTHON_MODULE)
   add_test(NAME python.pytest
            COMMAND ${MAGLEV_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_SOURCE_DIR}/tests/python)
   set_tests_properties(python.pytest PROPERTIES TIMEOUT 900
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MAGLEV_BINARY=$<TARGET_FILE:maglev>")
+  # The notebooks of examples/notebooks/, executed headless (nbclient + ipykernel), and checked
+  # to be committed without outputs (scripts/run_notebooks.py).
+  add_test(NAME examples.notebooks
+           COMMAND ${MAGLEV_PYTHON} ${CMAKE_SOURCE_DIR}/scripts/run_notebooks.py
+                   ${CMAKE_SOURCE_DIR}/examples/notebooks)
+  set_tests_properties(examples.notebooks PROPERTIES TIMEOUT 600
     ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MAGLEV_BINARY=$<TARGET_FILE:maglev>")
 endif()
 

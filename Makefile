@@ -6,7 +6,9 @@ CMAKE_FLAGS ?=
 # Debian packages the build, the tests and the figures need (docs/dependencies.md).
 DEB_PACKAGES := cmake g++ make pkg-config libeigen3-dev libcli11-dev libtomlplusplus-dev \
   nlohmann-json3-dev libboost-dev libgtest-dev libbenchmark-dev python3-numpy python3-matplotlib \
-  clang libclang-rt-14-dev pybind11-dev python3-dev python3-pytest
+  clang libclang-rt-14-dev pybind11-dev python3-dev python3-pytest \
+  libhdf5-dev libmatio-dev python3-h5py jupyter-nbconvert python3-nbclient python3-ipykernel \
+  slurm-wlm munge
 
 .PHONY: all deps build test reproduce bench clean sanitize fuzz
 
@@ -19,8 +21,12 @@ build: deps
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS)
 	cmake --build $(BUILD) -j $(JOBS)
 
+# ctest does not show a skipped test's output: the reason a test gave (`SKIPPED: ...`, e.g. the
+# Slurm test where its daemons cannot start) is printed from ctest's log afterwards.
 test: build
-	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS); status=$$?; \
+	  grep -h "^SKIPPED: " Testing/Temporary/LastTest.log 2>/dev/null | sed 's/^/ctest: skipped test said: /'; \
+	  exit $$status
 
 # AddressSanitizer + UndefinedBehaviorSanitizer build of everything, and the whole test suite on it
 # (docs/reliability.md). Any finding stops the test that hit it with a report. -O1 -g1: the

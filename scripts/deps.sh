@@ -13,5 +13,14 @@ echo "deps: installing ${missing[*]}"
 SUDO=""
 if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive
+# Packages with daemons (munge, slurmd, slurmctld) are installed without starting them: the Slurm
+# test starts its own in a temporary folder (scripts/slurm_cluster_test.sh). A policy-rc.d that
+# denies every start is put in place for the install only, unless the system has its own.
+policy=/usr/sbin/policy-rc.d
+if [[ ! -e $policy ]]; then
+  printf '#!/bin/sh\nexit 101\n' | $SUDO tee "$policy" >/dev/null
+  $SUDO chmod 755 "$policy"
+  trap '$SUDO rm -f "$policy"' EXIT
+fi
 $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -419,7 +419,8 @@ def fig_spectrum(job, runs, out):
         axw.axhline(lvl, color="0.4", lw=0.7, ls=":")
         axw.text(0.21, lvl, " " + name, fontsize=7, va="bottom", color="0.3")
     axw.set_ylim(0, max(3.3, 1.1 * max(r["W_spectrum"] for r in sr)))
-    axw.set_title("Sperling index accumulated from 0.5 Hz up to f: W(f) = 3.57 (Σ A³ F(f)/f)^(1/10)")
+    # Not "W(f) = 3.57 (...)": read quickly, that looked as if W were 3.57.
+    axw.set_title("accumulated Sperling index: W of the bins from 0.5 Hz up to f (its end is the run's W)")
     axw.set_ylabel("W up to f [-]")
     axw.set_xlabel("frequency f [Hz]")
     axw.legend(loc="center right")
@@ -503,6 +504,68 @@ RUN_TITLES = {
     "magnet_accel": "magnet acceleration", "body_accel": "car-body acceleration", "track": "track input",
     "adaptive": "RobustPI adaptation", "spectrum": "spectrum and Sperling index",
 }
+
+
+# ----------------------------------------------------------------------------- sweep figures
+# A job of kind "sweep" (`maglev plot SWEEP_DIR`, docs/sweeps.md): the numbers are maglev's own
+# (src/maglev/sweep: the mean of the metric over the runs of each cell, numerically sorted keys).
+
+def _tick(v):
+    return f"{v:g}" if isinstance(v, (int, float)) else str(v)
+
+
+def fig_sweep_metric(job, out):
+    lines = job["lines"]
+    fig, ax = plt.subplots(figsize=(inches(1000), inches(560)))
+    numeric_x = all(isinstance(v, (int, float)) for ln in lines for v in ln["x"])
+    for ln in lines:
+        xs = ln["x"] if numeric_x else [str(v) for v in ln["x"]]
+        label = None if ln["value"] is None else f"{job['series']} = {_tick(ln['value'])}"
+        if any(n > 1 for n in ln["n"]):
+            ax.errorbar(xs, ln["y"], yerr=ln["std"], marker="o", ms=4, capsize=3, label=label)
+        else:
+            ax.plot(xs, ln["y"], marker="o", ms=4, label=label)
+    ax.set_xlabel(job["x"])
+    ax.set_ylabel(job["metric"] + (" (mean over the runs of each point)" if job.get("averaged") else ""))
+    ax.set_title(f"{job['name']}: {job['metric']} against {job['x']}", loc="left", fontsize=10, fontweight="bold")
+    if any(ln["value"] is not None for ln in lines):
+        ax.legend(loc="best")
+    fig.text(0.01, 0.01, job.get("description", ""), fontsize=8, color="0.3")
+    fig.subplots_adjust(left=0.1, right=0.97, top=0.9, bottom=0.16)
+    return fig, [ax], f"{job['metric']} of the sweep {job['name']} against {job['x']}" + \
+        (f", one line per value of {job['series']}" if job.get("series") else "") + \
+        (" (error bars: the standard deviation over the runs of each point)" if job.get("averaged") else "") + "."
+
+
+def fig_sweep_heatmap(job, out):
+    hm = job["heatmap"]
+    cells = np.array([[np.nan if v is None else v for v in row] for row in hm["cells"]], dtype=float)
+    fig, ax = plt.subplots(figsize=(inches(1000), inches(620)))
+    im = ax.imshow(cells, origin="lower", aspect="auto", cmap="viridis")
+    ax.set_xticks(range(len(hm["cols"])), [_tick(v) for v in hm["cols"]])
+    ax.set_yticks(range(len(hm["rows"])), [_tick(v) for v in hm["rows"]])
+    ax.set_xlabel(hm["col_key"])
+    ax.set_ylabel(hm["row_key"])
+    finite = cells[np.isfinite(cells)]
+    mid = (finite.min() + finite.max()) / 2 if finite.size else 0.0
+    if cells.size <= 400:
+        for i in range(cells.shape[0]):
+            for j in range(cells.shape[1]):
+                if np.isfinite(cells[i, j]):
+                    ax.text(j, i, f"{cells[i, j]:.4g}", ha="center", va="center", fontsize=7,
+                            color="white" if cells[i, j] < mid else "black")
+    fig.colorbar(im, ax=ax, label=job["metric"])
+    ax.set_title(f"{job['name']}: {job['metric']} over {hm['row_key']} and {hm['col_key']}", loc="left",
+                 fontsize=10, fontweight="bold")
+    fig.subplots_adjust(left=0.14, right=0.98, top=0.9, bottom=0.14)
+    return fig, [ax], f"Heat map of {job['metric']} (mean over the runs of each cell) against {hm['row_key']} " \
+        f"and {hm['col_key']}."
+
+
+SWEEP_FIGURES = [
+    ("sweep", fig_sweep_metric, lambda job: True),
+    ("heatmap", fig_sweep_heatmap, lambda job: job.get("heatmap") is not None),
+]
 
 
 # ----------------------------------------------------------------------------- model figures
@@ -688,6 +751,10 @@ def tasks(spec):
             for kind, fn, wanted in RUN_FIGURES:
                 if wanted(runs):
                     out.append((job, kind, fn))
+        elif job["kind"] == "sweep":
+            for kind, fn, wanted in SWEEP_FIGURES:
+                if wanted(job):
+                    out.append((job, kind, fn))
         else:
             for kind, fn, _ in MODEL_FIGURES:
                 out.append((job, kind, fn))
@@ -707,6 +774,11 @@ def render(index):
     if job["kind"] == "runs":
         fig, axes, caption = fn(job, job["runs"], _spec["out"])
         title = f"{job['name']}: {RUN_TITLES[kind]}"
+    elif job["kind"] == "sweep":
+        name = f"{job['name']}_{kind}_{job['metric']}.{fmt}"
+        path = os.path.join(_spec["out"], name)
+        fig, axes, caption = fn(job, _spec["out"])
+        title = f"{job['name']}: {job['metric']} " + ("against " + job["x"] if kind == "sweep" else "heat map")
     else:
         fig, axes, caption = fn(job, _spec["out"])
         title = dict((a, c) for a, _, c in MODEL_FIGURES)[kind]

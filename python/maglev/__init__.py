@@ -15,7 +15,8 @@ Bindings of the C++ simulator (docs/python.md). In short::
 
 Scenarios: Scenario, load, keys. Runs: run, Result, Measurement. Models over NumPy arrays:
 ForceLaw, force_law, xi, force, peak_current, equilibrium_current, eddy_factor_lead,
-sperling_index, sperling_weight, sperling_rating, amplitude_spectrum, random_profile,
+sperling_index, sperling_weight, sperling_rating, amplitude_spectrum, comfort, weighting,
+weighted, random_profile,
 german_low_psd, natural_rms, rail_profile, SampledProfile. Errors: ConfigError (ValueError),
 UnknownKeyError (also KeyError), UnknownUnitError (KeyError).
 """
@@ -37,6 +38,7 @@ from ._core import (
     SampledProfile,
     Scenario,
     amplitude_spectrum,
+    comfort,
     eddy_factor_lead,
     german_low_psd,
     keys,
@@ -46,6 +48,8 @@ from ._core import (
     sperling_index,
     sperling_rating,
     sperling_weight,
+    weighted,
+    weighting,
 )
 from ._errors import ConfigError, UnknownKeyError, UnknownUnitError
 
@@ -61,6 +65,7 @@ __all__ = [
     "UnknownKeyError",
     "UnknownUnitError",
     "amplitude_spectrum",
+    "comfort",
     "eddy_factor_lead",
     "equilibrium_current",
     "force",
@@ -76,5 +81,7 @@ __all__ = [
     "sperling_index",
     "sperling_rating",
     "sperling_weight",
+    "weighted",
+    "weighting",
     "xi",
 ]

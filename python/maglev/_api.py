@@ -1,6 +1,7 @@
 """The Python-level API of maglev: run(), Result, and the model functions by force-law name."""
 
 import difflib
+import inspect
 import os
 from collections.abc import Mapping
 
@@ -70,12 +71,53 @@ def _unit_index(key, units):
     raise UnknownUnitError(f"unknown unit '{key}'{hint} (units: {shown})")
 
 
+def _class_given(what, cls):
+    """The TypeError for a controller class given where an instance is expected."""
+    return TypeError(
+        f"{what} is the class {cls.__name__}, not an instance of it: pass {cls.__name__}(...) "
+        "(a controller object with update(measurement) -> current), a plain function "
+        "m -> current, or a factory f(index, name) -> controller"
+    )
+
+
+def _positional_arity(func):
+    """(required, accepted) positional parameters of `func`; accepted is None for *args, and
+    the result is None when the signature cannot be read (some builtins)."""
+    try:
+        sig = inspect.signature(func)
+    except (TypeError, ValueError):
+        return None
+    required = accepted = 0
+    for p in sig.parameters.values():
+        if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD):
+            accepted += 1
+            required += p.default is p.empty
+        elif p.kind == p.VAR_POSITIONAL:
+            return required, None
+    return required, accepted
+
+
 def _resolve_controllers(sc, controllers):
     """{unit index: update callable} from the forms run() accepts; calls every reset()."""
     if controllers is None:
         return {}
     units = sc.units
-    if isinstance(controllers, Mapping):
+    if isinstance(controllers, type):
+        raise _class_given("controllers", controllers)
+    arity = None
+    if callable(controllers) and not isinstance(controllers, Mapping) and not callable(
+        getattr(controllers, "update", None)
+    ):
+        arity = _positional_arity(controllers)
+    if arity is not None and arity[1] is not None and arity[0] <= 1 <= arity[1]:
+        # A plain function m -> current: the law of the single point's one unit.
+        if len(units) != 1:
+            raise TypeError(
+                f"one plain function m -> current for a plant with {len(units)} units: pass a dict "
+                "{unit index or name: controller} or a factory f(index, name) -> controller"
+            )
+        items = [(0, controllers)]
+    elif isinstance(controllers, Mapping):
         items = list(controllers.items())
     elif callable(getattr(controllers, "update", None)):
         if len(units) != 1:
@@ -85,6 +127,11 @@ def _resolve_controllers(sc, controllers):
             )
         items = [(0, controllers)]
     elif callable(controllers):
+        if arity is not None and arity[0] > 2:
+            raise TypeError(
+                "controllers: a function is either a law m -> current (one argument) or a factory "
+                f"f(index, name) -> controller (two arguments); this one requires {arity[0]}"
+            )
         items = [(i, controllers(i, name)) for i, name in enumerate(units)]
     else:
         raise TypeError(
@@ -98,8 +145,17 @@ def _resolve_controllers(sc, controllers):
         u = _unit_index(key, units)
         if u in laws:
             raise ValueError(f"unit '{units[u]}' is given more than one controller")
+        if isinstance(ctrl, type):
+            raise _class_given(f"the controller of unit '{units[u]}'", ctrl)
         update = getattr(ctrl, "update", None)
         if update is None and callable(ctrl):
+            arity = _positional_arity(ctrl)
+            if arity is not None and not (arity[0] <= 1 and (arity[1] is None or arity[1] >= 1)):
+                raise TypeError(
+                    f"the controller of unit '{units[u]}' is a function of {arity[0]} required "
+                    "arguments: a plain-function controller takes one, the measurement "
+                    "(m -> current)"
+                )
             laws[u] = ctrl  # a plain function m -> current, no state, no reset
             continue
         if not callable(update):
@@ -175,7 +231,9 @@ def run(scenario, controllers=None, *, out_dir=None, series=True, set=()):
         scenario: a maglev.Scenario, a path to a TOML scenario file, or a dict of keys.
         controllers: user controllers replacing the scenario's controller on some units:
             a dict {unit index or unit name: controller}, a factory f(index, name) returning a
-            controller or None (called once per unit), or, for the single point, one controller.
+            controller or None (called once per unit), or, for the single point, one controller
+            or one plain function m -> current (a function of one argument is such a law, one of
+            two a factory). A class instead of an instance raises TypeError saying so.
             A controller is an object with update(measurement) -> current [A] and optionally
             reset() (called once before the run); a plain function m -> current also works.
             ``measurement`` has t [s], gap [m] and gap_rate [m/s]; the returned current is

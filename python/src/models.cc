@@ -2,6 +2,7 @@
 /// out): the levitation-force law (magnet/force.h), the eddy factor, the Sperling index
 /// (metrics/sperling.h) and the track profiles (track/random_profile.h, track/track.h).
 
+#include <pybind11/complex.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -18,6 +19,7 @@
 #include "convert.h"
 #include "maglev/io/config.h"
 #include "maglev/magnet/force.h"
+#include "maglev/metrics/comfort.h"
 #include "maglev/metrics/run_metrics.h"
 #include "maglev/metrics/sperling.h"
 #include "maglev/plant/single_point.h"
@@ -161,6 +163,42 @@ Every method takes scalars or NumPy arrays (broadcast) and returns the same shap
       "(freq [Hz], amplitude) of x: mean removed, one rectangular FFT, A_i = 2|X_i|/N.");
   m.def("sperling_rating", &metrics::sperlingRating, py::arg("W"),
         "excellent < 2.5 <= good < 2.75 <= pass < 3 <= fail.");
+
+  // ---- comfort (SPEC 13) -------------------------------------------------------------------------
+  m.def(
+      "comfort",
+      [](const Array& accel, double fs) {
+        const auto x = vector1d(accel, "accel");
+        if (x.size() < 4) throw py::value_error("comfort: need at least 4 samples");
+        return toPython(metrics::comfortPointJson(x, fs));
+      },
+      py::arg("accel"), py::arg("fs"),
+      "ISO 2631 / EN 12299 ride comfort of a vertical acceleration record accel [m/s^2] sampled "
+      "at fs [Hz], as metrics.json's comfort.center: a_wk, a_wb (weighted RMS), mtvv_wk, "
+      "mtvv_wb (largest 1-s running RMS), vdv_wk, vdv_wb (VDV, m/s^1.75), crest_wk, crest_wb, "
+      "a_wb_95, n_z (= 6 a_Wb,95 over 5-s blocks; None without one), n_z_blocks, n_z_rating.");
+  m.def(
+      "weighting",
+      [](const py::array_t<double, py::array::forcecast>& f, const std::string& name,
+         std::optional<double> fs) {
+        const auto w = metrics::weightingOf(name);
+        return py::vectorize([w, fs](double hz) {
+          return fs ? metrics::weightingResponseSampled(w, hz, *fs) : metrics::weightingResponse(w, hz);
+        })(f);
+      },
+      py::arg("f"), py::arg("weighting") = "Wk", py::arg("fs") = py::none(),
+      "Complex frequency response of the Wk or Wb weighting at f [Hz] (SPEC 13): the analog "
+      "transfer function, or with fs [Hz] the realised discrete filter's (impulse invariance). "
+      "abs() of it is the weighting factor.");
+  m.def(
+      "weighted",
+      [](const Array& accel, double fs, const std::string& name) {
+        const auto x = vector1d(accel, "accel");
+        return toNumpy(metrics::weightedSignal(x, fs, metrics::weightingOf(name)));
+      },
+      py::arg("accel"), py::arg("fs"), py::arg("weighting") = "Wk",
+      "The Wk- or Wb-weighted signal of accel sampled at fs [Hz], as the comfort figures see it "
+      "(the record taken as periodic: no start-up transient).");
 
   // ---- track -----------------------------------------------------------------------------------
   py::class_<track::SampledProfile>(m, "SampledProfile",

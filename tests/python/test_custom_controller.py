@@ -171,3 +171,49 @@ def test_bad_controller_arguments():
         maglev.run(veh, controllers={0: PyPidSat(veh), "1L_front": PyPidSat(veh)})
     with pytest.raises(TypeError, match="has no update"):
         maglev.run(veh, controllers={0: 3})
+
+
+def test_plain_function_as_the_controllers_argument():
+    # docs/python.md 4.1: a plain function m -> current is a controller; for the single point it
+    # may be given as `controllers` itself (issue 20: it used to be called as a factory).
+    sc = maglev.load(SP_PID, set=["sim.duration=2.1"])
+    law = PyPidSat(sc)
+    want = maglev.run(sc, controllers={"unit": PyPidSat(sc)})
+    law.reset()
+    got = maglev.run(sc, controllers=lambda m: law.update(m))
+    assert_same_run(got, want)
+    got = maglev.run(sc, controllers=PyPidSat(sc).update)  # a bound method is such a function too
+    assert_same_run(got, want)
+
+    def law2(m, scale=1.0):  # optional extra arguments are fine
+        return 30.0 * scale
+
+    assert maglev.run(sc, controllers=law2).metrics["controller"]["custom_units"] == ["unit"]
+    # A two-argument function is still a factory.
+    assert maglev.run(sc, controllers=lambda i, name: PyPidSat(sc)).status == "ok"
+    veh = maglev.load(VEH_PID, set=SHORT_VEH)
+    with pytest.raises(TypeError, match="one plain function m -> current for a plant with 20 units"):
+        maglev.run(veh, controllers=lambda m: 40.0)
+    with pytest.raises(TypeError, match="requires 3"):
+        maglev.run(sc, controllers=lambda a, b, c: None)
+    with pytest.raises(TypeError, match="a function of 2 required arguments"):
+        maglev.run(sc, controllers={"unit": lambda a, b: 30.0})
+
+
+def test_a_class_instead_of_an_instance_says_so():
+    sc = maglev.load(SP_PID, set=["sim.duration=2.1"])
+
+    class PD:
+        def __init__(self, kp=9000.0):
+            self.kp = kp
+
+        def update(self, m):
+            return 28.4 + self.kp * (m.gap - 0.010)
+
+    with pytest.raises(TypeError, match=r"controllers is the class PD, not an instance of it: pass PD\(\.\.\.\)"):
+        maglev.run(sc, controllers=PD)
+    with pytest.raises(TypeError, match=r"the controller of unit 'unit' is the class PD, not an instance"):
+        maglev.run(sc, controllers={"unit": PD})
+    with pytest.raises(TypeError, match=r"the controller of unit '1L_front' is the class PD"):
+        maglev.run(maglev.load(VEH_PID, set=SHORT_VEH), controllers=lambda i, name: PD)
+    assert maglev.run(sc, controllers=PD()).status == "ok"

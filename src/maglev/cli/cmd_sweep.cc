@@ -25,7 +25,8 @@ struct MergeArgs {
 };
 struct SummarizeArgs {
   std::string dir;
-  std::vector<std::string> by;
+  std::vector<std::string> by, pivot;
+  std::string metric;
   bool json = false;
 };
 
@@ -80,6 +81,13 @@ int doMerge(const MergeArgs& a) {
 int doSummarize(const SummarizeArgs& a) {
   try {
     const auto table = sweep::readResults(a.dir + "/results.csv");
+    if (!a.pivot.empty()) {  // --pivot ROW COL --metric M: the metric's mean per cell
+      if (a.metric.empty()) throw sweep::SweepError("--pivot ROW COL needs --metric M (a results.csv column)");
+      const auto p = sweep::pivot(table, a.pivot[0], a.pivot.size() > 1 ? a.pivot[1] : "", a.metric);
+      if (a.json) std::cout << sweep::pivotJson(p).dump(2) << "\n";
+      else std::cout << sweep::pivotText(p);
+      return kExitOk;
+    }
     const auto s = sweep::summarize(table, a.by);
     if (a.json) std::cout << s.dump(2) << "\n";
     else std::cout << sweep::summaryText(s);
@@ -113,6 +121,9 @@ void addSweepCommands(CLI::App& app, CommandRegistry& reg) {
   s->add_option("dir", su->dir, "Sweep output folder (with results.csv)")->required();
   s->add_option("--by", su->by, "Group by these columns (repeatable)")
       ->allow_extra_args(false)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  s->add_option("--pivot", su->pivot, "ROW COL: a table of --metric's mean with ROW's values down and COL's across")
+      ->expected(2);
+  s->add_option("--metric", su->metric, "The results.csv column of --pivot's cells");
   s->add_flag("--json", su->json, "Print JSON instead of a table");
   reg.add(s, [su] { return doSummarize(*su); });
 }

@@ -15,6 +15,7 @@
 #include "maglev/control/design.h"
 #include "maglev/io/config.h"
 #include "maglev/io/csv_reader.h"
+#include "maglev/io/series_writer.h"
 #include "maglev/metrics/run_metrics.h"
 #include "maglev/metrics/sperling.h"
 #include "maglev/report/progress.h"
@@ -72,8 +73,8 @@ void printSummary(const Scenario& sc, const sim::RunResult& r, const std::string
     if (it->get<long long>() > 0) ev += " " + it.key() + " " + std::to_string(it->get<long long>());
   std::printf("  event episodes:%s\n", ev.empty() ? " none" : ev.c_str());
   if (!out.empty())
-    std::printf("  wrote %s/timeseries.csv (%zu columns), %s/metrics.json\n", out.c_str(),
-                r.columns.size(), out.c_str());
+    std::printf("  wrote %s/%s (%zu columns), %s/metrics.json\n", out.c_str(),
+                io::seriesFileName(sc.output.format).c_str(), r.columns.size(), out.c_str());
 }
 
 }  // namespace

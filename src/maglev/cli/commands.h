@@ -61,6 +61,10 @@ struct CommandRegistry {
 void addSweepCommands(CLI::App& app, CommandRegistry& reg);
 /// plot: figures of run folders and of the model (plot.cc).
 void addPlotCommand(CLI::App& app, CommandRegistry& reg);
+/// comfort: ISO 2631 / EN 12299 figures of a CSV column (cmd_comfort.cc).
+void addComfortCommand(CLI::App& app, CommandRegistry& reg);
+/// export: a run's time series as .mat, HDF5 or CSV (cmd_export.cc).
+void addExportCommand(CLI::App& app, CommandRegistry& reg);
 
 int cmdRun(const RunArgs& a, const std::atomic<bool>* stop);
 int cmdSperling(const SperlingArgs& a);

@@ -26,12 +26,14 @@ struct PlotArgs {
   std::vector<std::string> runs;
   std::string out, format = "png", name, scenario;
   std::vector<std::string> sets;
+  std::string metric = "e_rms_front_mm", x, series;  ///< sweep figures
   bool force_map = false, quiet = false;
 };
 
 /// Default output folder: beside the first run (its parent's figures/), or out/figures.
 std::string defaultOut(const PlotArgs& a) {
   if (a.runs.empty()) return "out/figures";
+  if (report::isSweepDir(a.runs.front())) return (fs::path(a.runs.front()) / "figures").string();
   fs::path run = fs::path(a.runs.front()).lexically_normal();
   if (run.filename().empty()) run = run.parent_path();  // "runs/x/" -> "runs/x"
   const fs::path parent = run.parent_path();
@@ -44,10 +46,13 @@ int cmdPlot(const PlotArgs& a) {
     return kExitBadInput;
   }
   const std::string out = a.out.empty() ? defaultOut(a) : a.out;
+  // Sweep folders (sweep.json + results.csv) get the sweep figures; the others are run folders.
+  std::vector<std::string> runs, sweeps;
+  for (const auto& r : a.runs) (report::isSweepDir(r) ? sweeps : runs).push_back(r);
   std::string name = a.name;
-  if (name.empty() && !a.runs.empty()) {
-    name = report::caseStem(a.runs.front());
-    for (const auto& r : a.runs)
+  if (name.empty() && !runs.empty()) {
+    name = report::caseStem(runs.front());
+    for (const auto& r : runs)
       if (report::caseStem(r) != name) name = "compare";
   }
   if (name == "model") {
@@ -55,7 +60,7 @@ int cmdPlot(const PlotArgs& a) {
     return kExitBadInput;
   }
   // Bad input first (status 2), before anything is written or Python is looked for.
-  for (const auto& r : a.runs)
+  for (const auto& r : runs)
     for (const char* f : {"timeseries.csv", "metrics.json"})
       if (!fs::is_regular_file(fs::path(r) / f)) {
         std::fprintf(stderr, "maglev plot: %s: no %s (not a `maglev run` output folder?)\n", r.c_str(), f);
@@ -82,7 +87,12 @@ int cmdPlot(const PlotArgs& a) {
   try {
     std::vector<nlohmann::json> jobs;
     const std::string data = out + "/data";
-    if (!a.runs.empty()) jobs.push_back(report::prepareRunSet(a.runs, name, data));
+    if (!runs.empty()) jobs.push_back(report::prepareRunSet(runs, name, data));
+    for (const auto& sw : sweeps) {
+      auto job = report::prepareSweepFigures(sw, a.metric, a.x, a.series);
+      if (!a.name.empty()) job["name"] = a.name;
+      jobs.push_back(std::move(job));
+    }
     if (a.force_map) jobs.push_back(report::prepareModelFigures(model_sc, data));
     report::StatusLine status(!a.quiet);
     report::RenderOptions opt;
@@ -119,13 +129,16 @@ int cmdPlot(const PlotArgs& a) {
 void addPlotCommand(CLI::App& app, CommandRegistry& reg) {
   auto a = std::make_shared<PlotArgs>();
   auto* c = app.add_subcommand("plot", "Figures of run folders (overlaid, e.g. PIDSAT beside RobustPI) and of the model; needs Python 3 with matplotlib");
-  c->add_option("run_dirs", a->runs, "Run folders (each with timeseries.csv and metrics.json), drawn together");
+  c->add_option("run_dirs", a->runs, "Run folders (each with timeseries.csv and metrics.json), drawn together; or sweep folders (sweep.json, results.csv): a metric against a key and a heat map");
   c->add_option("--out", a->out, "Output folder (default: figures/ beside the first run folder; out/figures with --force-map alone)");
   c->add_option("--format", a->format, "png (default), svg or pdf")->check(CLI::IsMember({"png", "svg", "pdf"}));
   c->add_option("--name", a->name, "File name prefix of the run figures (default: the run folder's name without _pidsat/_robustpi)");
   c->add_flag("--force-map", a->force_map, "Also draw the model figures: force against current, eddy factor against speed, random profile and PSD");
   c->add_option("--scenario", a->scenario, "Scenario whose parameters the model figures use (default: scenarios/paper/straight_random_robustpi.toml)");
   c->add_option("--set", a->sets, "Override a key of that scenario (repeatable)")->allow_extra_args(false)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  c->add_option("--metric", a->metric, "Sweep folders: the results.csv column to draw (default e_rms_front_mm)");
+  c->add_option("--x", a->x, "Sweep folders: the key along the x axis (default: the first varied key)");
+  c->add_option("--series", a->series, "Sweep folders: one line per value of this key (default: the second varied key; - for none)");
   c->add_flag("--quiet", a->quiet, "Print nothing but errors");
   reg.add(c, [a] { return cmdPlot(*a); });
 }

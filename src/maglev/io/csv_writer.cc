@@ -93,3 +93,7 @@ void CsvWriter::abandon() {
 }
 
 }  // namespace maglev::io
+
+namespace maglev::io {
+std::string temporaryPath(const std::string& path) { return tempName(path); }
+}  // namespace maglev::io

@@ -188,6 +188,8 @@ void visitScenario(Scenario& s, V& v) {
   v.strings("output.columns", out.columns, "time-series column names or groups");
   v.real("output.max_rows", out.max_rows, "-", 1.0, 1e9,
          "refuse outputs with more time-series rows than this");
+  v.choice("output.format", out.format, {"csv", "hdf5"},
+           "time-series file: timeseries.csv, or timeseries.h5 (HDF5: one compressed dataset per column, units as attributes)");
 }
 
 }  // namespace maglev

@@ -138,6 +138,7 @@ struct OutputParams {
   double every = 1.0e-3;  ///< time series row period [s]
   std::vector<std::string> columns = {"default"};  ///< column names or groups
   double max_rows = 5.0e6;  ///< refuse outputs with more rows [-]
+  std::string format = "csv";  ///< time-series file: csv (timeseries.csv) | hdf5 (timeseries.h5)
 };
 
 struct Scenario {

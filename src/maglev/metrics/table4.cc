@@ -65,6 +65,7 @@ json buildTable4(const std::vector<json>& reports) {
                 {"a_m_rms_raw", m.at("a_m_rms_raw")},
                 {"contacts", m.at("contacts")},
                 {"status", reports[i].at("status")},
+                {"comfort", m.value("comfort", json(nullptr))},
                 {"paper", paperJson(cases[i].paper)}};
     for (const char* k : kErrorKeys) row[k] = m.at(k);
     out["cases"].push_back(row);
@@ -165,6 +166,30 @@ std::string table4Markdown(const json& table, double wall_seconds, unsigned jobs
       << " | " << cell("W", 2) << " | " << cell("a_m_rms", 4) << " | " << cell("max_e_front_mm", 4)
       << " | " << cell("max_e_rear_mm", 4) << " | " << cell("e_rms_front_mm", 4) << " | "
       << cell("e_rms_rear_mm", 4) << " | " << r["contacts"].get<long long>() << " |\n";
+  }
+  // Ride comfort (SPEC 13): ours only, the paper reports Sperling's W alone.
+  bool any_comfort = false;
+  for (const auto& r : table["cases"]) any_comfort = any_comfort || r.value("comfort", json()).is_object();
+  if (any_comfort) {
+    o << "\n## Ride comfort, ISO 2631 / EN 12299 (ours)\n\n"
+      << "Car body at its centre (ends for N_z), curve acceleration subtracted as for W. a_w: "
+         "weighted RMS [m/s^2]; MTVV: largest 1-s running RMS [m/s^2]; VDV [m/s^1.75]; N_z = 6 "
+         "a_Wb,95 over 5-s blocks, the vertical part of EN 12299's N_MV only.\n\n"
+      << "| case | controller | a_w Wk | a_w Wb | MTVV Wk | VDV Wk | crest Wk | N_z centre | N_z front end | "
+         "N_z rear end |\n|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const auto& r : table["cases"]) {
+      const json c = r.value("comfort", json());
+      auto val = [&](const char* point, const char* k, int prec) {
+        if (!c.is_object() || !c.contains(point) || !(*c.find(point)).value(k, json()).is_number())
+          return std::string("n/a");
+        return num((*c.find(point))[k].get<double>(), prec);
+      };
+      o << "| " << r["case"].get<std::string>() << " | " << r["controller"].get<std::string>() << " | "
+        << val("center", "a_wk", 4) << " | " << val("center", "a_wb", 4) << " | " << val("center", "mtvv_wk", 4)
+        << " | " << val("center", "vdv_wk", 4) << " | " << val("center", "crest_wk", 2) << " | "
+        << val("center", "n_z", 3) << " | " << val("front_end", "n_z", 3) << " | " << val("rear_end", "n_z", 3)
+        << " |\n";
+    }
   }
   o << "\n## The paper's claims, checked on our numbers\n\n";
   for (const auto& c : table["claims"])

@@ -26,6 +26,7 @@
 #include "maglev/magnet/force.h"
 #include "maglev/metrics/sperling.h"
 #include "maglev/report/envelope.h"
+#include "maglev/sweep/sweep.h"
 #include "maglev/track/random_profile.h"
 #include "maglev/track/track.h"
 
@@ -579,12 +580,21 @@ json prepareRunSet(const std::vector<std::string>& run_dirs, const std::string& 
   json runs = json::array();
   for (std::size_t k = 0; k < run_dirs.size(); ++k)
     runs.push_back(prepareRun(run_dirs[k], data_dir + "/" + name + "_run" + std::to_string(k + 1)));
-  // Labels: the controller, plus the folder name where that alone is ambiguous.
-  for (auto& r : runs) {
+  // Labels: the controller, plus what tells the runs apart where that alone is ambiguous: a
+  // sweep run's parameter values (its sweep_run.json, docs/sweeps.md), else the folder name.
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    auto& r = runs[k];
     int same = 0;
     for (const auto& o : runs) same += o["controller"] == r["controller"];
-    r["label"] = same > 1 ? r["controller"].get<std::string>() + " (" + r["name"].get<std::string>() + ")"
-                          : r["controller"].get<std::string>();
+    std::string what = r["name"].get<std::string>();
+    if (std::ifstream in(fs::path(run_dirs[k]) / "sweep_run.json"); in) {
+      try {
+        what = json::parse(in).at("label").get<std::string>();
+      } catch (const std::exception&) {
+        // not a sweep run's file: keep the folder name
+      }
+    }
+    r["label"] = same > 1 ? r["controller"].get<std::string>() + " (" + what + ")" : r["controller"].get<std::string>();
   }
   bool one_case = true;
   for (const auto& r : runs) one_case = one_case && r["case"] == runs[0]["case"];
@@ -805,6 +815,80 @@ std::vector<Figure> renderFigures(const Renderer& r, const std::vector<json>& jo
     out.push_back({f.value("file", ""), f.value("set", ""), f.value("kind", ""), f.value("title", ""),
                    f.value("caption", "")});
   return out;
+}
+
+bool isSweepDir(const std::string& dir) {
+  return fs::is_regular_file(fs::path(dir) / "sweep.json") && fs::is_regular_file(fs::path(dir) / "results.csv");
+}
+
+json prepareSweepFigures(const std::string& sweep_dir, const std::string& metric, const std::string& x,
+                         const std::string& series) {
+  try {
+    const sweep::Table t = sweep::readResults((fs::path(sweep_dir) / "results.csv").string());
+    std::string name = folderName(sweep_dir);
+    if (std::ifstream in(fs::path(sweep_dir) / "sweep.json"); in) name = json::parse(in).value("name", name);
+    // The varied keys: the columns between index, id, status, error and the first metric.
+    std::vector<std::string> axes;
+    const auto& metrics = sweep::metricColumns();
+    for (std::size_t c = 4; c < t.header.size(); ++c) {
+      if (std::find(metrics.begin(), metrics.end(), t.header[c]) != metrics.end()) break;
+      axes.push_back(t.header[c]);
+    }
+    if (axes.empty() && x.empty()) throw PlotInputError(sweep_dir + ": the sweep varies no key: nothing to plot against");
+    const std::string xk = x.empty() ? axes.front() : t.header[sweep::resultColumn(t, x, "--x")];
+    std::string sk = series;
+    if (sk.empty()) {
+      for (const auto& a : axes)
+        if (a != xk) {
+          sk = a;
+          break;
+        }
+    } else if (sk == "-") {
+      sk.clear();
+    } else {
+      sk = t.header[sweep::resultColumn(t, sk, "--series")];
+    }
+    const std::string mk = t.header[sweep::resultColumn(t, metric, "--metric")];
+    const sweep::Pivot p = sweep::pivot(t, sk.empty() ? xk : sk, sk.empty() ? std::string() : xk, mk);
+    // Lines: one per series value (the pivot's rows), x along the columns; without a series,
+    // the pivot is over x alone (its rows) with one column.
+    json lines = json::array();
+    bool averaged = false;
+    auto add_line = [&](const json& value, const std::vector<std::string>& xs,
+                        const std::vector<std::optional<double>>& ys, const std::vector<std::optional<double>>& sd,
+                        const std::vector<std::int64_t>& n) {
+      json l = {{"value", value}, {"x", json::array()}, {"y", json::array()}, {"std", json::array()}, {"n", json::array()}};
+      for (std::size_t i = 0; i < xs.size(); ++i) {
+        if (!ys[i]) continue;
+        l["x"].push_back(sweep::cellValue(xs[i]));
+        l["y"].push_back(*ys[i]);
+        l["std"].push_back(*sd[i]);
+        l["n"].push_back(n[i]);
+        averaged = averaged || n[i] > 1;
+      }
+      lines.push_back(l);
+    };
+    if (sk.empty()) {
+      std::vector<std::optional<double>> ys, sd;
+      std::vector<std::int64_t> n;
+      for (std::size_t i = 0; i < p.rows.size(); ++i) ys.push_back(p.mean[i][0]), sd.push_back(p.sd[i][0]), n.push_back(p.n[i][0]);
+      add_line(nullptr, p.rows, ys, sd, n);
+    } else {
+      for (std::size_t i = 0; i < p.rows.size(); ++i) add_line(sweep::cellValue(p.rows[i]), p.cols, p.mean[i], p.sd[i], p.n[i]);
+    }
+    json job = {{"kind", "sweep"}, {"name", name}, {"metric", mk}, {"x", xk},
+                {"series", sk.empty() ? json(nullptr) : json(sk)}, {"lines", lines}, {"averaged", averaged},
+                {"description", std::to_string(t.rows.size()) + " runs of the sweep in " + sweep_dir +
+                                    (averaged ? "; each point the mean over the runs that share its values" : "")},
+                {"heatmap", nullptr}};
+    if (!sk.empty()) {
+      const json pj = sweep::pivotJson(p);
+      job["heatmap"] = {{"row_key", sk}, {"col_key", xk}, {"rows", pj["rows"]}, {"cols", pj["cols"]}, {"cells", pj["mean"]}};
+    }
+    return job;
+  } catch (const sweep::SweepError& e) {
+    throw PlotInputError(sweep_dir + ": " + e.what());
+  }
 }
 
 }  // namespace maglev::report

@@ -91,6 +91,18 @@ struct RenderOptions {
   std::function<void(int, int, const std::string&)> progress;
 };
 
+/// Whether `dir` is a sweep output folder (sweep.json and results.csv, docs/sweeps.md).
+bool isSweepDir(const std::string& dir);
+
+/// The job of a sweep's figures (`maglev plot SWEEP_DIR`): `metric` (a results.csv column)
+/// against the key `x` (default: the first varied key), one line per value of `series`
+/// (default: the second varied key, if any; "-" for none), and, with two keys, a heat map of
+/// the metric over them; every point the mean over the runs that share its values
+/// (sweep::pivot). Throws PlotInputError for an unknown column (with a suggestion) or a sweep
+/// without varied keys.
+nlohmann::json prepareSweepFigures(const std::string& sweep_dir, const std::string& metric,
+                                   const std::string& x, const std::string& series);
+
 /// Renders `jobs` (from prepareRunSet / prepareModelFigures) with the script, writes
 /// out_dir/manifest.json (the script's, with per-figure pixel statistics) and returns the
 /// figures in order. Throws PlotSetupError.

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <tuple>
 
 #include "maglev/io/config.h"
 #include "maglev/io/params.h"
@@ -201,7 +202,7 @@ std::string reportHtml(const ReportInput& in) {
   }
   o << ". " << n_hold << " of " << claims.size() << " claims hold on our numbers.</p>\n";
   o << "<div id=\"broken-banner\"></div>\n";
-  o << "<nav><a href=\"#table4\">Table 4</a><a href=\"#claims\">Claims</a><a href=\"#cases\">Figures by case</a>"
+  o << "<nav><a href=\"#table4\">Table 4</a><a href=\"#comfort\">Comfort</a><a href=\"#claims\">Claims</a><a href=\"#cases\">Figures by case</a>"
        "<a href=\"#model\">Model figures</a><a href=\"#parameters\">Scenario parameters</a></nav>\n";
 
   // ---- Table 4
@@ -223,6 +224,34 @@ std::string reportHtml(const ReportInput& in) {
       o << "<td class=\"num\"><span class=\"ours\">" << num(c.value(k, json()), prec) << "</span><span class=\"paper\">"
         << num(c["paper"].value(k, json()), prec) << "</span></td>";
     o << "<td class=\"num\">" << c.value("contacts", 0) << "</td></tr>\n";
+  }
+  o << "</table>\n";
+
+  // ---- Ride comfort (SPEC 13): ours only
+  o << "<h2 id=\"comfort\">Ride comfort (ISO 2631, EN 12299)</h2>\n<p>Ours only: the paper reports Sperling's W "
+       "alone. The car body's vertical acceleration at its centre (N<sub>z</sub> also at its ends, x = &plusmn;7.1 m), "
+       "curve acceleration subtracted as for W, weighted with W<sub>k</sub> (ISO 2631-1) and W<sub>b</sub> "
+       "(EN 12299): a<sub>w</sub> the weighted RMS and MTVV the largest 1-s running RMS in m/s&sup2;, VDV in "
+       "m/s<sup>1.75</sup>, N<sub>z</sub> = 6 a<sub>Wb,95</sub> over 5-s blocks (the vertical part of EN 12299's "
+       "comfort index N<sub>MV</sub> only; &lt; 1 very comfortable, 1-2 comfortable). docs/formats.md 3.6.</p>\n";
+  o << "<table class=\"comfort\">\n<tr><th>case</th><th>controller</th><th>a<sub>w</sub> W<sub>k</sub></th>"
+       "<th>a<sub>w</sub> W<sub>b</sub></th><th>MTVV W<sub>k</sub></th><th>VDV W<sub>k</sub></th>"
+       "<th>crest W<sub>k</sub></th><th>N<sub>z</sub> centre</th><th>N<sub>z</sub> front end</th>"
+       "<th>N<sub>z</sub> rear end</th></tr>\n";
+  for (const auto& c : cases) {
+    const json comfort = c.value("comfort", json());
+    auto val = [&](const char* point, const char* k, int prec) {
+      if (!comfort.is_object() || !comfort.contains(point)) return std::string("n/a");
+      return num(comfort[point].value(k, json()), prec);
+    };
+    o << "<tr><td>" << htmlEscape(c.value("case", "")) << "</td><td>" << htmlEscape(c.value("controller", ""))
+      << "</td>";
+    for (const auto& [point, k, prec] : {std::tuple{"center", "a_wk", 4}, {"center", "a_wb", 4},
+                                         {"center", "mtvv_wk", 4}, {"center", "vdv_wk", 4},
+                                         {"center", "crest_wk", 2}, {"center", "n_z", 3},
+                                         {"front_end", "n_z", 3}, {"rear_end", "n_z", 3}})
+      o << "<td class=\"num\">" << val(point, k, prec) << "</td>";
+    o << "</tr>\n";
   }
   o << "</table>\n";
 

@@ -12,8 +12,10 @@
 #include "maglev/control/robust_pi.h"
 #include "maglev/io/config.h"
 #include "maglev/io/csv_writer.h"
+#include "maglev/io/series_writer.h"
 #include "maglev/io/text.h"
 #include "maglev/magnet/force.h"
+#include "maglev/metrics/comfort.h"
 #include "maglev/metrics/sperling.h"
 #include "maglev/plant/single_point.h"
 #include "maglev/plant/vehicle.h"
@@ -188,10 +190,10 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   for (const auto& c : res.columns)
     pick.push_back(static_cast<int>(std::find(all.begin(), all.end(), c) - all.begin()));
 
-  std::unique_ptr<io::CsvWriter> csv;
+  std::unique_ptr<io::SeriesWriter> csv;  // timeseries.csv or .h5 (output.format)
   if (!opt.out_dir.empty()) {
     std::filesystem::create_directories(opt.out_dir);
-    csv = std::make_unique<io::CsvWriter>(opt.out_dir + "/timeseries.csv", res.columns);
+    csv = io::openSeriesWriter(sc.output.format, opt.out_dir, res.columns);
   }
   if (opt.keep_series) res.series.assign(res.columns.size(), {});
 
@@ -273,6 +275,8 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   } else {
     m["W_raw"] = m["W"];
   }
+  // Ride comfort (SPEC 13) of the same rows as W: ISO 2631 / EN 12299 weighted figures.
+  m["comfort"] = metrics::comfortJson(acc.body[0], acc.body[1], acc.body[2], fs, Plant::kHasBody);
   const std::int64_t contacts_window = events.countInWindow(EventKind::skid_contact) +
                                        events.countInWindow(EventKind::rail_contact);
   m["contacts"] = contacts_window;

@@ -3,9 +3,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -17,6 +20,7 @@
 
 #include "maglev/io/config.h"
 #include "maglev/io/csv_writer.h"
+#include "maglev/io/text.h"
 #include "maglev/sim/run.h"
 
 namespace maglev::sweep {
@@ -138,6 +142,14 @@ std::string num(double v) {
   return s;
 }
 
+/// metrics.comfort.<point>.<key>, or null when absent (the single point has no ends).
+json comfort(const json& m, const char* point, const char* key) {
+  const json none;
+  const auto c = m.find("comfort");
+  if (c == m.end() || !c->contains(point)) return none;
+  return (*c)[point].value(key, none);
+}
+
 std::vector<std::string> metricCells(const json& report) {
   const auto& m = report.at("metrics");
   auto get = [&](const json& j) { return j.is_number() ? num(j.get<double>()) : std::string(); };
@@ -157,7 +169,18 @@ std::vector<std::string> metricCells(const json& report) {
           get(fu.at("peak_current")),
           get(fu.at("rms_current")),
           get(fu.at("time_at_limit")),
-          get(ctrl.value("beta1", json()))};
+          get(ctrl.value("beta1", json())),
+          // Ride comfort (SPEC 13) of the body's centre, and N_z at its ends (vehicle).
+          get(comfort(m, "center", "a_wk")),
+          get(comfort(m, "center", "a_wb")),
+          get(comfort(m, "center", "mtvv_wk")),
+          get(comfort(m, "center", "mtvv_wb")),
+          get(comfort(m, "center", "vdv_wk")),
+          get(comfort(m, "center", "vdv_wb")),
+          get(comfort(m, "center", "crest_wk")),
+          get(comfort(m, "center", "n_z")),
+          get(comfort(m, "front_end", "n_z")),
+          get(comfort(m, "rear_end", "n_z"))};
 }
 
 }  // namespace
@@ -166,7 +189,9 @@ const std::vector<std::string>& metricColumns() {
   static const std::vector<std::string> cols = {
       "W", "W_front_end", "W_rear_end", "a_m_rms", "a_m_rms_raw", "max_e_front_mm",
       "max_e_rear_mm", "e_rms_front_mm", "e_rms_rear_mm", "contacts", "contacts_total",
-      "peak_current_front", "rms_current_front", "time_at_limit_front", "beta1"};
+      "peak_current_front", "rms_current_front", "time_at_limit_front", "beta1",
+      "a_wk", "a_wb", "mtvv_wk", "mtvv_wb", "vdv_wk", "vdv_wb", "crest_wk", "n_z",
+      "n_z_front_end", "n_z_rear_end"};
   return cols;
 }
 
@@ -331,6 +356,34 @@ std::pair<int, int> parseShard(const std::string& text) {
   return {k, n};
 }
 
+std::string runLabel(const RunSpec& run) {
+  std::string out;
+  for (const auto& [k, v] : run.params) {
+    std::string value = unquote(v);
+    if (k == "scenario") value = fs::path(value).stem().string();
+    const auto dot = k.rfind('.');
+    out += (out.empty() ? "" : ", ") + (k == "scenario" ? std::string() : k.substr(dot == std::string::npos ? 0 : dot + 1) + "=") + value;
+  }
+  return out;
+}
+
+std::string runFolder(const RunSpec& run) {
+  std::string name;
+  for (const char c : runLabel(run)) {
+    if (c == ',') continue;
+    const bool ok = std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '=' || c == '-' || c == '+' || c == '_';
+    name += c == ' ' ? '_' : ok ? c : '-';
+  }
+  if (name.size() > 96) name.resize(96);
+  return name.empty() ? run.id : name + "_" + run.id;
+}
+
+nlohmann::json runInfo(const RunSpec& run) {
+  json params = json::object();
+  for (const auto& [k, v] : run.params) params[k] = cellValue(unquote(v));
+  return {{"index", run.index}, {"id", run.id}, {"label", runLabel(run)}, {"params", params}};
+}
+
 SweepResult runSweep(const SweepSpec& spec, const SweepOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   fs::create_directories(opt.out_dir);
@@ -398,7 +451,11 @@ SweepResult runSweep(const SweepSpec& spec, const SweepOptions& opt) {
         const Scenario sc = scenarioOf(spec, r);
         sim::RunOptions ro;
         ro.stop = opt.stop;
-        if (spec.keep_runs) ro.out_dir = opt.out_dir + "/runs/" + r.id;
+        if (spec.keep_runs) {
+          ro.out_dir = opt.out_dir + "/runs/" + runFolder(r);
+          fs::create_directories(ro.out_dir);
+          io::writeFileAtomic(ro.out_dir + "/sweep_run.json", runInfo(r).dump(2) + "\n");
+        }
         const auto out = sim::runScenario(sc, ro);
         if (out.status == sim::RunStatus::interrupted) return;  // not recorded: redone on resume
         cells[2] = out.status == sim::RunStatus::diverged ? "diverged"
@@ -520,19 +577,73 @@ void mergeShards(const std::vector<std::string>& dirs, const std::string& out_di
   io::writeFileAtomic(out_dir + "/sweep.json", m.dump(2) + "\n");
 }
 
+namespace {
+/// The number a whole cell reads as, if it is one (strtod on the full text, finite).
+std::optional<double> cellNumber(const std::string& cell) {
+  if (cell.empty()) return std::nullopt;
+  char* end = nullptr;
+  const double x = std::strtod(cell.c_str(), &end);
+  if (!end || *end != '\0' || !std::isfinite(x)) return std::nullopt;
+  return x;
+}
+
+struct KeysLess {
+  bool operator()(const std::vector<std::string>& a, const std::vector<std::string>& b) const {
+    for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) {
+      if (cellLess(a[i], b[i])) return true;
+      if (cellLess(b[i], a[i])) return false;
+    }
+    return a.size() < b.size();
+  }
+};
+}  // namespace
+
+json cellValue(const std::string& cell) {
+  if (cell.empty()) return nullptr;
+  const auto x = cellNumber(cell);
+  if (!x) return cell;
+  if (cell.find_first_of(".eEnN") == std::string::npos && std::abs(*x) < 9.0e15)
+    return static_cast<std::int64_t>(*x);
+  return *x;
+}
+
+bool cellLess(const std::string& a, const std::string& b) {
+  const auto x = cellNumber(a), y = cellNumber(b);
+  if (x && y) return *x < *y || (*x == *y && a < b);
+  if (x || y) return bool(x);  // numbers first
+  return a < b;
+}
+
+std::size_t resultColumn(const Table& results, const std::string& name, const std::string& option) {
+  const auto& h = results.header;
+  const auto it = std::find(h.begin(), h.end(), name);
+  if (it != h.end()) return static_cast<std::size_t>(it - h.begin());
+  std::string best;
+  for (const auto& c : h) {  // the key's last part: `kp` for controller.pidsat.kp
+    const auto dot = c.rfind('.');
+    if (dot != std::string::npos && c.substr(dot + 1) == name) {
+      best = c;
+      break;
+    }
+  }
+  if (best.empty()) {
+    std::size_t best_d = std::max<std::size_t>(2, name.size() / 3) + 1;
+    for (const auto& c : h) {
+      const std::size_t d = io::editDistance(name, c);
+      if (d < best_d) best_d = d, best = c;
+    }
+  }
+  std::string cols;
+  for (const auto& c : h) cols += " " + c;
+  throw SweepError(option + " '" + name + "': no such column" +
+                   (best.empty() ? std::string() : "; did you mean '" + best + "'?") + " (columns:" + cols + ")");
+}
+
 json summarize(const Table& results, const std::vector<std::string>& by) {
   std::vector<int> by_col;
-  for (const auto& k : by) {
-    const auto it = std::find(results.header.begin(), results.header.end(), k);
-    if (it == results.header.end()) {
-      std::string cols;
-      for (const auto& h : results.header) cols += " " + h;
-      throw SweepError("summarize --by '" + k + "': no such column (columns:" + cols + ")");
-    }
-    by_col.push_back(static_cast<int>(it - results.header.begin()));
-  }
+  for (const auto& k : by) by_col.push_back(static_cast<int>(resultColumn(results, k, "summarize --by")));
   const int status_col = 2;
-  std::map<std::vector<std::string>, std::vector<const std::vector<std::string>*>> groups;
+  std::map<std::vector<std::string>, std::vector<const std::vector<std::string>*>, KeysLess> groups;
   for (const auto& r : results.rows) {
     std::vector<std::string> key;
     for (int c : by_col) key.push_back(r[c]);
@@ -541,7 +652,7 @@ json summarize(const Table& results, const std::vector<std::string>& by) {
   json out = {{"by", by}, {"groups", json::array()}};
   for (const auto& [key, rows] : groups) {
     json g = {{"key", json::object()}, {"runs", rows.size()}, {"metrics", json::object()}};
-    for (std::size_t i = 0; i < by.size(); ++i) g["key"][by[i]] = key[i];
+    for (std::size_t i = 0; i < by.size(); ++i) g["key"][by[i]] = cellValue(key[i]);
     std::map<std::string, int> status;
     for (const auto* r : rows) ++status[(*r)[status_col]];
     g["status"] = status;
@@ -586,7 +697,7 @@ std::string summaryText(const json& s) {
     o << "group:";
     if (g.at("key").empty()) o << " (all runs)";
     for (auto it = g.at("key").begin(); it != g.at("key").end(); ++it)
-      o << " " << it.key() << "=" << it->get<std::string>();
+      o << " " << it.key() << "=" << (it->is_string() ? it->get<std::string>() : it->dump());
     o << "  runs " << g.at("runs").get<long long>() << " (";
     bool first = true;
     for (auto it = g.at("status").begin(); it != g.at("status").end(); ++it) {
@@ -604,6 +715,94 @@ std::string summaryText(const json& s) {
                     m.at("p5").get<double>(), m.at("p50").get<double>(), m.at("p95").get<double>());
       o << b;
     }
+  }
+  return o.str();
+}
+
+Pivot pivot(const Table& results, const std::string& row, const std::string& col, const std::string& metric) {
+  const std::size_t rc = resultColumn(results, row, "summarize --pivot");
+  const bool has_col = !col.empty();
+  const std::size_t cc = has_col ? resultColumn(results, col, "summarize --pivot") : 0;
+  const std::size_t mc = resultColumn(results, metric, "summarize --metric");
+  Pivot p{row, col, metric, {}, {}, {}, {}, {}};
+  std::set<std::string, decltype(&cellLess)> rv(&cellLess), cv(&cellLess);
+  for (const auto& r : results.rows) {
+    rv.insert(r[rc]);
+    cv.insert(has_col ? r[cc] : std::string());
+  }
+  p.rows.assign(rv.begin(), rv.end());
+  p.cols.assign(cv.begin(), cv.end());
+  std::vector<std::vector<std::vector<double>>> vals(p.rows.size(), std::vector<std::vector<double>>(p.cols.size()));
+  for (const auto& r : results.rows) {
+    const auto x = cellNumber(r[mc]);
+    if (!x) continue;
+    const auto i = static_cast<std::size_t>(std::lower_bound(p.rows.begin(), p.rows.end(), r[rc], cellLess) - p.rows.begin());
+    const std::string cval = has_col ? r[cc] : std::string();
+    const auto j = static_cast<std::size_t>(std::lower_bound(p.cols.begin(), p.cols.end(), cval, cellLess) - p.cols.begin());
+    vals[i][j].push_back(*x);
+  }
+  p.mean.assign(p.rows.size(), std::vector<std::optional<double>>(p.cols.size()));
+  p.sd = p.mean;
+  p.n.assign(p.rows.size(), std::vector<std::int64_t>(p.cols.size(), 0));
+  for (std::size_t i = 0; i < p.rows.size(); ++i)
+    for (std::size_t j = 0; j < p.cols.size(); ++j) {
+      const auto& v = vals[i][j];
+      p.n[i][j] = static_cast<std::int64_t>(v.size());
+      if (v.empty()) continue;
+      double mean = 0.0;
+      for (double x : v) mean += x;
+      mean /= static_cast<double>(v.size());
+      double var = 0.0;
+      for (double x : v) var += (x - mean) * (x - mean);
+      p.mean[i][j] = mean;
+      p.sd[i][j] = v.size() > 1 ? std::sqrt(var / static_cast<double>(v.size() - 1)) : 0.0;
+    }
+  return p;
+}
+
+json pivotJson(const Pivot& p) {
+  auto values = [](const std::vector<std::string>& v) {
+    json a = json::array();
+    for (const auto& x : v) a.push_back(cellValue(x));
+    return a;
+  };
+  auto grid = [](const std::vector<std::vector<std::optional<double>>>& g) {
+    json a = json::array();
+    for (const auto& row : g) {
+      json r = json::array();
+      for (const auto& x : row) r.push_back(x ? json(*x) : json(nullptr));
+      a.push_back(r);
+    }
+    return a;
+  };
+  return {{"row", p.row_key}, {"col", p.col_key.empty() ? json(nullptr) : json(p.col_key)},
+          {"metric", p.metric}, {"stat", "mean"}, {"rows", values(p.rows)},
+          {"cols", p.col_key.empty() ? json::array() : values(p.cols)}, {"mean", grid(p.mean)},
+          {"std", grid(p.sd)}, {"n", p.n}};
+}
+
+std::string pivotText(const Pivot& p) {
+  std::ostringstream o;
+  o << p.metric << ", mean over the runs of each cell: " << p.row_key << " down"
+    << (p.col_key.empty() ? "" : ", " + p.col_key + " across") << "\n";
+  std::size_t w0 = p.row_key.size();
+  for (const auto& r : p.rows) w0 = std::max(w0, r.size());
+  std::vector<std::size_t> w;
+  for (const auto& c : p.cols) w.push_back(std::max<std::size_t>(12, c.size() + 1));
+  char b[64];
+  o << "  " << std::string(w0 - std::min(w0, p.row_key.size()), ' ') << p.row_key;
+  for (std::size_t j = 0; j < p.cols.size(); ++j)
+    o << std::string(w[j] - std::min(w[j], (p.col_key.empty() ? p.metric : p.cols[j]).size()), ' ')
+      << (p.col_key.empty() ? p.metric : p.cols[j]);
+  o << "\n";
+  for (std::size_t i = 0; i < p.rows.size(); ++i) {
+    o << "  " << std::string(w0 - p.rows[i].size(), ' ') << p.rows[i];
+    for (std::size_t j = 0; j < p.cols.size(); ++j) {
+      if (p.mean[i][j]) std::snprintf(b, sizeof b, "%.6g", *p.mean[i][j]);
+      else std::snprintf(b, sizeof b, "-");
+      o << std::string(w[j] - std::min(w[j], std::strlen(b)), ' ') << b;
+    }
+    o << "\n";
   }
   return o.str();
 }

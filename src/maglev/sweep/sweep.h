@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,15 @@ std::vector<RunSpec> expandRuns(const SweepSpec& spec);
 /// The scenario of one run: base (or the run's "scenario" file) + fixed sets + the run's params.
 Scenario scenarioOf(const SweepSpec& spec, const RunSpec& run);
 
+/// The run's parameter values for people: "kp=4000, speed=20.0" (each key's last dotted part; a
+/// "scenario" value by its file stem).
+std::string runLabel(const RunSpec& run);
+/// Its folder under runs/ with keep_runs: the label made a file name ("kp=4000_speed=20.0",
+/// at most 96 characters), then "_" and the id, which keeps it unique.
+std::string runFolder(const RunSpec& run);
+/// runs/<folder>/sweep_run.json: {"index", "id", "label", "params": {key: value}}.
+nlohmann::json runInfo(const RunSpec& run);
+
 /// Parses "K/N" (1 <= K <= N); throws SweepError.
 std::pair<int, int> parseShard(const std::string& text);
 
@@ -96,8 +106,37 @@ Table readResults(const std::string& path);
 /// sweep.json. Throws SweepError naming what is missing or duplicated.
 void mergeShards(const std::vector<std::string>& dirs, const std::string& out_dir);
 
-/// Mean, standard deviation and 5/50/95 % percentiles of every metric per group of `by` keys.
+/// A results cell as JSON: a number when the whole cell reads as one (an integer when its text is
+/// an integer), else the text; an empty cell is null.
+nlohmann::json cellValue(const std::string& cell);
+
+/// Cell order: numerically when both cells are numbers (numbers before text), else as text.
+bool cellLess(const std::string& a, const std::string& b);
+
+/// The index of column `name` in a results header; throws SweepError "OPTION 'name': no such
+/// column; did you mean 'X'? (columns: ...)" (a column whose last dotted part is `name`, else
+/// one a few edits away).
+std::size_t resultColumn(const Table& results, const std::string& name, const std::string& option);
+
+/// Mean, standard deviation and 5/50/95 % percentiles of every metric per group of `by` keys;
+/// groups in cellLess order of their keys, whose values are numbers in the JSON where the cells
+/// are numbers.
 nlohmann::json summarize(const Table& results, const std::vector<std::string>& by);
+
+/// A metric over two keys: the mean (and sample standard deviation, count) of `metric` over the
+/// runs of each (row value, column value) cell, values in cellLess order. `col` empty: one column.
+struct Pivot {
+  std::string row_key, col_key, metric;
+  std::vector<std::string> rows, cols;                ///< the values, sorted
+  std::vector<std::vector<std::optional<double>>> mean, sd;  ///< [row][col]; empty cell: nullopt
+  std::vector<std::vector<std::int64_t>> n;           ///< runs with a number in each cell
+};
+Pivot pivot(const Table& results, const std::string& row, const std::string& col, const std::string& metric);
+/// {"row", "col", "metric", "rows": [...], "cols": [...], "mean": [[...]], "std": [[...]],
+/// "n": [[...]]}: values as cellValue, missing cells null.
+nlohmann::json pivotJson(const Pivot& p);
+/// The pivot as a fixed-width text table (rows down, columns across).
+std::string pivotText(const Pivot& p);
 
 /// The summary as a fixed-width text table.
 std::string summaryText(const nlohmann::json& summary);

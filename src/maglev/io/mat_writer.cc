@@ -1,0 +1,111 @@
+#include "maglev/io/mat_writer.h"
+
+#include <matio.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <stdexcept>
+#include <system_error>
+
+#include "maglev/io/columns.h"
+#include "maglev/io/csv_writer.h"
+
+namespace maglev::io {
+
+namespace {
+
+mat_t* matOf(void* p) { return static_cast<mat_t*>(p); }
+
+/// A 1 x n char array viewing `text` (not copied: `text` must outlive the variable).
+matvar_t* charVar(const char* name, const std::string& text) {
+  std::size_t dims[2] = {1, text.size()};
+  return Mat_VarCreate(name, MAT_C_CHAR, MAT_T_UINT8, 2, dims, const_cast<char*>(text.data()),
+                       MAT_F_DONT_COPY_DATA);
+}
+
+void writeCell(mat_t* mat, const char* name, const std::vector<std::string>& items) {
+  std::size_t dims[2] = {items.size(), 1};
+  matvar_t* cell = Mat_VarCreate(name, MAT_C_CELL, MAT_T_CELL, 2, dims, nullptr, 0);
+  if (!cell) throw std::runtime_error(std::string("matio: cannot create ") + name);
+  for (std::size_t i = 0; i < items.size(); ++i)
+    Mat_VarSetCell(cell, static_cast<int>(i), charVar(nullptr, items[i]));
+  const int st = Mat_VarWrite(mat, cell, MAT_COMPRESSION_NONE);
+  Mat_VarFree(cell);
+  if (st != 0) throw std::runtime_error(std::string("matio: cannot write ") + name);
+}
+
+}  // namespace
+
+MatWriter::MatWriter(std::string path, const std::vector<std::string>& header,
+                     const std::vector<std::string>& units)
+    : path_(std::move(path)), tmp_(temporaryPath(path_)), header_(header), units_(units) {
+  if (units_.empty())
+    for (const auto& c : header_) units_.push_back(columnUnit(c));
+  if (units_.size() != header_.size()) throw std::logic_error("MatWriter: one unit per column");
+  for (const auto& c : header_)
+    if (c == "maglev_columns" || c == "maglev_units" || c == "maglev_version")
+      throw std::invalid_argument("column name '" + c + "' is reserved in the .mat export");
+  mat_ = Mat_CreateVer(tmp_.c_str(), nullptr, MAT_FT_MAT73);
+  if (!mat_) throw std::runtime_error("cannot create " + tmp_ + " (matio, MAT 7.3)");
+  buf_.assign(header_.size() * kBlockRows, 0.0);
+}
+
+MatWriter::~MatWriter() {
+  if (!done_) abandon();
+}
+
+void MatWriter::row(const double* values, std::size_t n) {
+  if (n != header_.size()) throw std::logic_error("MatWriter::row: wrong number of values");
+  for (std::size_t c = 0; c < n; ++c) buf_[c * kBlockRows + buffered_] = values[c];
+  ++rows_;
+  if (++buffered_ == kBlockRows) flushBuffer();
+}
+
+void MatWriter::flushBuffer() {
+  if (buffered_ == 0) return;
+  for (std::size_t c = 0; c < header_.size(); ++c) {
+    std::size_t dims[2] = {buffered_, 1};
+    matvar_t* v = Mat_VarCreate(header_[c].c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims,
+                                &buf_[c * kBlockRows], MAT_F_DONT_COPY_DATA);
+    const int st = v ? Mat_VarWriteAppend(matOf(mat_), v, MAT_COMPRESSION_ZLIB, 1) : -1;
+    if (v) Mat_VarFree(v);
+    if (st != 0) throw std::runtime_error("matio: cannot write column '" + header_[c] + "' to " + tmp_);
+  }
+  buffered_ = 0;
+}
+
+void MatWriter::commit() {
+  flushBuffer();
+  if (rows_ == 0) {  // no rows: empty 0 x 1 columns
+    for (const auto& c : header_) {
+      std::size_t dims[2] = {0, 1};
+      matvar_t* v = Mat_VarCreate(c.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, nullptr, 0);
+      const int st = v ? Mat_VarWrite(matOf(mat_), v, MAT_COMPRESSION_NONE) : -1;
+      if (v) Mat_VarFree(v);
+      if (st != 0) throw std::runtime_error("matio: cannot write column '" + c + "'");
+    }
+  }
+  writeCell(matOf(mat_), "maglev_columns", header_);
+  writeCell(matOf(mat_), "maglev_units", units_);
+  const std::string version = MAGLEV_VERSION;
+  matvar_t* v = charVar("maglev_version", version);
+  const int st = v ? Mat_VarWrite(matOf(mat_), v, MAT_COMPRESSION_NONE) : -1;
+  if (v) Mat_VarFree(v);
+  if (st != 0) throw std::runtime_error("matio: cannot write maglev_version");
+  const int closed = Mat_Close(matOf(mat_));
+  mat_ = nullptr;
+  if (closed != 0) throw std::runtime_error("cannot close " + tmp_);
+  std::error_code ec;
+  std::filesystem::rename(tmp_, path_, ec);
+  if (ec) throw std::runtime_error("cannot rename " + tmp_ + ": " + ec.message());
+  done_ = true;
+}
+
+void MatWriter::abandon() {
+  if (mat_) Mat_Close(matOf(mat_));
+  mat_ = nullptr;
+  std::remove(tmp_.c_str());
+  done_ = true;
+}
+
+}  // namespace maglev::io
