@@ -542,6 +542,7 @@ def fig_sweep_heatmap(job, out):
     cells = np.array([[np.nan if v is None else v for v in row] for row in hm["cells"]], dtype=float)
     fig, ax = plt.subplots(figsize=(inches(1000), inches(620)))
     im = ax.imshow(cells, origin="lower", aspect="auto", cmap="viridis")
+    ax.grid(False)
     ax.set_xticks(range(len(hm["cols"])), [_tick(v) for v in hm["cols"]])
     ax.set_yticks(range(len(hm["rows"])), [_tick(v) for v in hm["rows"]])
     ax.set_xlabel(hm["col_key"])

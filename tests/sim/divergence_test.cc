@@ -123,12 +123,14 @@ TEST(Divergence, CliExitsThreeSaysSoAndWritesValidFiles) {
   EXPECT_EQ(m["status"], "diverged");
   EXPECT_EQ(m["failure"], true);
   EXPECT_EQ(m["metrics"]["not_finite"], json::array());
-  // Nulls only where documented (no Sperling index on too short or meaningless data, and the
-  // rating that goes with it).
+  // Nulls only where documented (no Sperling index or comfort figures on too short or
+  // meaningless data, and the ratings that go with them: docs/formats.md 3.2, 3.6).
   std::vector<std::string> nulls;
   nullsOf(m, "", nulls);
   for (const auto& n : nulls)
-    EXPECT_TRUE(n == ".metrics.W" || n == ".metrics.W_rating" || n == ".metrics.W_raw") << n;
+    EXPECT_TRUE(n == ".metrics.W" || n == ".metrics.W_rating" || n == ".metrics.W_raw" ||
+                n.rfind(".metrics.comfort.", 0) == 0)
+        << n;
   // The CSV is valid (the strict reader refuses nan and inf) and ends before the stop time.
   const auto table = maglev::io::readCsv((tmp.path() / "res" / "timeseries.csv").string());
   const auto t = maglev::io::column(table, "t");

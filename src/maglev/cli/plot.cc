@@ -63,7 +63,11 @@ int cmdPlot(const PlotArgs& a) {
   for (const auto& r : runs)
     for (const char* f : {"timeseries.csv", "metrics.json"})
       if (!fs::is_regular_file(fs::path(r) / f)) {
-        std::fprintf(stderr, "maglev plot: %s: no %s (not a `maglev run` output folder?)\n", r.c_str(), f);
+        if (std::string(f) == "timeseries.csv" && fs::is_regular_file(fs::path(r) / "timeseries.h5"))
+          std::fprintf(stderr, "maglev plot: %s: no timeseries.csv, only timeseries.h5: the figures read CSV; "
+                       "`maglev export %s --to csv` writes it\n", r.c_str(), r.c_str());
+        else
+          std::fprintf(stderr, "maglev plot: %s: no %s (not a `maglev run` output folder?)\n", r.c_str(), f);
         return kExitBadInput;
       }
   Scenario model_sc;

@@ -1,5 +1,6 @@
 #include "maglev/io/mat_writer.h"
 
+#include <hdf5.h>
 #include <matio.h>
 
 #include <cstdio>
@@ -45,6 +46,7 @@ MatWriter::MatWriter(std::string path, const std::vector<std::string>& header,
   for (const auto& c : header_)
     if (c == "maglev_columns" || c == "maglev_units" || c == "maglev_version")
       throw std::invalid_argument("column name '" + c + "' is reserved in the .mat export");
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // matio's HDF5 calls: our message, not HDF5's stack
   mat_ = Mat_CreateVer(tmp_.c_str(), nullptr, MAT_FT_MAT73);
   if (!mat_) throw std::runtime_error("cannot create " + tmp_ + " (matio, MAT 7.3)");
   buf_.assign(header_.size() * kBlockRows, 0.0);
