@@ -36,3 +36,19 @@ def test_the_runs_comfort_is_maglev_comfort_of_the_window():
     v = maglev.run(SCENARIOS / "paper/straight_sine_pidsat.toml", set=["sim.duration=4"])
     assert set(v.metrics["comfort"]) == {"center", "front_end", "rear_end"}
     assert v.metrics["comfort"]["center"]["n_z"] is None  # 2 s of window: no whole 5-s block
+
+
+def test_maglev_comfort_command_reproduces_the_runs_figures(cli, tmp_path):
+    import json
+
+    cli("run", SCENARIOS / "paper/straight_sine_pidsat.toml", "--out", tmp_path / "r", "--quiet",
+        "--set", "sim.duration=8")
+    out = cli("comfort", tmp_path / "r" / "timeseries.csv", "--column", "body_accel_center", "--from", "2",
+              "--json").stdout
+    got = json.loads(out)
+    want = json.loads((tmp_path / "r" / "metrics.json").read_text())["metrics"]["comfort"]["center"]
+    assert {k: got[k] for k in want} == want  # a straight track: the recorded column is the rated one
+    text = cli("comfort", tmp_path / "r" / "timeseries.csv", "--column", "body_accel_center", "--from", "2").stdout
+    assert "N_z = 6 a_Wb,95 = " in text and "1 whole 5-s block)" in text
+    bad = cli("comfort", tmp_path / "r" / "timeseries.csv", "--column", "body_accel_centre", check=False)
+    assert bad.returncode == 2 and "no column 'body_accel_centre'" in bad.stderr
