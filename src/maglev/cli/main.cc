@@ -64,6 +64,8 @@ int main(int argc, char** argv) {
   reg.add(c_rep, [&] { return cmdReproduce(rep, reg.stop); });
   addSweepCommands(app, reg);
   addPlotCommand(app, reg);
+  addComfortCommand(app, reg);
+  addExportCommand(app, reg);
 
   // Handlers first: a signal while the arguments are parsed is then already handled.
   installSignalHandlers();

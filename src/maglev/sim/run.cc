@@ -13,8 +13,10 @@
 #include "maglev/io/config.h"
 #include "maglev/io/csv_writer.h"
 #include "maglev/io/files.h"
+#include "maglev/io/series_writer.h"
 #include "maglev/io/text.h"
 #include "maglev/magnet/force.h"
+#include "maglev/metrics/comfort.h"
 #include "maglev/metrics/sperling.h"
 #include "maglev/plant/single_point.h"
 #include "maglev/plant/vehicle.h"
@@ -200,10 +202,10 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   for (const auto& c : res.columns)
     pick.push_back(static_cast<int>(std::find(all.begin(), all.end(), c) - all.begin()));
 
-  std::unique_ptr<io::CsvWriter> csv;
+  std::unique_ptr<io::SeriesWriter> csv;  // timeseries.csv or .h5 (output.format)
   if (!opt.out_dir.empty()) {
     io::createFolder(opt.out_dir);
-    csv = std::make_unique<io::CsvWriter>(opt.out_dir + "/timeseries.csv", res.columns);
+    csv = io::openSeriesWriter(sc.output.format, opt.out_dir, res.columns);
   }
   if (opt.keep_series) res.series.assign(res.columns.size(), {});
 
@@ -283,6 +285,8 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
     if (not_computed.contains("W")) not_computed["W_raw"] = not_computed["W"];
   }
   m["not_computed"] = not_computed;  // {} unless an index could not be computed, with why
+  // Ride comfort (SPEC 13) of the same rows as W: ISO 2631 / EN 12299 weighted figures.
+  m["comfort"] = metrics::comfortJson(acc.body[0], acc.body[1], acc.body[2], fs, Plant::kHasBody);
   const std::int64_t contacts_window = events.countInWindow(EventKind::skid_contact) +
                                        events.countInWindow(EventKind::rail_contact);
   m["contacts"] = contacts_window;
