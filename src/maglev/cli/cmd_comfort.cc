@@ -1,5 +1,6 @@
 /// `maglev comfort FILE --column NAME` (SPEC 13; docs/cli.md): ISO 2631 / EN 12299 comfort
-/// figures of one acceleration column of a CSV file. `maglev sperling` stays as it was.
+/// figures of one acceleration column of a CSV file (or a timeseries.h5), read as `maglev
+/// sperling` reads its file (cli::readColumnWindow).
 
 #include <cstdio>
 #include <iostream>
@@ -13,7 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "maglev/cli/commands.h"
-#include "maglev/io/csv_reader.h"
+#include "maglev/cli/process.h"
 #include "maglev/metrics/comfort.h"
 #include "maglev/metrics/run_metrics.h"
 #include "maglev/metrics/sperling.h"
@@ -37,42 +38,33 @@ std::string num(const nlohmann::json& v, const char* f) {
 
 int doComfort(const ComfortArgs& a) {
   try {
-    // Streamed as `maglev sperling` is: only t and the column are kept.
-    std::vector<double> t_rows, x_rows;
-    std::size_t t_col = 0, x_col = 0;
-    io::streamCsv(
-        a.file,
-        [&](const std::vector<std::string>& names) {
-          t_col = io::columnIndex(names, "t");
-          x_col = io::columnIndex(names, a.column);
-        },
-        [&](std::span<const double> row) {
-          t_rows.push_back(row[t_col]);
-          x_rows.push_back(row[x_col]);
-        });
-    const std::span<const double> t(t_rows), x(x_rows);
-    std::size_t i0 = 0, i1 = t.size();
-    while (a.from && i0 < t.size() && t[i0] < *a.from - 1e-12) ++i0;
-    while (a.to && i1 > i0 && t[i1 - 1] > *a.to + 1e-12) --i1;
-    if (i1 - i0 < 4) {
-      std::fprintf(stderr, "maglev comfort: %s: fewer than 4 rows in the chosen window\n", a.file.c_str());
-      return kExitBadInput;
-    }
-    const double fs = io::sampleRateFromTime(t.subspan(i0, i1 - i0));
-    const auto rec = x.subspan(i0, i1 - i0);
+    // Read as `maglev sperling` reads its file (the same window, checks and pair check).
+    const ColumnWindow cw = readColumnWindow(a.file, a.column, a.from, a.to);
+    const std::span<const double> rec(cw.x);
+    const double fs = cw.fs;
+    const std::size_t rows = cw.t.size();
     nlohmann::json j = metrics::comfortPointJson(rec, fs);
-    const double w = metrics::sperlingIndex(rec, fs);
+    // Sperling's W beside them; null with the reason when no bin lies in its band (issue 16),
+    // which leaves the comfort figures valid.
+    std::optional<double> w;
+    std::string w_why;
+    try {
+      w = metrics::sperlingIndex(rec, fs);
+    } catch (const metrics::SperlingUndefined& e) {
+      w_why = e.what();
+    }
     if (a.json) {
       j["file"] = a.file;
       j["column"] = a.column;
-      j["rows"] = i1 - i0;
+      j["rows"] = rows;
       j["sample_rate"] = fs;
-      j["W"] = w;
+      j["W"] = w ? nlohmann::json(*w) : nlohmann::json(nullptr);
+      if (!w) j["W_not_computed"] = w_why;
       std::cout << j.dump() << "\n";
       return kExitOk;
     }
     std::printf("comfort of column %s of %s: %zu rows at %g Hz, t = %g..%g s\n", a.column.c_str(),
-                a.file.c_str(), i1 - i0, fs, t[i0], t[i1 - 1]);
+                a.file.c_str(), rows, fs, cw.t.front(), cw.t.back());
     std::printf("  %-22s %12s %12s\n", "", "Wk (ISO 2631-1)", "Wb (EN 12299)");
     std::printf("  %-22s %15s %13s\n", "a_w [m/s^2]", num(j["a_wk"], "%.4f").c_str(), num(j["a_wb"], "%.4f").c_str());
     std::printf("  %-22s %15s %13s\n", "MTVV (1 s) [m/s^2]", num(j["mtvv_wk"], "%.4f").c_str(),
@@ -85,8 +77,15 @@ int doComfort(const ComfortArgs& a) {
                   j["n_z_blocks"].get<long long>(), j["n_z_blocks"].get<long long>() == 1 ? "" : "s");
     else
       std::printf("  N_z: n/a (no whole 5-s block)\n");
-    std::printf("  Sperling W = %.4f (%s)\n", w, metrics::sperlingRating(w));
+    if (w)
+      std::printf("  Sperling W = %.4f (%s)\n", *w, metrics::sperlingRating(*w));
+    else
+      std::printf("  Sperling W: n/a (%s)\n", w_why.c_str());
     return kExitOk;
+  } catch (const Stopped&) {
+    std::fprintf(stderr, "maglev comfort: interrupted%s while reading %s; nothing computed\n",
+                 stoppedBy().c_str(), a.file.c_str());
+    return kExitInterrupted;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "maglev comfort: %s\n", e.what());
     return kExitBadInput;

@@ -1,21 +1,25 @@
 /// `maglev export RUN_DIR --to mat|hdf5|csv` (docs/cli.md, docs/formats.md 2.6-2.7): the run's
 /// time series in another format, streamed (memory one block of rows, whatever the run's length).
+/// The source is the series file the run's metrics.json records, checked against its size and
+/// digest (io::openRunPair); the output is written through a PendingFile of its own (io/files.h)
+/// and may not be one of the inputs.
 
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <memory>
+#include <span>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 
 #include "maglev/cli/commands.h"
 #include "maglev/io/csv_reader.h"
 #include "maglev/io/csv_writer.h"
+#include "maglev/io/files.h"
 #include "maglev/io/h5_writer.h"
 #include "maglev/io/mat_writer.h"
+#include "maglev/io/series_writer.h"
 
 namespace maglev::cli {
 
@@ -28,101 +32,21 @@ struct ExportArgs {
   bool quiet = false;
 };
 
-/// Bad input (exit 2), as opposed to an I/O error while writing (exit 1).
-struct ExportInputError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-/// The run's time-series file: the format its metrics.json names, else whichever exists.
-std::string sourceOf(const std::string& dir) {
-  const fs::path d(dir);
-  if (!fs::is_directory(d)) throw ExportInputError(dir + ": no such run folder");
-  std::string format;
-  if (std::ifstream in(d / "metrics.json"); in) {
-    try {
-      const auto j = nlohmann::json::parse(in);
-      format = j.at("scenario").at("output").value("format", "csv");
-    } catch (const std::exception&) {
-      format.clear();  // an older or foreign metrics.json: fall back to what exists
-    }
-  }
-  const fs::path csv = d / "timeseries.csv", h5 = d / "timeseries.h5";
-  if (format == "hdf5" && fs::exists(h5)) return h5.string();
-  if (format == "csv" && fs::exists(csv)) return csv.string();
-  if (fs::exists(csv)) return csv.string();
-  if (fs::exists(h5)) return h5.string();
-  throw ExportInputError(dir + ": no timeseries.csv or timeseries.h5 (not a run folder)");
-}
-
-template <class Writer>
-std::size_t copyRows(const std::string& src, Writer& w, std::size_t& columns) {
-  if (fs::path(src).extension() == ".h5") {
-    std::unique_ptr<io::H5Reader> r;
-    try {
-      r = std::make_unique<io::H5Reader>(src);
-    } catch (const std::exception& e) {
-      throw ExportInputError(e.what());
-    }
-    columns = r->columns().size();
-    constexpr std::size_t kBlock = 8192;
-    std::vector<double> block(columns * kBlock), row(columns);
-    for (std::size_t start = 0; start < r->rows(); start += kBlock) {
-      const std::size_t n = std::min(kBlock, r->rows() - start);
-      for (std::size_t c = 0; c < columns; ++c) r->read(c, start, n, &block[c * kBlock]);
-      for (std::size_t i = 0; i < n; ++i) {
-        for (std::size_t c = 0; c < columns; ++c) row[c] = block[c * kBlock + i];
-        w.row(row.data(), columns);
-      }
-    }
-    return r->rows();
-  }
-  std::size_t rows = 0;
-  try {
-    io::streamCsv(
-        src, [&](const std::vector<std::string>& h) { columns = h.size(); },
-        [&](std::span<const double> v) {
-          w.row(v.data(), v.size());
-          ++rows;
-        });
-  } catch (const io::CsvError& e) {
-    throw ExportInputError(e.what());
-  }
-  return rows;
-}
-
-std::vector<std::string> headerOf(const std::string& src, std::vector<std::string>& units) {
-  if (fs::path(src).extension() == ".h5") {
-    try {
-      const io::H5Reader r(src);
-      units = r.units();
-      return r.columns();
-    } catch (const std::exception& e) {
-      throw ExportInputError(e.what());
-    }
-  }
-  std::vector<std::string> header;
-  struct Stop {};
-  try {
-    io::streamCsv(
-        src, [&](const std::vector<std::string>& h) {
-          header = h;
-          throw Stop{};
-        },
-        [](std::span<const double>) {});
-  } catch (const Stop&) {
-  } catch (const io::CsvError& e) {
-    throw ExportInputError(e.what());
-  }
-  return header;  // units from io::columnUnit
-}
-
+/// Streams `src` (CSV or HDF5) into `w` (the writers' constructor: path, header, units).
 template <class Writer>
 std::size_t exportWith(const std::string& src, const std::string& out, std::size_t& columns) {
   std::vector<std::string> units;
-  const auto header = headerOf(src, units);
-  if (header.empty()) throw ExportInputError(src + ": no columns");
+  const auto header = io::seriesHeader(src, &units);
+  if (header.empty()) throw io::InputError(src, "no columns");
+  columns = header.size();
   Writer w(out, header, units);
-  const std::size_t rows = copyRows(src, w, columns);
+  std::size_t rows = 0;
+  io::streamSeries(
+      src, [](const std::vector<std::string>&) {},
+      [&](std::span<const double> v) {
+        w.row(v.data(), v.size());
+        ++rows;
+      });
   w.commit();
   return rows;
 }
@@ -139,28 +63,41 @@ struct CsvOut {
 int doExport(const ExportArgs& a) {
   std::string src, out;
   try {
-    src = sourceOf(a.dir);
+    // The run's series as its metrics.json records it, checked against its size and digest.
+    const io::RunPair pair = io::openRunPair(a.dir);
+    src = pair.series;
     const std::string ext = a.to == "mat" ? ".mat" : a.to == "hdf5" ? ".h5" : ".csv";
     if (fs::path(src).extension() == ext)
-      throw ExportInputError(src + " is already " + a.to + "; nothing to export");
+      throw io::InputError(src, "is already " + a.to + "; nothing to export");
     out = a.out.empty() ? (fs::path(a.dir) / ("timeseries" + ext)).string() : a.out;
-  } catch (const ExportInputError& e) {
+    io::refuseOutputAsInput(src, {out});
+    io::refuseOutputAsInput(pair.metrics_path, {out});
+  } catch (const io::InputError& e) {
     std::fprintf(stderr, "maglev export: %s\n", e.what());
     return kExitBadInput;
   }
   try {
+    io::checkOutputTargets({out});  // a folder named like the output: now, not after the copy
     const auto t0 = std::chrono::steady_clock::now();
     std::size_t columns = 0, rows = 0;
     if (a.to == "mat") rows = exportWith<io::MatWriter>(src, out, columns);
     else if (a.to == "hdf5") rows = exportWith<io::H5Writer>(src, out, columns);
     else rows = exportWith<CsvOut>(src, out, columns);
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::error_code ec;
+    const auto bytes = fs::file_size(out, ec);
     if (!a.quiet)
       std::printf("wrote %s (%zu columns, %zu rows, %.1f MB) from %s in %.2f s\n", out.c_str(), columns,
-                  rows, static_cast<double>(fs::file_size(out)) / 1e6, src.c_str(), secs);
+                  rows, static_cast<double>(ec ? 0 : bytes) / 1e6, src.c_str(), secs);
     return kExitOk;
-  } catch (const ExportInputError& e) {
+  } catch (const io::InputError& e) {
     std::fprintf(stderr, "maglev export: %s\n", e.what());
+    return kExitBadInput;
+  } catch (const io::CsvError& e) {
+    std::fprintf(stderr, "maglev export: %s\n", e.what());
+    return kExitBadInput;
+  } catch (const std::invalid_argument& e) {  // a column name the .mat file reserves
+    std::fprintf(stderr, "maglev export: %s: %s\n", src.c_str(), e.what());
     return kExitBadInput;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "maglev export: error: %s\n", e.what());

@@ -28,7 +28,6 @@ namespace maglev::cli {
 namespace {
 
 /// A stop signal while a command reads its input.
-struct Stopped {};
 
 int statusExit(const sim::RunResult& r) {
   if (r.status == sim::RunStatus::diverged) return kExitDiverged;
@@ -91,7 +90,7 @@ int cmdRun(const RunArgs& a, const std::atomic<bool>* stop) {
     sc = loadScenario(a.scenario, a.sets);
     sim::resolveColumns(sc);
     if (out.empty()) out = "out/" + std::filesystem::path(a.scenario).stem().string();
-    io::refuseOutputAsInput(a.scenario, {out + "/timeseries.csv", out + "/metrics.json"});
+    io::refuseOutputAsInput(a.scenario, {out + "/timeseries.csv", out + "/timeseries.h5", out + "/metrics.json"});
   } catch (const io::InputError& e) {
     std::fprintf(stderr, "maglev run: %s\n", e.what());
     return kExitBadInput;
@@ -157,42 +156,46 @@ int cmdRun(const RunArgs& a, const std::atomic<bool>* stop) {
   }
 }
 
+ColumnWindow readColumnWindow(const std::string& file, const std::string& column, std::optional<double> from,
+                              std::optional<double> to) {
+  io::checkSeriesBesideMetrics(file);  // a run's series must be the one its metrics.json records
+  // Streamed: only the two columns are kept (16 bytes per row, whatever the file's width).
+  ColumnWindow w;
+  std::size_t t_col = 0, x_col = 0;
+  io::streamSeries(
+      file,
+      [&](const std::vector<std::string>& names) {
+        t_col = io::columnIndex(names, "t");  // throws, listing the columns, when there is none
+        x_col = io::columnIndex(names, column);
+      },
+      [&](std::span<const double> row) {
+        if (stopFlag()->load(std::memory_order_relaxed)) throw Stopped();
+        const double t = row[t_col];
+        if ((from && t < *from - 1e-12) || (to && t > *to + 1e-12)) return;
+        w.t.push_back(t);
+        w.x.push_back(row[x_col]);
+      });
+  if (w.t.size() < 4) throw io::InputError(file, "fewer than 4 rows in the chosen window");
+  w.fs = io::sampleRateFromTime(w.t);
+  return w;
+}
+
 int cmdSperling(const SperlingArgs& a) {
   try {
-    // Streamed: only the two columns are kept (16 bytes per row, whatever the file's width).
-    std::vector<double> t_rows, x_rows;
-    std::size_t t_col = 0, x_col = 0;
-    io::streamCsv(
-        a.file,
-        [&](const std::vector<std::string>& names) {
-          t_col = io::columnIndex(names, "t");  // throws, listing the columns, when there is none
-          x_col = io::columnIndex(names, a.column);
-        },
-        [&](std::span<const double> row) {
-          if (stopFlag()->load(std::memory_order_relaxed)) throw Stopped();
-          t_rows.push_back(row[t_col]);
-          x_rows.push_back(row[x_col]);
-        });
-    const std::span<const double> t(t_rows), x(x_rows);
-    std::size_t i0 = 0, i1 = t.size();
-    while (a.from && i0 < t.size() && t[i0] < *a.from - 1e-12) ++i0;
-    while (a.to && i1 > i0 && t[i1 - 1] > *a.to + 1e-12) --i1;
-    if (i1 - i0 < 4) {
-      std::fprintf(stderr, "maglev sperling: %s: fewer than 4 rows in the chosen window\n", a.file.c_str());
-      return kExitBadInput;
-    }
-    const double fs = io::sampleRateFromTime(t.subspan(i0, i1 - i0));
+    const ColumnWindow cw = readColumnWindow(a.file, a.column, a.from, a.to);
+    const double fs = cw.fs;
+    const std::size_t rows = cw.t.size();
     const auto method = a.method == "segmented" ? metrics::SperlingMethod::segmented
                                                 : metrics::SperlingMethod::single_fft;
     double w = 0.0;
     try {
-      w = metrics::sperlingIndex(x.subspan(i0, i1 - i0), fs, method);
+      w = metrics::sperlingIndex(cw.x, fs, method);
     } catch (const metrics::SperlingUndefined& e) {
       // Not a number, and not 0 ("excellent"): null with the reason, status 2.
       if (a.json)
         std::cout << nlohmann::json{{"file", a.file}, {"column", a.column}, {"W", nullptr},
                                     {"rating", nullptr}, {"W_not_computed", e.what()},
-                                    {"rows", i1 - i0}, {"sample_rate", fs}, {"method", a.method}}
+                                    {"rows", rows}, {"sample_rate", fs}, {"method", a.method}}
                          .dump()
                   << "\n";
       std::fprintf(stderr, "maglev sperling: %s: W cannot be computed: %s\n", a.file.c_str(), e.what());
@@ -200,14 +203,14 @@ int cmdSperling(const SperlingArgs& a) {
     }
     if (a.json) {
       std::cout << nlohmann::json{{"file", a.file}, {"column", a.column}, {"W", w},
-                                  {"rating", metrics::sperlingRating(w)}, {"rows", i1 - i0},
+                                  {"rating", metrics::sperlingRating(w)}, {"rows", rows},
                                   {"sample_rate", fs}, {"method", a.method}}
                        .dump()
                 << "\n";
     } else {
       std::printf("W = %.4f (%s) for column %s of %s: %zu rows at %g Hz, t = %g..%g s, %s\n", w,
-                  metrics::sperlingRating(w), a.column.c_str(), a.file.c_str(), i1 - i0, fs,
-                  t[i0], t[i1 - 1], a.method.c_str());
+                  metrics::sperlingRating(w), a.column.c_str(), a.file.c_str(), rows, fs,
+                  cw.t.front(), cw.t.back(), a.method.c_str());
     }
     return kExitOk;
   } catch (const Stopped&) {

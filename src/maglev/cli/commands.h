@@ -4,6 +4,7 @@
 #include <atomic>
 #include <functional>
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -46,6 +47,23 @@ struct ReproduceArgs {
   bool quiet = false;
   bool no_figures = false;  ///< skip DIR/figures/ and DIR/report.html
 };
+
+/// One column of a time-series file in a window of t, as `sperling` and `comfort` rate it.
+struct ColumnWindow {
+  std::vector<double> t, x;  ///< the rows in [from, to]
+  double fs = 0.0;           ///< sample rate from t (uniform, strictly increasing)
+};
+
+/// Thrown by readColumnWindow when a termination signal arrives while the file is read.
+struct Stopped {};
+
+/// Streams `file` (CSV, or timeseries.h5), keeping only t and `column` (16 bytes a row), checks
+/// it against the metrics.json beside it when it is the run's recorded series
+/// (io::checkSeriesBesideMetrics), and keeps the rows with t in [from - 1e-12, to + 1e-12].
+/// Throws io::InputError (fewer than 4 rows in the window, a pair that does not match),
+/// io::CsvError, std::invalid_argument (no such column, a t that is not uniform), Stopped.
+ColumnWindow readColumnWindow(const std::string& file, const std::string& column, std::optional<double> from,
+                              std::optional<double> to);
 
 /// Subcommands and what to run when one is parsed. A command defined in its own file provides
 /// `void addXxxCommand(CLI::App& app, CommandRegistry& reg)`, called from main.cc.

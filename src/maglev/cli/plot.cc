@@ -60,16 +60,19 @@ int cmdPlot(const PlotArgs& a) {
     return kExitBadInput;
   }
   // Bad input first (status 2), before anything is written or Python is looked for.
-  for (const auto& r : runs)
-    for (const char* f : {"timeseries.csv", "metrics.json"})
-      if (!fs::is_regular_file(fs::path(r) / f)) {
-        if (std::string(f) == "timeseries.csv" && fs::is_regular_file(fs::path(r) / "timeseries.h5"))
-          std::fprintf(stderr, "maglev plot: %s: no timeseries.csv, only timeseries.h5: the figures read CSV; "
-                       "`maglev export %s --to csv` writes it\n", r.c_str(), r.c_str());
-        else
-          std::fprintf(stderr, "maglev plot: %s: no %s (not a `maglev run` output folder?)\n", r.c_str(), f);
-        return kExitBadInput;
-      }
+  // (The pair itself, metrics.json and the series file it records, with its size and digest, is
+  // checked when the data are prepared: io::openRunPair.)
+  for (const auto& r : runs) {
+    const char* missing = !fs::is_regular_file(fs::path(r) / "metrics.json") ? "metrics.json"
+                          : !fs::is_regular_file(fs::path(r) / "timeseries.csv") &&
+                                  !fs::is_regular_file(fs::path(r) / "timeseries.h5")
+                              ? "timeseries.csv or timeseries.h5"
+                              : nullptr;
+    if (missing) {
+      std::fprintf(stderr, "maglev plot: %s: no %s (not a `maglev run` output folder?)\n", r.c_str(), missing);
+      return kExitBadInput;
+    }
+  }
   Scenario model_sc;
   if (a.force_map) {
     try {
@@ -133,7 +136,7 @@ int cmdPlot(const PlotArgs& a) {
 void addPlotCommand(CLI::App& app, CommandRegistry& reg) {
   auto a = std::make_shared<PlotArgs>();
   auto* c = app.add_subcommand("plot", "Figures of run folders (overlaid, e.g. PIDSAT beside RobustPI) and of the model; needs Python 3 with matplotlib");
-  c->add_option("run_dirs", a->runs, "Run folders (each with timeseries.csv and metrics.json), drawn together; or sweep folders (sweep.json, results.csv): a metric against a key and a heat map");
+  c->add_option("run_dirs", a->runs, "Run folders (each with metrics.json and its timeseries.csv or timeseries.h5), drawn together; or sweep folders (sweep.json, results.csv): a metric against a key and a heat map");
   c->add_option("--out", a->out, "Output folder (default: figures/ beside the first run folder; out/figures with --force-map alone)");
   c->add_option("--format", a->format, "png (default), svg or pdf")->check(CLI::IsMember({"png", "svg", "pdf"}));
   c->add_option("--name", a->name, "File name prefix of the run figures (default: the run folder's name without _pidsat/_robustpi)");

@@ -49,7 +49,3 @@ void CsvWriter::commit() {
 }
 
 }  // namespace maglev::io
-
-namespace maglev::io {
-std::string temporaryPath(const std::string& path) { return tempName(path); }
-}  // namespace maglev::io

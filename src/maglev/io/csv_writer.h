@@ -40,9 +40,3 @@ class CsvWriter {
 };
 
 }  // namespace maglev::io
-
-namespace maglev::io {
-/// The temporary name that CsvWriter and writeFileAtomic write `path` to before the rename;
-/// the other writers of result files (H5Writer) use it too.
-std::string temporaryPath(const std::string& path);
-}  // namespace maglev::io

@@ -166,6 +166,7 @@ PendingFile::PendingFile(std::string final_path) : path_(std::move(final_path)) 
 PendingFile::~PendingFile() { discard(); }
 
 void PendingFile::write(std::string_view bytes) {
+  if (handed_over_) throw IoError(tmp_ + ": cannot write: the file was handed over to a library");
   if (fd_ < 0) throw IoError(tmp_ + ": cannot write: the file is already closed");
   if (!writeAll(fd_, bytes)) throw IoError(ioMessage(tmp_, "cannot write", errno));
   digest_.add(bytes);
@@ -186,6 +187,20 @@ void PendingFile::commit() {
   committed_ = true;
 }
 
+const std::string& PendingFile::handOver() {
+  finish();
+  handed_over_ = true;
+  return tmp_;
+}
+
+void PendingFile::takeBack() {
+  try {
+    digest_ = fileDigest(tmp_);
+  } catch (const InputError& e) {
+    throw IoError(tmp_ + ": cannot read back what was written: " + e.reason);
+  }
+}
+
 void PendingFile::discard() {
   if (fd_ >= 0) ::close(fd_);
   fd_ = -1;
@@ -193,7 +208,7 @@ void PendingFile::discard() {
   committed_ = true;  // nothing left to remove
 }
 
-void commitTogether(std::initializer_list<PendingFile*> files) {
+void commitTogether(std::initializer_list<PendingFile*> files, const std::vector<std::string>& obsolete) {
   if (files.size() == 0) return;
   std::vector<std::string> targets;
   for (PendingFile* f : files) {
@@ -206,6 +221,8 @@ void commitTogether(std::initializer_list<PendingFile*> files) {
   // 1. The old marker goes first: from now on no reader pairs it with the files renamed below.
   if (::unlink(marker->path_.c_str()) != 0 && errno != ENOENT)
     throw IoError(ioMessage(marker->path_, "cannot replace", errno));
+  for (const std::string& o : obsolete)
+    if (::unlink(o.c_str()) != 0 && errno != ENOENT) throw IoError(ioMessage(o, "cannot remove", errno));
   std::vector<std::string> placed;
   auto undo = [&](const std::string& what, PendingFile* f, int err) {
     for (const std::string& p : placed) ::unlink(p.c_str());

@@ -82,15 +82,25 @@ class PendingFile {
   /// Removes the temporary file (idempotent; also done by the destructor).
   void discard();
 
+  /// For a library that writes a file by its name (HDF5 for timeseries.h5, matio for .mat):
+  /// closes this object's descriptor and returns the temporary file's name (it exists, empty,
+  /// created with O_EXCL, so the name is this writer's alone); the library opens it by that name
+  /// (truncating), writes and closes it. write() is then refused.
+  const std::string& handOver();
+  /// After the library has closed the file: takes the size and digest from its bytes on disk
+  /// (IoError if it cannot be read), so that commit() and commitTogether() treat it as if it
+  /// had been written through write().
+  void takeBack();
+
   const std::string& path() const { return path_; }
   const std::string& tempPath() const { return tmp_; }
   const Digest& digest() const { return digest_; }
 
  private:
-  friend void commitTogether(std::initializer_list<PendingFile*> files);
+  friend void commitTogether(std::initializer_list<PendingFile*> files, const std::vector<std::string>& obsolete);
   std::string path_, tmp_;
   int fd_ = -1;
-  bool committed_ = false;
+  bool committed_ = false, handed_over_ = false;
   Digest digest_;
 };
 
@@ -99,8 +109,10 @@ class PendingFile {
 /// removes the old marker, renames the others into place, and renames the marker last. On any
 /// failure the files of the set already renamed are removed again (the folder then holds none of
 /// the set, never a mix of two commits) and IoError is thrown. Without flock support on the file
-/// system (ENOLCK, EOPNOTSUPP) the order alone is kept.
-void commitTogether(std::initializer_list<PendingFile*> files);
+/// system (ENOLCK, EOPNOTSUPP) the order alone is kept. `obsolete` names files of the folder
+/// that belonged to the set's previous commit and have no place in this one (a run's series in
+/// the other output.format): they are removed under the lock, after the old marker.
+void commitTogether(std::initializer_list<PendingFile*> files, const std::vector<std::string>& obsolete = {});
 
 /// Writes `content` to `path` through a PendingFile (temporary name, then rename).
 void writeFileAtomic(const std::string& path, std::string_view content);

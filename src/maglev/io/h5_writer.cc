@@ -2,13 +2,14 @@
 
 #include <hdf5.h>
 
-#include <cstdio>
-#include <filesystem>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
 #include <stdexcept>
-#include <system_error>
 
 #include "maglev/io/columns.h"
-#include "maglev/io/csv_writer.h"
 
 namespace maglev::io {
 
@@ -23,8 +24,28 @@ void quietHdf5() {
   (void)once;
 }
 
-[[noreturn]] void fail(const std::string& what, const std::string& file) {
-  throw std::runtime_error("HDF5: " + what + " (" + file + ")");
+/// The errno the POSIX (sec2) driver recorded on this thread's error stack ("..., errno = 28,
+/// error message = 'No space left on device'"), 0 if none.
+int stackErrno() {
+  int found = 0;
+  H5Ewalk2(
+      H5E_DEFAULT, H5E_WALK_DOWNWARD,
+      [](unsigned, const H5E_error2_t* e, void* data) -> herr_t {
+        const char* at = e && e->desc ? std::strstr(e->desc, "errno = ") : nullptr;
+        if (!at) return 0;
+        *static_cast<int*>(data) = std::atoi(at + 8);
+        return 1;  // found: stop the walk
+      },
+      &found);
+  return found;
+}
+
+/// The reason for the HDF5 call that just failed: the driver's errno from the stack, else errno.
+/// Call it right after the failure: the next HDF5 call clears the stack.
+int failureErrno() {
+  const int saved = errno;
+  const int e = stackErrno();
+  return e != 0 ? e : saved;
 }
 
 /// A variable-length UTF-8 string type (h5py reads it as str).
@@ -35,30 +56,35 @@ hid_t stringType() {
   return t;
 }
 
-void writeStringAttr(hid_t obj, const char* name, const std::string& value) {
+/// false (errno as it stood after the failed call in `err`) if the attribute cannot be written.
+bool writeStringAttr(hid_t obj, const char* name, const std::string& value, int& err) {
   const hid_t t = stringType();
   const hid_t sp = H5Screate(H5S_SCALAR);
+  errno = 0;
   const hid_t a = H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT);
   const char* p = value.c_str();
   const herr_t st = a < 0 ? -1 : H5Awrite(a, t, &p);
+  if (st < 0) err = failureErrno();
   if (a >= 0) H5Aclose(a);
   H5Sclose(sp);
   H5Tclose(t);
-  if (st < 0) throw std::runtime_error(std::string("HDF5: cannot write attribute ") + name);
+  return st >= 0;
 }
 
-void writeStringsAttr(hid_t obj, const char* name, const std::vector<std::string>& values) {
+bool writeStringsAttr(hid_t obj, const char* name, const std::vector<std::string>& values, int& err) {
   const hid_t t = stringType();
   const hsize_t n = values.size();
   const hid_t sp = H5Screate_simple(1, &n, nullptr);
+  errno = 0;
   const hid_t a = H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT);
   std::vector<const char*> ptrs;
   for (const auto& v : values) ptrs.push_back(v.c_str());
   const herr_t st = a < 0 ? -1 : H5Awrite(a, t, ptrs.data());
+  if (st < 0) err = failureErrno();
   if (a >= 0) H5Aclose(a);
   H5Sclose(sp);
   H5Tclose(t);
-  if (st < 0) throw std::runtime_error(std::string("HDF5: cannot write attribute ") + name);
+  return st >= 0;
 }
 
 std::vector<std::string> readStringsAttr(hid_t obj, const char* name) {
@@ -81,19 +107,28 @@ std::vector<std::string> readStringsAttr(hid_t obj, const char* name) {
 
 }  // namespace
 
+IoError hdf5IoError(const std::string& path, const std::string& what, int e) {
+  if (e != 0) return IoError(ioMessage(path, what + " (HDF5)", e));
+  return IoError(path + ": " + what + " (HDF5 gave no system error)");
+}
+
 H5Writer::H5Writer(std::string path, const std::vector<std::string>& header,
                    const std::vector<std::string>& units)
-    : path_(std::move(path)), tmp_(temporaryPath(path_)), columns_(header.size()) {
+    : file_(std::move(path)), columns_(header.size()) {
   quietHdf5();
   if (!units.empty() && units.size() != header.size())
     throw std::logic_error("H5Writer: one unit per column");
+  // HDF5 writes the PendingFile's own temporary file (unique, created with O_EXCL) by its name.
+  tmp_ = file_.handOver();
   // The root group tracks the creation order of its links, so that h5py lists the datasets in
   // the CSV's column order.
   const hid_t fcpl = H5Pcreate(H5P_FILE_CREATE);
   H5Pset_link_creation_order(fcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
-  file_ = H5Fcreate(tmp_.c_str(), H5F_ACC_TRUNC, fcpl, H5P_DEFAULT);
+  errno = 0;
+  file_id_ = H5Fcreate(tmp_.c_str(), H5F_ACC_TRUNC, fcpl, H5P_DEFAULT);
+  const int create_errno = file_id_ < 0 ? failureErrno() : 0;
   H5Pclose(fcpl);
-  if (file_ < 0) fail("cannot create the file", tmp_);
+  if (file_id_ < 0) throw hdf5IoError(tmp_, "cannot create", create_errno);
   try {
     std::vector<std::string> unit_list = units;
     if (unit_list.empty())
@@ -111,24 +146,26 @@ H5Writer::H5Writer(std::string path, const std::vector<std::string>& header,
     const hid_t dapl = H5Pcreate(H5P_DATASET_ACCESS);
     H5Pset_chunk_cache(dapl, 101, 2 * kChunkRows * sizeof(double), 1.0);
     const hid_t space = H5Screate_simple(1, &zero, &unlimited);
+    int err = 0;
     for (std::size_t i = 0; i < header.size(); ++i) {
-      const hid_t d = H5Dcreate2(file_, header[i].c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl,
+      errno = 0;
+      const hid_t d = H5Dcreate2(file_id_, header[i].c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl,
                                  dapl);
-      if (d < 0) {
+      if (d < 0) err = failureErrno();
+      if (d >= 0) sets_.push_back(d);
+      if (d < 0 || !writeStringAttr(d, "unit", unit_list[i], err)) {
         H5Sclose(space);
         H5Pclose(dcpl);
         H5Pclose(dapl);
-        fail("cannot create dataset '" + header[i] + "'", tmp_);
+        throw hdf5IoError(tmp_, "cannot create dataset '" + header[i] + "'", err);
       }
-      sets_.push_back(d);
-      writeStringAttr(d, "unit", unit_list[i]);
     }
     H5Sclose(space);
     H5Pclose(dcpl);
     H5Pclose(dapl);
-    writeStringsAttr(file_, "columns", header);
-    writeStringsAttr(file_, "units", unit_list);
-    writeStringAttr(file_, "maglev_version", MAGLEV_VERSION);
+    if (!writeStringsAttr(file_id_, "columns", header, err) || !writeStringsAttr(file_id_, "units", unit_list, err) ||
+        !writeStringAttr(file_id_, "maglev_version", MAGLEV_VERSION, err))
+      throw hdf5IoError(tmp_, "cannot write the root attributes", err);
   } catch (...) {
     abandon();
     throw;
@@ -136,9 +173,7 @@ H5Writer::H5Writer(std::string path, const std::vector<std::string>& header,
   buf_.assign(columns_ * kChunkRows, 0.0);
 }
 
-H5Writer::~H5Writer() {
-  if (!done_) abandon();
-}
+H5Writer::~H5Writer() { close(); }  // file_'s destructor removes the file unless committed
 
 void H5Writer::row(const double* values, std::size_t n) {
   if (n != columns_) throw std::logic_error("H5Writer::row: wrong number of values");
@@ -152,6 +187,7 @@ void H5Writer::flushBuffer() {
   const hsize_t start = rows_ - buffered_, count = buffered_, total = rows_;
   const hid_t mem = H5Screate_simple(1, &count, nullptr);
   for (std::size_t c = 0; c < columns_; ++c) {
+    errno = 0;
     herr_t st = H5Dset_extent(sets_[c], &total);
     const hid_t fsp = st < 0 ? -1 : H5Dget_space(sets_[c]);
     if (fsp >= 0) {
@@ -160,8 +196,9 @@ void H5Writer::flushBuffer() {
       H5Sclose(fsp);
     }
     if (st < 0 || fsp < 0) {
+      const int err = failureErrno();
       H5Sclose(mem);
-      fail("write error", tmp_);
+      throw hdf5IoError(tmp_, "cannot write", err);
     }
   }
   H5Sclose(mem);
@@ -171,42 +208,53 @@ void H5Writer::flushBuffer() {
 void H5Writer::close() noexcept {
   for (const hid_t d : sets_) H5Dclose(d);
   sets_.clear();
-  if (file_ >= 0) H5Fclose(file_);
-  file_ = -1;
+  if (file_id_ >= 0) H5Fclose(file_id_);
+  file_id_ = -1;
 }
 
-void H5Writer::commit() {
+void H5Writer::finish() {
+  if (finished_) return;
   flushBuffer();
   {
     const hid_t sp = H5Screate(H5S_SCALAR);
-    const hid_t a = H5Acreate2(file_, "rows", H5T_STD_I64LE, sp, H5P_DEFAULT, H5P_DEFAULT);
+    errno = 0;
+    const hid_t a = H5Acreate2(file_id_, "rows", H5T_STD_I64LE, sp, H5P_DEFAULT, H5P_DEFAULT);
     const auto n = static_cast<std::int64_t>(rows_);
     const herr_t st = a < 0 ? -1 : H5Awrite(a, H5T_NATIVE_INT64, &n);
+    const int err = st < 0 ? failureErrno() : 0;
     if (a >= 0) H5Aclose(a);
     H5Sclose(sp);
-    if (st < 0) fail("cannot write attribute rows", tmp_);
+    if (st < 0) throw hdf5IoError(tmp_, "cannot write attribute rows", err);
   }
-  for (const hid_t d : sets_) H5Dclose(d);
+  // Closing writes what HDF5 still caches (metadata, the last chunks): its errors are write errors.
+  errno = 0;
+  herr_t st = 0;
+  int err = 0;
+  for (const hid_t d : sets_)
+    if (H5Dclose(d) < 0 && st == 0) st = -1, err = failureErrno();
   sets_.clear();
-  const herr_t st = H5Fclose(file_);
-  file_ = -1;
-  if (st < 0) fail("cannot close the file", tmp_);
-  std::error_code ec;
-  std::filesystem::rename(tmp_, path_, ec);
-  if (ec) throw std::runtime_error("cannot rename " + tmp_ + ": " + ec.message());
-  done_ = true;
+  if (H5Fclose(file_id_) < 0 && st == 0) st = -1, err = failureErrno();
+  file_id_ = -1;
+  if (st < 0) throw hdf5IoError(tmp_, "cannot write", err);
+  file_.takeBack();
+  finished_ = true;
+}
+
+void H5Writer::commit() {
+  finish();
+  file_.commit();
 }
 
 void H5Writer::abandon() {
   close();
-  std::remove(tmp_.c_str());
-  done_ = true;
+  file_.discard();
 }
 
 H5Reader::H5Reader(const std::string& path) : path_(path) {
   quietHdf5();
+  ::close(openRegularFile(path));  // InputError for a missing file, a folder, a FIFO
   file_ = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (file_ < 0) throw std::runtime_error(path + ": cannot open as HDF5");
+  if (file_ < 0) throw InputError(path, "cannot open as HDF5 (not an HDF5 file?)");
   try {
     names_ = readStringsAttr(file_, "columns");
     units_ = readStringsAttr(file_, "units");
@@ -224,7 +272,7 @@ H5Reader::H5Reader(const std::string& path) : path_(path) {
   } catch (const std::exception& e) {
     for (const hid_t d : sets_) H5Dclose(d);
     H5Fclose(file_);
-    throw std::runtime_error(path + ": not a maglev time series (" + e.what() + ")");
+    throw InputError(path, std::string("not a maglev time series (") + e.what() + ")");
   }
 }
 
@@ -243,7 +291,7 @@ void H5Reader::read(std::size_t c, std::size_t start, std::size_t count, double*
                   H5Dread(sets_[c], H5T_NATIVE_DOUBLE, mem, fsp, H5P_DEFAULT, out) >= 0;
   H5Sclose(mem);
   H5Sclose(fsp);
-  if (!ok) throw std::runtime_error(path_ + ": cannot read dataset '" + names_[c] + "'");
+  if (!ok) throw InputError(path_, "cannot read dataset '" + names_[c] + "'");
 }
 
 }  // namespace maglev::io

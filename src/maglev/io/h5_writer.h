@@ -7,13 +7,18 @@
 /// and appended, so memory does not grow with the run. No object timestamps, so the same run
 /// gives the same bytes.
 ///
-/// H5Writer has io::CsvWriter's interface and life cycle: it writes to the same temporary name
-/// (io::temporaryPath) and renames onto the final path in commit(); abandon() or the destructor
-/// removes the temporary file.
+/// H5Writer has io::CsvWriter's interface and life cycle (io/files.h): the file is a
+/// PendingFile's temporary file of its own (created with O_EXCL, then handed to HDF5 by its
+/// name), complete after finish(), which takes its size and digest from the bytes written, and
+/// renamed over the final path by commit() or io::commitTogether() on file(); abandon() or the
+/// destructor removes it. Errors are io::IoError naming the file and the system's reason where
+/// HDF5 has one.
 
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include "maglev/io/files.h"
 
 namespace maglev::io {
 
@@ -27,30 +32,40 @@ class H5Writer {
   ~H5Writer();
   H5Writer(const H5Writer&) = delete;
   H5Writer& operator=(const H5Writer&) = delete;
-  /// One row of `n` values (n must equal the header's size).
+  /// One row of `n` values (n must equal the header's size). Throws IoError.
   void row(const double* values, std::size_t n);
-  /// Writes the buffered rows, closes and renames onto the final path.
+  /// Writes the buffered rows and the `rows` attribute and closes the file; it is then
+  /// committed alone (commit) or with others (io::commitTogether on file()). Throws IoError.
+  void finish();
+  /// finish(), then renames onto the final path.
   void commit();
   /// Removes the temporary file (also done by the destructor unless committed).
   void abandon();
-  const std::string& path() const { return path_; }
+  const std::string& path() const { return file_.path(); }
   std::size_t rows() const { return rows_; }
+  PendingFile& file() { return file_; }
 
  private:
   void flushBuffer();
   void close() noexcept;
-  std::string path_, tmp_;
-  std::int64_t file_ = -1;
+  PendingFile file_;
+  std::string tmp_;  ///< file_'s temporary name, which HDF5 writes
+  std::int64_t file_id_ = -1;
   std::vector<std::int64_t> sets_;
   std::vector<double> buf_;  ///< column-major, kChunkRows per column
   std::size_t columns_ = 0, rows_ = 0, buffered_ = 0;
-  bool done_ = false;
+  bool finished_ = false;
 };
+
+/// HDF5's reason for the last failure of this thread (the `errno = N` the POSIX driver records
+/// on its error stack), else `errno` as it stood right after the failed call: "PATH: WHAT: reason".
+IoError hdf5IoError(const std::string& path, const std::string& what, int errno_after);
 
 /// Reads a timeseries.h5 (as H5Writer writes it) in blocks of rows: memory O(block).
 class H5Reader {
  public:
-  /// Opens `path`; throws std::runtime_error naming it when it is not such a file.
+  /// Opens the regular file `path` (io::openRegularFile's checks first: never a FIFO or a
+  /// folder); throws io::InputError naming it when it is not such a file.
   explicit H5Reader(const std::string& path);
   ~H5Reader();
   H5Reader(const H5Reader&) = delete;

@@ -3,13 +3,11 @@
 #include <hdf5.h>
 #include <matio.h>
 
-#include <cstdio>
-#include <filesystem>
+#include <cerrno>
 #include <stdexcept>
-#include <system_error>
 
 #include "maglev/io/columns.h"
-#include "maglev/io/csv_writer.h"
+#include "maglev/io/h5_writer.h"
 
 namespace maglev::io {
 
@@ -24,22 +22,25 @@ matvar_t* charVar(const char* name, const std::string& text) {
                        MAT_F_DONT_COPY_DATA);
 }
 
-void writeCell(mat_t* mat, const char* name, const std::vector<std::string>& items) {
+/// Writes a cell array of strings; false (errno after the failure in `err`) if it cannot.
+bool writeCell(mat_t* mat, const char* name, const std::vector<std::string>& items, int& err) {
   std::size_t dims[2] = {items.size(), 1};
   matvar_t* cell = Mat_VarCreate(name, MAT_C_CELL, MAT_T_CELL, 2, dims, nullptr, 0);
-  if (!cell) throw std::runtime_error(std::string("matio: cannot create ") + name);
+  if (!cell) throw std::bad_alloc();
   for (std::size_t i = 0; i < items.size(); ++i)
     Mat_VarSetCell(cell, static_cast<int>(i), charVar(nullptr, items[i]));
+  errno = 0;
   const int st = Mat_VarWrite(mat, cell, MAT_COMPRESSION_NONE);
+  err = errno;
   Mat_VarFree(cell);
-  if (st != 0) throw std::runtime_error(std::string("matio: cannot write ") + name);
+  return st == 0;
 }
 
 }  // namespace
 
 MatWriter::MatWriter(std::string path, const std::vector<std::string>& header,
                      const std::vector<std::string>& units)
-    : path_(std::move(path)), tmp_(temporaryPath(path_)), header_(header), units_(units) {
+    : file_(std::move(path)), header_(header), units_(units) {
   if (units_.empty())
     for (const auto& c : header_) units_.push_back(columnUnit(c));
   if (units_.size() != header_.size()) throw std::logic_error("MatWriter: one unit per column");
@@ -47,13 +48,15 @@ MatWriter::MatWriter(std::string path, const std::vector<std::string>& header,
     if (c == "maglev_columns" || c == "maglev_units" || c == "maglev_version")
       throw std::invalid_argument("column name '" + c + "' is reserved in the .mat export");
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // matio's HDF5 calls: our message, not HDF5's stack
+  tmp_ = file_.handOver();  // matio writes the PendingFile's own temporary file by its name
+  errno = 0;
   mat_ = Mat_CreateVer(tmp_.c_str(), nullptr, MAT_FT_MAT73);
-  if (!mat_) throw std::runtime_error("cannot create " + tmp_ + " (matio, MAT 7.3)");
+  if (!mat_) throw hdf5IoError(tmp_, "cannot create (matio, MAT 7.3)", errno);
   buf_.assign(header_.size() * kBlockRows, 0.0);
 }
 
 MatWriter::~MatWriter() {
-  if (!done_) abandon();
+  if (mat_) Mat_Close(matOf(mat_));  // file_'s destructor removes the file unless committed
 }
 
 void MatWriter::row(const double* values, std::size_t n) {
@@ -69,45 +72,57 @@ void MatWriter::flushBuffer() {
     std::size_t dims[2] = {buffered_, 1};
     matvar_t* v = Mat_VarCreate(header_[c].c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims,
                                 &buf_[c * kBlockRows], MAT_F_DONT_COPY_DATA);
+    errno = 0;
     const int st = v ? Mat_VarWriteAppend(matOf(mat_), v, MAT_COMPRESSION_ZLIB, 1) : -1;
+    const int err = errno;
     if (v) Mat_VarFree(v);
-    if (st != 0) throw std::runtime_error("matio: cannot write column '" + header_[c] + "' to " + tmp_);
+    if (st != 0) throw hdf5IoError(tmp_, "cannot write column '" + header_[c] + "' (matio)", err);
   }
   buffered_ = 0;
 }
 
-void MatWriter::commit() {
+void MatWriter::finish() {
+  if (finished_) return;
   flushBuffer();
+  int err = 0;
   if (rows_ == 0) {  // no rows: empty 0 x 1 columns
     for (const auto& c : header_) {
       std::size_t dims[2] = {0, 1};
       matvar_t* v = Mat_VarCreate(c.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, nullptr, 0);
+      errno = 0;
       const int st = v ? Mat_VarWrite(matOf(mat_), v, MAT_COMPRESSION_NONE) : -1;
+      err = errno;
       if (v) Mat_VarFree(v);
-      if (st != 0) throw std::runtime_error("matio: cannot write column '" + c + "'");
+      if (st != 0) throw hdf5IoError(tmp_, "cannot write column '" + c + "' (matio)", err);
     }
   }
-  writeCell(matOf(mat_), "maglev_columns", header_);
-  writeCell(matOf(mat_), "maglev_units", units_);
+  if (!writeCell(matOf(mat_), "maglev_columns", header_, err) || !writeCell(matOf(mat_), "maglev_units", units_, err))
+    throw hdf5IoError(tmp_, "cannot write the column index (matio)", err);
   const std::string version = MAGLEV_VERSION;
   matvar_t* v = charVar("maglev_version", version);
+  errno = 0;
   const int st = v ? Mat_VarWrite(matOf(mat_), v, MAT_COMPRESSION_NONE) : -1;
+  err = errno;
   if (v) Mat_VarFree(v);
-  if (st != 0) throw std::runtime_error("matio: cannot write maglev_version");
+  if (st != 0) throw hdf5IoError(tmp_, "cannot write maglev_version (matio)", err);
+  errno = 0;
   const int closed = Mat_Close(matOf(mat_));
+  err = errno;
   mat_ = nullptr;
-  if (closed != 0) throw std::runtime_error("cannot close " + tmp_);
-  std::error_code ec;
-  std::filesystem::rename(tmp_, path_, ec);
-  if (ec) throw std::runtime_error("cannot rename " + tmp_ + ": " + ec.message());
-  done_ = true;
+  if (closed != 0) throw hdf5IoError(tmp_, "cannot write (matio, at close)", err);
+  file_.takeBack();
+  finished_ = true;
+}
+
+void MatWriter::commit() {
+  finish();
+  file_.commit();
 }
 
 void MatWriter::abandon() {
   if (mat_) Mat_Close(matOf(mat_));
   mat_ = nullptr;
-  std::remove(tmp_.c_str());
-  done_ = true;
+  file_.discard();
 }
 
 }  // namespace maglev::io

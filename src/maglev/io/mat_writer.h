@@ -6,11 +6,15 @@
 /// `maglev_units` (column order and units) and the char array `maglev_version`. In MATLAB:
 /// `load('timeseries.mat'); plot(t, gap)`.
 ///
-/// The interface and life cycle of io::CsvWriter: temporary name (io::temporaryPath), rows
-/// streamed (one block of kBlockRows per column buffered), rename onto the path in commit().
+/// The interface and life cycle of io::CsvWriter (io/files.h): a PendingFile's temporary file
+/// of its own, handed to matio by its name; rows streamed (one block of kBlockRows per column
+/// buffered); finish() completes it, commit() renames it onto the path. Errors are io::IoError
+/// naming the file and, where HDF5 below matio has one, the system's reason.
 
 #include <string>
 #include <vector>
+
+#include "maglev/io/files.h"
 
 namespace maglev::io {
 
@@ -23,19 +27,24 @@ class MatWriter {
   MatWriter(const MatWriter&) = delete;
   MatWriter& operator=(const MatWriter&) = delete;
   void row(const double* values, std::size_t n);
+  /// Writes the buffered rows and the index variables and closes the file.
+  void finish();
+  /// finish(), then renames onto the final path.
   void commit();
   void abandon();
-  const std::string& path() const { return path_; }
+  const std::string& path() const { return file_.path(); }
   std::size_t rows() const { return rows_; }
+  PendingFile& file() { return file_; }
 
  private:
   void flushBuffer();
-  std::string path_, tmp_;
+  PendingFile file_;
+  std::string tmp_;  ///< file_'s temporary name, which matio writes
   void* mat_ = nullptr;  ///< mat_t*
   std::vector<std::string> header_, units_;
   std::vector<double> buf_;  ///< column-major, kBlockRows per column
   std::size_t rows_ = 0, buffered_ = 0;
-  bool done_ = false;
+  bool finished_ = false;
 };
 
 }  // namespace maglev::io

@@ -24,6 +24,7 @@
 #include "maglev/io/csv_reader.h"
 #include "maglev/io/csv_writer.h"
 #include "maglev/io/files.h"
+#include "maglev/io/series_writer.h"
 #include "maglev/magnet/force.h"
 #include "maglev/metrics/sperling.h"
 #include "maglev/report/envelope.h"
@@ -226,32 +227,17 @@ double jnum(const json& m, const char* key) {
 
 /// One run of a set: reads it, writes its derived data, returns its entry of the job.
 json prepareRun(const std::string& dir, const std::string& data_prefix) {
-  const fs::path csv = fs::path(dir) / "timeseries.csv", mj = fs::path(dir) / "metrics.json";
-  if (!fs::is_directory(dir)) throw PlotInputError(dir + ": no such run folder");
-  for (const fs::path& p : {csv, mj})
-    if (!fs::is_regular_file(p))
-      throw PlotInputError(dir + ": no " + p.filename().string() + " (not a `maglev run` output folder?)");
-  json report;
+  // The pair must be one run's (io::commitTogether): metrics.json and the series file it records
+  // (timeseries.csv or timeseries.h5), with the size and digest it records.
+  io::RunPair pair;
   try {
-    report = json::parse(slurp(mj));
-  } catch (const json::exception& e) {
-    throw PlotInputError(mj.string() + ": not valid JSON: " + e.what());
+    pair = io::openRunPair(dir);
+  } catch (const io::InputError& e) {
+    throw PlotInputError(e.what());
   }
-  if (!report.contains("scenario") || !report.contains("metrics"))
-    throw PlotInputError(mj.string() + ": no \"scenario\" or \"metrics\" object (not a maglev metrics.json?)");
-  // The pair must be one run's (io::commitTogether): the series' size and digest as recorded.
-  if (const json* rec = report.contains("run") ? &report["run"] : nullptr; rec && rec->contains("timeseries")) {
-    io::Digest d;
-    try {
-      d = io::fileDigest(csv.string());
-    } catch (const io::InputError& e) {
-      throw PlotInputError(e.what());
-    }
-    const json& ts = (*rec)["timeseries"];
-    if (ts.value("digest", "") != d.hex() || ts.value("bytes", std::uint64_t{0}) != d.bytes())
-      throw PlotInputError(dir + ": timeseries.csv does not belong to metrics.json (its size or digest differs "
-                           "from what metrics.json records: two runs wrote the folder); run it again");
-  }
+  const fs::path csv = pair.series, mj = pair.metrics_path;
+  const bool from_h5 = csv.extension() == ".h5";
+  json report = std::move(pair.report);
   Scenario sc;
   try {
     sc = scenarioFromJson(report["scenario"]);
@@ -307,9 +293,12 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
   // must not be drawn at a time inside).
   std::unique_ptr<Envelope> env_pre, env_win;
   std::vector<double> t_all, tw, x, row;
+  // A timeseries.h5 is not read by the script: while the run is short enough to be drawn whole,
+  // its drawn columns are kept here and written to the data folder as CSV.
+  std::vector<std::vector<double>> whole_cols;
   const double window_from = sc.sim.metrics_from - 1e-12;
   try {
-    io::streamCsv(
+    io::streamSeries(
         csv.string(),
         [&](const std::vector<std::string>& names) {
           auto find = [&](const std::string& name) {
@@ -345,11 +334,14 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
           env_pre = std::make_unique<Envelope>(drawn.size(), kDrawBuckets);
           env_win = std::make_unique<Envelope>(drawn.size(), kDrawBuckets);
           row.resize(drawn.size());
+          if (from_h5) whole_cols.assign(drawn.size(), {});
         },
         [&](std::span<const double> r) {
           const double t = r[t_col];
           if (t_all.size() <= kDrawWholeRows) t_all.push_back(t);
           for (std::size_t k = 0; k < drawn.size(); ++k) row[k] = r[drawn[k]];
+          if (from_h5 && t_all.size() <= kDrawWholeRows)
+            for (std::size_t k = 0; k < drawn.size(); ++k) whole_cols[k].push_back(row[k]);
           // The figures' own test of the window (maglev_plot.py: t >= metrics_from).
           (t >= sc.sim.metrics_from ? env_win : env_pre)->add(row);
           if (have_sig && t >= window_from) {
@@ -358,6 +350,8 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
           }
         });
   } catch (const io::CsvError& e) {
+    throw PlotInputError(e.what());
+  } catch (const io::InputError& e) {
     throw PlotInputError(e.what());
   }
 
@@ -368,6 +362,10 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
   std::vector<double> t_drawn;
   if (whole) {
     t_drawn = std::move(t_all);
+    if (from_h5) {  // the script reads CSV: the drawn columns, every row
+      series = data_prefix + "_series.csv";
+      writeColumns(series, drawn_names, whole_cols);
+    }
   } else {
     auto cols = env_pre->columns();
     const auto win = env_win->columns();
@@ -377,6 +375,7 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
     writeColumns(series, drawn_names, cols);
   }
   t_all = {};
+  whole_cols = {};
 
   json run = {{"dir", dir},
               {"timeseries", csv.string()},
@@ -601,11 +600,11 @@ json prepareRunSet(const std::vector<std::string>& run_dirs, const std::string& 
     int same = 0;
     for (const auto& o : runs) same += o["controller"] == r["controller"];
     std::string what = r["name"].get<std::string>();
-    if (std::ifstream in(fs::path(run_dirs[k]) / "sweep_run.json"); in) {
+    if (const fs::path info = fs::path(run_dirs[k]) / "sweep_run.json"; fs::exists(info)) {
       try {
-        what = json::parse(in).at("label").get<std::string>();
+        what = json::parse(io::readRegularFile(info.string())).at("label").get<std::string>();
       } catch (const std::exception&) {
-        // not a sweep run's file: keep the folder name
+        // not a sweep run's file (or not a regular one): keep the folder name
       }
     }
     r["label"] = same > 1 ? r["controller"].get<std::string>() + " (" + what + ")" : r["controller"].get<std::string>();
@@ -838,9 +837,14 @@ bool isSweepDir(const std::string& dir) {
 json prepareSweepFigures(const std::string& sweep_dir, const std::string& metric, const std::string& x,
                          const std::string& series) {
   try {
-    const sweep::Table t = sweep::readResults((fs::path(sweep_dir) / "results.csv").string());
+    // results.csv checked against the size and digest its sweep.json records (as summarize).
+    const sweep::Table t = sweep::readResultsDir(sweep_dir);
     std::string name = folderName(sweep_dir);
-    if (std::ifstream in(fs::path(sweep_dir) / "sweep.json"); in) name = json::parse(in).value("name", name);
+    try {
+      name = json::parse(io::readRegularFile((fs::path(sweep_dir) / "sweep.json").string())).value("name", name);
+    } catch (const std::exception& e) {
+      throw PlotInputError(sweep_dir + "/sweep.json: " + e.what());
+    }
     // The varied keys: the columns between index, id, status, error and the first metric.
     std::vector<std::string> axes;
     const auto& metrics = sweep::metricColumns();

@@ -328,13 +328,16 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
     // before either is renamed, metrics.json records the series' size and digest (so a reader can
     // tell the pair belongs together), and the two are committed as a set, metrics.json last.
     csv->finish();
-    const io::Digest& d = csv->file().digest();
-    res.report["run"]["timeseries"] = {{"file", "timeseries.csv"}, {"bytes", d.bytes()}, {"digest", d.hex()}};
+    const std::string series_name = io::seriesFileName(sc.output.format);
+    res.report["run"]["timeseries"] = io::seriesRecord(series_name, csv->file().digest());
     // error_handler_t::replace: a text key set to bytes that are not UTF-8 (`--set name=...`)
     // becomes U+FFFD instead of an exception that would lose metrics.json after the run.
     io::PendingFile metrics_file(opt.out_dir + "/metrics.json");
     metrics_file.write(res.report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
-    io::commitTogether({&csv->file(), &metrics_file});
+    // A series file of the other format in the folder is a previous run's: it goes with the old
+    // metrics.json (removed under the same lock), so the folder never holds two runs' series.
+    const std::string other = opt.out_dir + "/" + io::seriesFileName(sc.output.format == "hdf5" ? "csv" : "hdf5");
+    io::commitTogether({&csv->file(), &metrics_file}, {other});
   }
   return res;
 }
@@ -362,7 +365,7 @@ RunResult runPlant(const Scenario& sc, const RunOptions& opt) {
   resolveColumnsOf<Plant>(sc);  // fail on bad columns before building anything
   // An output that cannot be written (metrics.json a directory) fails now, not after the run.
   if (!opt.out_dir.empty())
-    io::checkOutputTargets({opt.out_dir + "/timeseries.csv", opt.out_dir + "/metrics.json"});
+    io::checkOutputTargets({opt.out_dir + "/" + io::seriesFileName(sc.output.format), opt.out_dir + "/metrics.json"});
   std::unique_ptr<Rig<Plant>> rig;
   try {
     rig = std::make_unique<Rig<Plant>>(sc, opt.stop);
