@@ -7,8 +7,11 @@
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -97,10 +100,11 @@ TEST(Case1Summarize, RejectsNonNumericAndNonFiniteMetricCells) {
   std::string header = "index,id,status,error";
   for (const char* m : {"W", "W_front_end", "W_rear_end", "a_m_rms", "a_m_rms_raw", "max_e_front_mm",
                         "max_e_rear_mm", "e_rms_front_mm", "e_rms_rear_mm", "contacts", "contacts_total",
-                        "peak_current_front", "rms_current_front", "time_at_limit_front", "beta1"})
+                        "peak_current_front", "rms_current_front", "time_at_limit_front", "beta1", "a_wk", "a_wb",
+                        "mtvv_wk", "mtvv_wb", "vdv_wk", "vdv_wb", "crest_wk", "n_z", "n_z_front_end", "n_z_rear_end"})
     header += std::string(",") + m;
   for (const char* bad : {"inf", "nan", "abc", "1e999"}) {
-    std::ofstream(tmp.path() / "results.csv") << header << "\n0,x,ok,," << bad << ",,,,,,,,,,,,,,\n";
+    std::ofstream(tmp.path() / "results.csv") << header << "\n0,x,ok,," << bad << std::string(24, ',') << "\n";
     const Result r = maglev({"summarize", tmp.path().string()}, tmp.path());
     EXPECT_EQ(r.status, 2) << bad << ": " << r.out;
     EXPECT_NE(r.err.find("column 'W': '" + std::string(bad) + "' is not a finite number"), std::string::npos) << r.err;
@@ -688,6 +692,94 @@ TEST(ResultPair, ReadersRefuseAPairThatDoesNotMatch) {
   r = maglev({"summarize", "o"}, tmp.path());
   EXPECT_EQ(r.status, 2) << r.err;
   EXPECT_NE(r.err.find("o/results.csv does not belong to o/sweep.json"), std::string::npos) << r.err;
+}
+
+// ---- issue 20's outputs (timeseries.h5, export) on issue 16's promises -------------------------
+
+/// The bytes of every file below `dir`, by relative path (to compare a folder before and after).
+std::vector<std::pair<std::string, std::string>> folderBytes(const fs::path& dir) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) out.emplace_back(fs::relative(e.path(), dir).string(), slurp(e.path()));
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+TEST(Export, AFolderThatCannotBeWrittenLeavesNothing) {
+  const TempDir tmp;
+  ASSERT_EQ(maglev(shortRun("res"), tmp.path()).status, 0);
+  ASSERT_EQ(maglev(shortRun("h5", {"output.format=hdf5"}), tmp.path()).status, 0);
+  const auto res0 = folderBytes(tmp.path() / "res"), h50 = folderBytes(tmp.path() / "h5");
+  // A write error part-way (a 2000-byte file-size limit: the source series are larger), into the
+  // run folder and into a folder of its own, in each format: status 1, naming the file and the
+  // cause; no output, no temporary file, the run folder as it was.
+  fs::create_directory(tmp.path() / "dest");
+  for (const auto& [dir, to] : std::vector<std::pair<std::string, std::string>>{
+           {"res", "mat"}, {"res", "hdf5"}, {"h5", "csv"}, {"h5", "mat"}}) {
+    for (const std::string& out : {std::string(), std::string("dest/x")}) {
+      std::vector<std::string> args = {"export", dir, "--to", to, "--quiet"};
+      if (!out.empty()) args.insert(args.end(), {"--out", out + (to == "mat" ? ".mat" : to == "hdf5" ? ".h5" : ".csv")});
+      const Result r = maglev(args, tmp.path(), 60s, 2000);
+      EXPECT_EQ(r.status, 1) << dir << " -> " << to << " " << out << ": signal " << r.signal << ": " << r.err;
+      EXPECT_NE(r.err.find(".tmp."), std::string::npos) << r.err;
+      EXPECT_NE(r.err.find("File too large"), std::string::npos) << r.err;
+    }
+  }
+  EXPECT_TRUE(fs::is_empty(tmp.path() / "dest"));
+  EXPECT_EQ(folderBytes(tmp.path() / "res"), res0);
+  EXPECT_EQ(folderBytes(tmp.path() / "h5"), h50);
+  EXPECT_TRUE(tempFiles(tmp.path()).empty());
+  // A folder without write permission (root writes anyway: that part is skipped) and one that
+  // does not exist: status 1 before anything is written.
+  Result r = maglev({"export", "res", "--to", "hdf5", "--out", "nosuch/x.h5", "--quiet"}, tmp.path());
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find("nosuch/x.h5"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(tmp.path() / "nosuch"));
+  if (::geteuid() != 0) {
+    fs::create_directory(tmp.path() / "ro");
+    fs::permissions(tmp.path() / "ro", fs::perms::owner_read | fs::perms::owner_exec);
+    r = maglev({"export", "res", "--to", "mat", "--out", "ro/x.mat", "--quiet"}, tmp.path());
+    EXPECT_EQ(r.status, 1) << r.err;
+    EXPECT_NE(r.err.find("Permission denied"), std::string::npos) << r.err;
+    fs::permissions(tmp.path() / "ro", fs::perms::owner_all);
+    EXPECT_TRUE(fs::is_empty(tmp.path() / "ro"));
+  }
+  // And after all that, the same exports succeed.
+  EXPECT_EQ(maglev({"export", "h5", "--to", "csv", "--quiet"}, tmp.path()).status, 0);
+  EXPECT_TRUE(fs::is_regular_file(tmp.path() / "h5/timeseries.csv"));
+}
+
+TEST(ResultPair, AnHdf5RunWhoseMetricsDoNotMatchIsRefused) {
+  const TempDir tmp;
+  ASSERT_EQ(maglev(shortRun("res", {"output.format=hdf5"}), tmp.path()).status, 0);
+  ASSERT_TRUE(fs::is_regular_file(tmp.path() / "res/timeseries.h5"));
+  EXPECT_FALSE(fs::exists(tmp.path() / "res/timeseries.csv"));
+  const json m = json::parse(slurp(tmp.path() / "res/metrics.json"));
+  EXPECT_EQ(m["run"]["timeseries"]["file"], "timeseries.h5");
+  EXPECT_EQ(m["run"]["timeseries"]["bytes"].get<std::uintmax_t>(), fs::file_size(tmp.path() / "res/timeseries.h5"));
+  // Another run's timeseries.h5 beside this metrics.json (a longer run: other bytes).
+  ASSERT_EQ(maglev(shortRun("other", {"output.format=hdf5", "sim.duration=0.3"}), tmp.path()).status, 0);
+  fs::copy_file(tmp.path() / "other/timeseries.h5", tmp.path() / "res/timeseries.h5",
+                fs::copy_options::overwrite_existing);
+  const std::string kMismatch = "res: timeseries.h5 does not belong to metrics.json";
+  Result r = maglev({"export", "res", "--to", "csv"}, tmp.path());
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find(kMismatch), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(tmp.path() / "res/timeseries.csv"));
+  r = maglev({"plot", "res", "--out", "fig", "--quiet"}, tmp.path(), 120s);
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find(kMismatch), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(tmp.path() / "fig"));
+  for (const char* cmd : {"sperling", "comfort"}) {
+    r = maglev({cmd, "res/timeseries.h5", "--column", "accel"}, tmp.path());
+    EXPECT_EQ(r.status, 2) << cmd << ": " << r.err;
+    EXPECT_NE(r.err.find(kMismatch), std::string::npos) << cmd << ": " << r.err;
+  }
+  // A csv run into the folder replaces the pair: timeseries.h5 goes with the old metrics.json.
+  ASSERT_EQ(maglev(shortRun("res"), tmp.path()).status, 0);
+  EXPECT_FALSE(fs::exists(tmp.path() / "res/timeseries.h5"));
+  EXPECT_TRUE(pairConsistent(tmp.path() / "res"));
+  EXPECT_TRUE(tempFiles(tmp.path()).empty());
 }
 
 }  // namespace

@@ -102,7 +102,7 @@ TEST(ResultFormats, WriterStreamsAbandonsAndRenames) {
   double v[3];
   r.read(1, 4095, 3, v);  // across the first chunk boundary
   for (int k = 0; k < 3; ++k) EXPECT_TRUE(sameBits(v[k], 0.01 + 1e-6 * (4095 + k)));
-  EXPECT_THROW(maglev::io::H5Reader((d.path() / "missing.h5").string()), std::runtime_error);
+  EXPECT_THROW(maglev::io::H5Reader((d.path() / "missing.h5").string()), maglev::io::InputError);
 }
 
 /// A .mat variable read with matio: its doubles.
@@ -181,7 +181,7 @@ TEST(ResultFormats, ExportConvertsBothWaysAndRejectsBadInput) {
   fs::create_directories(r.dir.path() / "empty");
   bad = run("export " + (r.dir.path() / "empty").string() + " --to mat");
   EXPECT_EQ(bad.status, 2);
-  EXPECT_NE(bad.err.find("no timeseries.csv or timeseries.h5"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("no metrics.json"), std::string::npos) << bad.err;
 }
 
 }  // namespace

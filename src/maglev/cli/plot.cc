@@ -11,6 +11,7 @@
 
 #include "maglev/cli/commands.h"
 #include "maglev/io/config.h"
+#include "maglev/io/series_writer.h"
 #include "maglev/report/figures.h"
 #include "maglev/report/progress.h"
 
@@ -59,17 +60,23 @@ int cmdPlot(const PlotArgs& a) {
     std::fprintf(stderr, "maglev plot: --name model is reserved for the model figures\n");
     return kExitBadInput;
   }
-  // Bad input first (status 2), before anything is written or Python is looked for.
-  // (The pair itself, metrics.json and the series file it records, with its size and digest, is
-  // checked when the data are prepared: io::openRunPair.)
+  // Bad input first (status 2), before anything is written or Python is looked for: each run
+  // folder's pair, metrics.json and the series file it records, with its size and digest
+  // (io::openRunPair; prepareRun checks it again as it reads).
   for (const auto& r : runs) {
-    const char* missing = !fs::is_regular_file(fs::path(r) / "metrics.json") ? "metrics.json"
-                          : !fs::is_regular_file(fs::path(r) / "timeseries.csv") &&
+    const char* missing = !fs::is_regular_file(fs::path(r) / "timeseries.csv") &&
                                   !fs::is_regular_file(fs::path(r) / "timeseries.h5")
                               ? "timeseries.csv or timeseries.h5"
-                              : nullptr;
+                          : !fs::is_regular_file(fs::path(r) / "metrics.json") ? "metrics.json"
+                                                                               : nullptr;
     if (missing) {
       std::fprintf(stderr, "maglev plot: %s: no %s (not a `maglev run` output folder?)\n", r.c_str(), missing);
+      return kExitBadInput;
+    }
+    try {
+      (void)io::openRunPair(r);
+    } catch (const io::InputError& e) {
+      std::fprintf(stderr, "maglev plot: %s\n", e.what());
       return kExitBadInput;
     }
   }

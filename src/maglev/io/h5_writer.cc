@@ -13,16 +13,20 @@
 
 namespace maglev::io {
 
-namespace {
-
-/// HDF5 prints its error stack to stderr by default; we report our own messages instead.
 void quietHdf5() {
   static const bool once = [] {
+    // Before the library's first call: no atexit handler. After a write error HDF5 keeps the
+    // half-closed file in its tables, and its handler then crashed closing it again (SIGSEGV after
+    // the error message, status 139 instead of 1; Export.AFolderThatCannotBeWrittenLeavesNothing).
+    // Every file is closed by its H5Writer, MatWriter or H5Reader, so there is nothing for it to do.
+    (void)H5dont_atexit();
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
     return true;
   }();
   (void)once;
 }
+
+namespace {
 
 /// The errno the POSIX (sec2) driver recorded on this thread's error stack ("..., errno = 28,
 /// error message = 'No space left on device'"), 0 if none.

@@ -57,6 +57,10 @@ class H5Writer {
   bool finished_ = false;
 };
 
+/// Once per process, before any other HDF5 call (also matio's): no HDF5 atexit handler (it crashed
+/// on a file whose close had failed) and no HDF5 error stack printed to stderr (our messages instead).
+void quietHdf5();
+
 /// HDF5's reason for the last failure of this thread (the `errno = N` the POSIX driver records
 /// on its error stack), else `errno` as it stood right after the failed call: "PATH: WHAT: reason".
 IoError hdf5IoError(const std::string& path, const std::string& what, int errno_after);

@@ -47,7 +47,7 @@ MatWriter::MatWriter(std::string path, const std::vector<std::string>& header,
   for (const auto& c : header_)
     if (c == "maglev_columns" || c == "maglev_units" || c == "maglev_version")
       throw std::invalid_argument("column name '" + c + "' is reserved in the .mat export");
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // matio's HDF5 calls: our message, not HDF5's stack
+  quietHdf5();  // matio's HDF5 calls: our message, not HDF5's stack; no atexit handler
   tmp_ = file_.handOver();  // matio writes the PendingFile's own temporary file by its name
   errno = 0;
   mat_ = Mat_CreateVer(tmp_.c_str(), nullptr, MAT_FT_MAT73);
