@@ -67,8 +67,8 @@ TEST(Registry, EveryFieldOnceWithDocUnitAndRange) {
   RegistryChecker checker;
   visitScenario(s, checker);
   EXPECT_TRUE(checker.problems.empty()) << ::testing::PrintToString(checker.problems);
-  // 90 fields in scenario.h: a new field needs a line in params.h (and this count bumped).
-  EXPECT_EQ(checker.keys.size(), 90u);
+  // 91 fields in scenario.h (issue 16 added track.irregularity.max_terms, issue 20 output.format): a new field needs a line in params.h (and this count bumped).
+  EXPECT_EQ(checker.keys.size(), 91u);
   EXPECT_EQ(std::set<std::string>(checker.keys.begin(), checker.keys.end()).size(),
             checker.keys.size());
   EXPECT_EQ(checker.keys, allKeys());
