@@ -28,6 +28,7 @@
 #include "maglev/io/config.h"
 #include "maglev/io/csv_writer.h"
 #include "maglev/io/files.h"
+#include "maglev/io/series_writer.h"
 #include "maglev/magnet/force.h"
 #include "maglev/plant/single_point.h"
 #include "maglev/plant/vehicle.h"
@@ -319,7 +320,8 @@ int runRobustness(const RobustnessArgs& a, const std::atomic<bool>* stop) {
     }
     // An input that is one of the outputs is refused before anything runs (io::InputError).
     for (const auto& j : jobs)
-      for (const char* f : {"/timeseries.csv", "/metrics.json"}) targets.push_back(j.dir + f);
+      for (const std::string& f : {io::seriesFileName(j.sc.output.format), std::string("metrics.json")})
+        targets.push_back(j.dir + "/" + f);
     io::refuseOutputAsInput(st.file, targets);
     for (const auto& j : jobs) {
       io::refuseOutputAsInput(j.file, targets);
