@@ -17,7 +17,8 @@ Scenarios: Scenario, load, keys. Runs: run, Result, Measurement. Linear analysis
 (Linearization, StateSpace: matrices as NumPy arrays with named states, inputs and outputs),
 design (modes, margins, track-wave responses). Models over NumPy arrays:
 ForceLaw, force_law, xi, force, peak_current, equilibrium_current, eddy_factor_lead,
-sperling_index, sperling_weight, sperling_rating, amplitude_spectrum, random_profile,
+sperling_index, sperling_weight, sperling_rating, amplitude_spectrum, comfort, weighting,
+weighted, random_profile,
 german_low_psd, natural_rms, rail_profile, SampledProfile. Errors: ConfigError (ValueError),
 UnknownKeyError (also KeyError), UnknownUnitError (KeyError).
 """
@@ -43,6 +44,7 @@ from ._core import (
     SampledProfile,
     Scenario,
     amplitude_spectrum,
+    comfort,
     eddy_factor_lead,
     german_low_psd,
     keys,
@@ -52,6 +54,8 @@ from ._core import (
     sperling_index,
     sperling_rating,
     sperling_weight,
+    weighted,
+    weighting,
 )
 from ._errors import ConfigError, UnknownKeyError, UnknownUnitError
 
@@ -69,6 +73,7 @@ __all__ = [
     "UnknownKeyError",
     "UnknownUnitError",
     "amplitude_spectrum",
+    "comfort",
     "design",
     "eddy_factor_lead",
     "equilibrium_current",
@@ -86,5 +91,7 @@ __all__ = [
     "sperling_index",
     "sperling_rating",
     "sperling_weight",
+    "weighted",
+    "weighting",
     "xi",
 ]

@@ -67,9 +67,10 @@ TEST(Registry, EveryFieldOnceWithDocUnitAndRange) {
   RegistryChecker checker;
   visitScenario(s, checker);
   EXPECT_TRUE(checker.problems.empty()) << ::testing::PrintToString(checker.problems);
-  // 138 fields in scenario.h: a new field needs a line in params.h (and this count bumped).
-  // (The [[fault]] list's entries are visited by visitFault: faultKeys().)
-  EXPECT_EQ(checker.keys.size(), 138u);
+  // 139 fields in scenario.h (issue 16 added track.irregularity.max_terms, issue 20 output.format,
+  // issue 17 the actuator, sensor and load tables): a new field needs a line in params.h (and
+  // this count bumped). (The [[fault]] list's entries are visited by visitFault: faultKeys().)
+  EXPECT_EQ(checker.keys.size(), 139u);
   EXPECT_EQ(std::set<std::string>(checker.keys.begin(), checker.keys.end()).size(),
             checker.keys.size());
   EXPECT_EQ(checker.keys, allKeys());

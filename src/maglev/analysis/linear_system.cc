@@ -124,6 +124,8 @@ void checkCoverage(const Scenario& sc) {
   if (l.roll_moment.type != "none")
     refuse("load.roll_moment.type", "a load time function ('" + l.roll_moment.type + "')");
   if (l.feedforward_payload) refuse("load.feedforward_payload", "the payload-told feedforward");
+  // Issue 19 (not on this branch yet): an elastic guideway (guideway.type = "spans") is to be
+  // refused here, naming guideway.type, until its modal states are linearised.
 }
 
 namespace {

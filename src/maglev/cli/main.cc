@@ -1,4 +1,4 @@
-/// The `maglev` command line: run, sperling, keys, reproduce, sweep, plot, linearize, design, tune.
+/// The `maglev` command line: run, sperling, keys, reproduce, and the commands of commands.h.
 
 #include <cstdio>
 #include <cstring>
@@ -60,6 +60,8 @@ int main(int argc, char** argv) {
   addAnalysisCommands(app, reg);
   addTuneCommand(app, reg);
   addPlotCommand(app, reg);
+  addComfortCommand(app, reg);
+  addExportCommand(app, reg);
   addRobustnessCommand(app, reg);
 
   // Handlers first: a signal while the arguments are parsed is then already handled.

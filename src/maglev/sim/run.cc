@@ -13,8 +13,10 @@
 #include "maglev/io/config.h"
 #include "maglev/io/csv_writer.h"
 #include "maglev/io/files.h"
+#include "maglev/io/series_writer.h"
 #include "maglev/io/text.h"
 #include "maglev/magnet/force.h"
+#include "maglev/metrics/comfort.h"
 #include "maglev/metrics/sperling.h"
 #include "maglev/plant/single_point.h"
 #include "maglev/plant/vehicle.h"
@@ -301,17 +303,26 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   if constexpr (kChain) {
     chain = std::make_unique<Chain<Plant>>(sc, plant);
     data = std::make_unique<ChainData<Plant>>(*chain, sc, plant.unitNames());
-    data->need_accel = control::kIsUnitController<Ctrl> || sc.sensor.type == "real" ||
-                       sc.sensor.rate == "observer";
+    // The accelerometer and the current sensor are sampled only when read: by the observer or
+    // the coil's current loop, a user law, or a recorded column (the other sensors' bits do not
+    // depend on it: each sensor's noise is its own stream).
+    auto recorded = [&](const char* prefix) {
+      return std::any_of(res.columns.begin(), res.columns.end(),
+                         [&](const std::string& c) { return c.rfind(prefix, 0) == 0; });
+    };
+    data->need_accel = control::kIsUnitController<Ctrl> || sc.sensor.rate == "observer" ||
+                       recorded("accel_meas");
+    data->sensors.setReaders(data->need_accel, control::kIsUnitController<Ctrl> || chain->currentIsState() ||
+                                                   recorded("current_meas"));
     if constexpr (control::kIsUnitController<Ctrl>) {
       for (int u = 0; u < Plant::kUnits; ++u) data->voltage_out[u] = ctrls[u].outputsVoltage() ? 1 : 0;
     }
   }
 
-  std::unique_ptr<io::CsvWriter> csv;
+  std::unique_ptr<io::SeriesWriter> csv;  // timeseries.csv or .h5 (output.format)
   if (!opt.out_dir.empty()) {
     io::createFolder(opt.out_dir);
-    csv = std::make_unique<io::CsvWriter>(opt.out_dir + "/timeseries.csv", res.columns);
+    csv = io::openSeriesWriter(sc.output.format, opt.out_dir, res.columns);
   }
   if (opt.keep_series) res.series.assign(res.columns.size(), {});
 
@@ -424,6 +435,8 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
     if (not_computed.contains("W")) not_computed["W_raw"] = not_computed["W"];
   }
   m["not_computed"] = not_computed;  // {} unless an index could not be computed, with why
+  // Ride comfort (SPEC 13) of the same rows as W: ISO 2631 / EN 12299 weighted figures.
+  m["comfort"] = metrics::comfortJson(acc.body[0], acc.body[1], acc.body[2], fs, Plant::kHasBody);
   const std::int64_t contacts_window = events.countInWindow(EventKind::skid_contact) +
                                        events.countInWindow(EventKind::rail_contact);
   m["contacts"] = contacts_window;
@@ -477,13 +490,16 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
     // before either is renamed, metrics.json records the series' size and digest (so a reader can
     // tell the pair belongs together), and the two are committed as a set, metrics.json last.
     csv->finish();
-    const io::Digest& d = csv->file().digest();
-    res.report["run"]["timeseries"] = {{"file", "timeseries.csv"}, {"bytes", d.bytes()}, {"digest", d.hex()}};
+    const std::string series_name = io::seriesFileName(sc.output.format);
+    res.report["run"]["timeseries"] = io::seriesRecord(series_name, csv->file().digest());
     // error_handler_t::replace: a text key set to bytes that are not UTF-8 (`--set name=...`)
     // becomes U+FFFD instead of an exception that would lose metrics.json after the run.
     io::PendingFile metrics_file(opt.out_dir + "/metrics.json");
     metrics_file.write(res.report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
-    io::commitTogether({&csv->file(), &metrics_file});
+    // A series file of the other format in the folder is a previous run's: it goes with the old
+    // metrics.json (removed under the same lock), so the folder never holds two runs' series.
+    const std::string other = opt.out_dir + "/" + io::seriesFileName(sc.output.format == "hdf5" ? "csv" : "hdf5");
+    io::commitTogether({&csv->file(), &metrics_file}, {other});
   }
   return res;
 }
@@ -547,7 +563,7 @@ RunResult runPlant(const Scenario& sc, const RunOptions& opt) {
   resolveColumnsOf<Plant>(sc);  // fail on bad columns before building anything
   // An output that cannot be written (metrics.json a directory) fails now, not after the run.
   if (!opt.out_dir.empty())
-    io::checkOutputTargets({opt.out_dir + "/timeseries.csv", opt.out_dir + "/metrics.json"});
+    io::checkOutputTargets({opt.out_dir + "/" + io::seriesFileName(sc.output.format), opt.out_dir + "/metrics.json"});
   std::unique_ptr<Rig<Plant>> rig;
   try {
     rig = std::make_unique<Rig<Plant>>(sc, opt.stop);
