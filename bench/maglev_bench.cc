@@ -8,6 +8,7 @@
 
 #include "maglev/control/pidsat.h"
 #include "maglev/control/robust_pi.h"
+#include "maglev/guideway/spans.h"
 #include "maglev/io/config.h"
 #include "maglev/magnet/force.h"
 #include "maglev/plant/single_point.h"
@@ -143,6 +144,34 @@ void BM_Rk4StepVehicleWithControllers(benchmark::State& st) {
 }
 BENCHMARK(BM_Rk4StepVehicleWithControllers);
 
+// The elastic guideway's work in one RK4 step of the vehicle (SPEC 12): four deflections and
+// four modal derivatives at the step's three distinct times (two new mode-shape samples),
+// with the vehicle's 20 coil positions on two 25-m spans.
+void BM_SpansStepVehicle(benchmark::State& st) {
+  Scenario sc = loadScenario(paper("straight_random_pidsat"), {"guideway.type=spans"});
+  magnet::LevitationForce force(sc.force);
+  track::Track trk(sc.track, -50.0, 500.0);
+  plant::Vehicle plant(sc, force, trk);
+  guideway::Spans gw(sc, plant);
+  std::array<double, guideway::Spans::kStates> g{}, dg{};
+  for (int j = 0; j < guideway::kLoaded; ++j)
+    for (int n = 0; n < 5; ++n) g[guideway::Spans::index(j, n)] = 1e-3 / (n + 1), g[guideway::Spans::kModal + guideway::Spans::index(j, n)] = 1e-3;
+  std::array<double, guideway::kMaxPositions> w{}, wd{}, load{};
+  load.fill(13130.0);
+  long k = 0;
+  for (auto _ : st) {
+    // The reference point crosses the pier at 0 + 12.5 m: coils on two spans.
+    const double t = 1.0 + 0.3125 + static_cast<double>(k++ % 1000) * 1e-4;
+    for (const double ts : {t, t + 0.5e-4, t + 0.5e-4, t + 1e-4}) {
+      gw.deflectionAt(ts, g.data(), w.data(), wd.data(), nullptr);
+      gw.derivativeFromLoads(ts, g.data(), load.data(), dg.data());
+    }
+    benchmark::DoNotOptimize(dg);
+    benchmark::DoNotOptimize(w);
+  }
+}
+BENCHMARK(BM_SpansStepVehicle);
+
 // One track sample of the vehicle on the random track (rails under its 20 coil positions, the
 // levelling), as a step takes twice: profile held whole, and streamed (what runs whose profile
 // exceeds Track::kWholeProfileNodes get), at the positions a 40 m/s run passes.
@@ -168,9 +197,11 @@ BENCHMARK(BM_TrackSampleVehicleRandomStreamed);
 // Whole runs. One untimed run first fills the per-process caches (the random profile's
 // synthesis, BM_RandomProfileSynthesis, and the beta1 design rule), as in `reproduce` and sweeps,
 // where they are paid once per distinct configuration.
-void runCase(benchmark::State& st, const std::string& file) {
-  const Scenario sc = loadScenario(file);
+void runCase(benchmark::State& st, const std::string& file, const std::vector<std::string>& sets = {},
+             bool force_chain = false) {
+  const Scenario sc = loadScenario(file, sets);
   sim::RunOptions opt;  // no files: the simulation, metrics and events only
+  opt.force_chain = force_chain;
   benchmark::DoNotOptimize(sim::runScenario(sc, opt).report);
   double simulated = 0.0;
   for (auto _ : st) {
@@ -182,6 +213,15 @@ void runCase(benchmark::State& st, const std::string& file) {
 }
 void BM_Run10sStraightRandomPidsat(benchmark::State& st) { runCase(st, paper("straight_random_pidsat")); }
 void BM_Run10sStraightRandomRobustPi(benchmark::State& st) { runCase(st, paper("straight_random_robustpi")); }
+// The same 10-s PIDSAT run on the elastic guideway (SPEC 12; docs/guideway.md): 25-m spans
+// from 60 m behind the start, so that the vehicle is on spans all the run (about 18 spans),
+// and the rigid run in the chain loop (the loop the spans run in, with its guideway empty).
+void BM_Run10sStraightRandomPidsatSpans(benchmark::State& st) {
+  runCase(st, paper("straight_random_pidsat"), {"guideway.type=spans", "guideway.first_pier=-60"});
+}
+void BM_Run10sStraightRandomPidsatChain(benchmark::State& st) {
+  runCase(st, paper("straight_random_pidsat"), {}, true);
+}
 void BM_Run5sSinglePointPidsat(benchmark::State& st) {
   runCase(st, std::string(MAGLEV_SOURCE_DIR) + "/scenarios/single_point_pid_sine.toml");
 }
@@ -201,6 +241,8 @@ void BM_RandomProfileSynthesis(benchmark::State& st) {
 BENCHMARK(BM_RandomProfileSynthesis)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Run10sStraightRandomPidsat)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Run10sStraightRandomRobustPi)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Run10sStraightRandomPidsatSpans)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Run10sStraightRandomPidsatChain)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Run5sSinglePointPidsat)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

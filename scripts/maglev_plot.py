@@ -486,6 +486,86 @@ def fig_overview(job, runs, out):
         "module, and the acceleration the Sperling index W rates."
 
 
+def fig_girder(job, runs, out):
+    """The elastic guideway (docs/guideway.md): each span's midspan deflection along the track
+    against time (the state's slots and the free spans, from the girder_slot columns), and the
+    midspan deflection and acceleration of the span under the vehicle's centre."""
+    gr = [r for r in runs if r.get("girder")]
+    whole = [r for r in gr if r["series_rows_per_bucket"] == 1 and col(r, "girder_slot0_span") is not None]
+    nrows = 2 + (1 if whole else 0)
+    fig, axes = new_figure(nrows, job, "elastic guideway", height=HEAD_H + ROW_H * nrows + (0.6 if whole else 0))
+    k0 = 0
+    if whole:
+        r = whole[0]
+        g = r["girder"]
+        data = drawn_rows(r)
+        t = data["t"]
+        spans = {}
+        for j in range(g["slots"]):
+            sp = data.get(f"girder_slot{j}_span")
+            mid = data.get(f"girder_slot{j}_midspan")
+            if sp is None or mid is None:
+                continue
+            for k in np.unique(sp[sp >= 0]).astype(int):
+                m = sp == k
+                row = spans.setdefault(k, np.full(len(t), np.nan))
+                row[m] = mid[m]
+        ax = axes[0]
+        if spans:
+            ks = sorted(spans)
+            grid = np.array([spans[k] for k in ks]) * 1e3
+            x0 = g["first_pier"] + ks[0] * g["span_length"]
+            x1 = g["first_pier"] + (ks[-1] + 1) * g["span_length"]
+            lim = float(np.nanmax(np.abs(grid))) if np.isfinite(grid).any() else 1.0
+            im = ax.imshow(grid.T, aspect="auto", origin="lower", cmap="RdBu_r", vmin=-lim, vmax=lim,
+                           extent=[x0, x1, float(t[0]), float(t[-1])], interpolation="nearest")
+            cb = fig.colorbar(im, ax=ax, pad=0.01)
+            cb.set_label("midspan w [mm]")
+            for k in range(ks[0], ks[-1] + 2):
+                ax.axvline(g["first_pier"] + k * g["span_length"], color="0.5", lw=0.5)
+            v, x0r, tt = r["speed"], r["start_position"], r["start_time"]
+            if v > 0:
+                tl = np.array([float(t[0]), float(t[-1])])
+                ax.plot(x0r + v * (tl - tt), tl, color="k", lw=0.8, ls="--", label="vehicle centre")
+                ax.set_xlim(x0, x1)
+                ax.set_ylim(float(t[0]), float(t[-1]))
+                legend(ax, loc="upper left")
+        ax.set_xlabel("track position of the span [m] (piers: grey lines)")
+        ax.set_ylabel("time t [s]")
+        ax.set_title(f"{r['label']}: each span's midspan deflection (z down) along the track against time, "
+                     f"while it is integrated or vibrating freely")
+        ax.grid(False)
+        k0 = 1
+    axd, axa = axes[k0], axes[k0 + 1]
+    for k, r in enumerate(gr):
+        d = col(r, "girder_deflection")
+        a = col(r, "girder_accel")
+        t = drawn_rows(r)["t"]
+        g = r["girder"]
+        if d is not None:
+            axd.plot(t, d * 1e3, color=run_color(runs, k),
+                     label=f"{r['label']}: largest {g['max_midspan_mm']:.3f} mm, DAF {g['daf']:.3f}")
+        if a is not None:
+            axa.plot(t, a, color=run_color(runs, k), label=r["label"])
+    if gr:
+        axd.axhline(gr[0]["girder"]["static_midspan_mm"], color="k", lw=0.8, ls="--",
+                    label=f"static reference {gr[0]['girder']['static_midspan_mm']:.3f} mm")
+    axd.set_title("midspan deflection of the span under the vehicle's centre (0 between spans)")
+    axd.set_ylabel("w(L/2) [mm], z down")
+    axa.set_title("its midspan acceleration")
+    axa.set_ylabel("w''(L/2) [m/s²]")
+    for ax in (axd, axa):
+        shade_before_window(ax, runs)
+        legend(ax)
+    set_time_axis([axd, axa], runs)
+    finish(fig, nrows, height=HEAD_H + ROW_H * nrows + (0.6 if whole else 0), right=0.93 if whole else 0.98)
+    if whole:
+        fig.subplots_adjust(hspace=0.6)
+    return fig, axes, "The elastic guideway: every span's midspan deflection along the track against time " \
+        "(colour), and the midspan deflection and acceleration of the span under the vehicle's centre, with " \
+        "the static reference of the dynamic amplification factor."
+
+
 RUN_FIGURES = [
     ("overview", fig_overview, lambda runs: True),
     ("gap_error", fig_gap_error, lambda runs: True),
@@ -496,12 +576,14 @@ RUN_FIGURES = [
     ("adaptive", fig_adaptive, lambda runs: any(r["controller"] == "RobustPI" and col(r, "b_hat_front") is not None
                                                 for r in runs)),
     ("spectrum", fig_spectrum, lambda runs: any(r.get("spectrum") for r in runs)),
+    ("girder", fig_girder, lambda runs: any(r.get("girder") for r in runs)),
 ]
 
 RUN_TITLES = {
     "overview": "overview", "gap_error": "gap error", "current": "coil current",
     "magnet_accel": "magnet acceleration", "body_accel": "car-body acceleration", "track": "track input",
     "adaptive": "RobustPI adaptation", "spectrum": "spectrum and Sperling index",
+    "girder": "elastic guideway",
 }
 
 
@@ -635,6 +717,120 @@ MODEL_FIGURES = [
 ]
 
 
+# ----------------------------------------------------------------------------- guideway studies
+
+def read_table(path):
+    """A CSV with a header as {name: list of cells (text)}."""
+    import csv
+    with open(path) as f:
+        rows = list(csv.reader(f))
+    return {name: [r[i] if i < len(r) else "" for r in rows[1:]] for i, name in enumerate(rows[0])}
+
+
+def as_float(cells):
+    return np.array([float(c) if c not in ("", "-") else np.nan for c in cells])
+
+
+def fig_sweep_speed(job, out):
+    """DAF, largest midspan deflection, gap error and W against speed (a guideway sweep)."""
+    t = read_table(job["results"])
+    speed = as_float(t[job["speed_column"]]) * 3.6
+    groups = t.get(job["group_column"]) if job.get("group_column") else None
+    labels = sorted(set(groups)) if groups else [""]
+    panels = [("daf", "DAF [-]", "dynamic amplification factor (largest midspan / static midspan)"),
+              ("max_midspan_mm", "w(L/2) [mm]", "largest midspan deflection over the four spans"),
+              ("max_e_front_mm", "max|e| [mm]", "largest gap error of the leading unit (1L front)"),
+              ("W", "W [-]", "Sperling index W of the car body (centre)")]
+    fig, axes = plt.subplots(len(panels), 1, figsize=(WIDTH, inches(HEAD_PX + 230 * len(panels))), sharex=True,
+                             squeeze=False)
+    axes = list(axes[:, 0])
+    fig.suptitle(f"{job['name']}: the elastic guideway against speed", x=0.01, ha="left", fontsize=11,
+                 fontweight="bold")
+    fig.text(0.01, 1.0 - 0.32 / (HEAD_H + 2.3 * len(panels)), job.get("description", ""), ha="left", va="top",
+             fontsize=9, color="0.25")
+    for ax, (name, ylabel, title) in zip(axes, panels):
+        if name not in t:
+            continue
+        y = as_float(t[name])
+        for k, g in enumerate(labels):
+            m = np.array([gg == g for gg in groups]) if groups else np.ones(len(y), bool)
+            o = np.argsort(speed[m])
+            color = {"pidsat": COLORS["PIDSAT"], "robustpi": COLORS["RobustPI"]}.get(g, OTHERS[k % len(OTHERS)])
+            ax.plot(speed[m][o], y[m][o], "o-", ms=3, color=color,
+                    label={"pidsat": "PIDSAT", "robustpi": "RobustPI"}.get(g, g or None))
+        for mk in job.get("markers", []):
+            if speed.min() <= mk["speed_kmh"] <= speed.max():
+                ax.axvline(mk["speed_kmh"], color=mk.get("color", "0.4"), lw=0.8, ls=mk.get("ls", ":"))
+        ax.set_ylabel(ylabel)
+        ax.set_title(title)
+        if labels != [""]:
+            legend(ax, loc="upper left")
+    if "daf" in t:
+        axes[0].axhline(1.0, color="k", lw=0.6)
+    top = axes[0]
+    for mk in job.get("markers", []):
+        if speed.min() <= mk["speed_kmh"] <= speed.max():
+            top.text(mk["speed_kmh"], 1.0, mk["label"], transform=top.get_xaxis_transform(), rotation=90,
+                     ha="right", va="top", fontsize=7, color=mk.get("color", "0.3"))
+    axes[-1].set_xlabel("speed [km/h]")
+    fig.subplots_adjust(left=0.08, right=0.98, top=1.0 - 0.85 / (HEAD_H + 2.3 * len(panels)),
+                        bottom=0.5 / (HEAD_H + 2.3 * len(panels)), hspace=0.45)
+    return fig, axes, "DAF, largest midspan deflection, gap error and W against speed from a sweep's results.csv; " \
+        "dotted lines: the speeds where the bogie-passing frequency v/d (or its half, third) meets the loaded " \
+        "girder's first frequency."
+
+
+def fig_standstill(job, out):
+    """Growth rates of the closed-loop poles at standstill against the current-loop gain."""
+    cases = read_table(job["cases"])
+    curves = read_table(job["curves"])
+    ctls = [c for c in ["pidsat", "robustpi"] if c in set(curves["controller"])]
+    fig, axes = plt.subplots(len(ctls), 2, figsize=(inches(1200), inches(HEAD_PX + 330 * len(ctls))), squeeze=False)
+    fig.suptitle("Standstill on the elastic guideway: growth rate Re(s) of the closed-loop poles against the "
+                 "current-loop gain", x=0.01, ha="left", fontsize=11, fontweight="bold")
+    for i, ctl in enumerate(ctls):
+        for j, (loop, xlabel) in enumerate([("p", "P loop (voltage control) gain K_p [V/A]"),
+                                            ("pi", "PI loop bandwidth [Hz]")]):
+            ax = axes[i][j]
+            for gw, ls in (("spans", "-"), ("rigid", "--")):
+                m = [k for k in range(len(curves["gain"])) if curves["controller"][k] == ctl
+                     and curves["loop"][k] == loop and curves["guideway"][k] == gw]
+                x = as_float([curves["gain"][k] for k in m])
+                ax.plot(x, as_float([curves["largest_growth"][k] for k in m]), ls=ls, color="#444444", lw=1.2,
+                        label=f"{gw}: largest |z| as ln|z|/T_s (linear)")
+                if gw == "spans":
+                    ax.plot(x, as_float([curves["girder_growth"][k] for k in m]), color="#1f77b4", lw=1.2,
+                            label="spans: girder pole (linear)")
+                    ax.plot(x, as_float([curves["worst_growth"][k] for k in m]), color="#d62728", lw=0.9,
+                            label="spans: fastest oscillatory pole (linear)")
+            m = [k for k in range(len(cases["gain"])) if cases["controller"][k] == ctl and cases["loop"][k] == loop
+                 and cases["guideway"][k] == "spans"]
+            x = as_float([cases["gain"][k] for k in m])
+            ax.plot(x, as_float([cases["sim_growth"][k] for k in m]), "o", ms=5, mfc="none", color="#1f77b4",
+                    label="simulation: girder oscillation")
+            ax.plot(x, as_float([cases["sim_worst_growth"][k] for k in m]), "x", ms=5, color="#d62728",
+                    label="simulation: fastest oscillation in the girder's deflection")
+            ax.axhline(0, color="k", lw=0.7)
+            ax.set_xscale("log")
+            ax.set_xlabel(xlabel)
+            ax.set_ylabel("Re(s) [1/s]")
+            ax.set_title(f"{'PIDSAT' if ctl == 'pidsat' else 'RobustPI'}, {'P' if loop == 'p' else 'PI'} current loop")
+            lo, hi = ax.get_ylim()
+            ax.set_ylim(max(lo, -6.0), min(hi, 8.0))
+            legend(ax, loc="upper right")
+    fig.subplots_adjust(left=0.06, right=0.98, top=1.0 - 0.6 / (HEAD_H + 3.3 * len(ctls)), bottom=0.09,
+                        hspace=0.45, wspace=0.18)
+    return fig, [a for row in axes for a in row], "Growth rates of the standstill closed loop against the current-loop " \
+        "gain: the linear model's girder pole, its fastest oscillatory pole and ln|z|/T_s of its largest pole, on the " \
+        "elastic and the rigid guideway, and the simulation's fitted growth rates (matrix pencil)."
+
+
+JOB_FIGURES = {
+    "sweep": [("guideway_speed", fig_sweep_speed, "the elastic guideway against speed")],
+    "standstill": [("growth", fig_standstill, "standstill growth rates against the current-loop gain")],
+}
+
+
 # ----------------------------------------------------------------------------- manifest
 
 def pixel_stats(path, fig, axes):
@@ -688,6 +884,9 @@ def tasks(spec):
             for kind, fn, wanted in RUN_FIGURES:
                 if wanted(runs):
                     out.append((job, kind, fn))
+        elif job["kind"] in JOB_FIGURES:
+            for kind, fn, _ in JOB_FIGURES[job["kind"]]:
+                out.append((job, kind, fn))
         else:
             for kind, fn, _ in MODEL_FIGURES:
                 out.append((job, kind, fn))
@@ -709,7 +908,8 @@ def render(index):
         title = f"{job['name']}: {RUN_TITLES[kind]}"
     else:
         fig, axes, caption = fn(job, _spec["out"])
-        title = dict((a, c) for a, _, c in MODEL_FIGURES)[kind]
+        table = JOB_FIGURES.get(job["kind"], MODEL_FIGURES)
+        title = dict((a, c) for a, _, c in table)[kind]
     entry = {"index": index, "file": name, "set": job["name"], "kind": kind, "title": title, "caption": caption}
     entry.update(save(fig, axes, path, fmt))
     return entry

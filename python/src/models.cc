@@ -56,9 +56,9 @@ const char* modelName(magnet::ForceModel m) {
 
 template <class Plant>
 track::Track runTrackOf(const Scenario& sc, std::size_t whole_limit) {
-  const double v = sc.track.speed, t0 = sc.track.start_time;
-  return track::Track(sc.track, v * (0.0 - t0) - Plant::reach(sc),
-                      v * (sc.sim.duration - t0) + Plant::reach(sc), whole_limit);
+  const double v = sc.track.speed, t0 = sc.track.start_time, x0 = sc.track.start_position;
+  return track::Track(sc.track, x0 + v * (0.0 - t0) - Plant::reach(sc),
+                      x0 + v * (sc.sim.duration - t0) + Plant::reach(sc), whole_limit);
 }
 
 }  // namespace

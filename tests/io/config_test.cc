@@ -67,8 +67,8 @@ TEST(Registry, EveryFieldOnceWithDocUnitAndRange) {
   RegistryChecker checker;
   visitScenario(s, checker);
   EXPECT_TRUE(checker.problems.empty()) << ::testing::PrintToString(checker.problems);
-  // 98 fields in scenario.h: a new field needs a line in params.h (and this count bumped).
-  EXPECT_EQ(checker.keys.size(), 98u);
+  // 107 fields in scenario.h: a new field needs a line in params.h (and this count bumped).
+  EXPECT_EQ(checker.keys.size(), 107u);
   EXPECT_EQ(std::set<std::string>(checker.keys.begin(), checker.keys.end()).size(),
             checker.keys.size());
   EXPECT_EQ(checker.keys, allKeys());

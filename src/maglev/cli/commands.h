@@ -61,6 +61,8 @@ struct CommandRegistry {
 void addSweepCommands(CLI::App& app, CommandRegistry& reg);
 /// plot: figures of run folders and of the model (plot.cc).
 void addPlotCommand(CLI::App& app, CommandRegistry& reg);
+/// standstill: the elastic guideway's standstill self-excitation study (cmd_standstill.cc).
+void addStandstillCommand(CLI::App& app, CommandRegistry& reg);
 
 int cmdRun(const RunArgs& a, const std::atomic<bool>* stop);
 int cmdSperling(const SperlingArgs& a);

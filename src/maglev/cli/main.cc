@@ -71,6 +71,7 @@ int main(int argc, char** argv) {
   reg.add(c_rep, [&] { return cmdReproduce(rep, &g_stop); });
   addSweepCommands(app, reg);
   addPlotCommand(app, reg);
+  addStandstillCommand(app, reg);
 
   try {
     app.parse(argc, argv);

@@ -54,15 +54,18 @@ int cmdPlot(const PlotArgs& a) {
     std::fprintf(stderr, "maglev plot: --name model is reserved for the model figures\n");
     return kExitBadInput;
   }
+  // Sweep folders (a guideway speed sweep: docs/guideway.md) are drawn apart from run folders.
+  std::vector<std::string> runs, sweeps;
+  for (const auto& r : a.runs) (report::isSweepFolder(r) ? sweeps : runs).push_back(r);
   // Bad input first (status 2), before anything is written or Python is looked for.
-  for (const auto& r : a.runs)
+  for (const auto& r : runs)
     for (const char* f : {"timeseries.csv", "metrics.json"})
       if (!fs::is_regular_file(fs::path(r) / f)) {
         std::fprintf(stderr, "maglev plot: %s: no %s (not a `maglev run` output folder?)\n", r.c_str(), f);
         return kExitBadInput;
       }
   Scenario model_sc;
-  if (a.force_map) {
+  if (a.force_map || (!sweeps.empty() && !a.scenario.empty())) {
     try {
       std::string file = a.scenario;
       if (file.empty()) file = findPaperScenarios("") + "/straight_random_robustpi.toml";
@@ -82,7 +85,8 @@ int cmdPlot(const PlotArgs& a) {
   try {
     std::vector<nlohmann::json> jobs;
     const std::string data = out + "/data";
-    if (!a.runs.empty()) jobs.push_back(report::prepareRunSet(a.runs, name, data));
+    if (!runs.empty()) jobs.push_back(report::prepareRunSet(runs, name, data));
+    for (const auto& sw : sweeps) jobs.push_back(report::prepareSweepFigures(sw, report::caseStem(sw), model_sc));
     if (a.force_map) jobs.push_back(report::prepareModelFigures(model_sc, data));
     report::StatusLine status(!a.quiet);
     report::RenderOptions opt;
@@ -119,12 +123,12 @@ int cmdPlot(const PlotArgs& a) {
 void addPlotCommand(CLI::App& app, CommandRegistry& reg) {
   auto a = std::make_shared<PlotArgs>();
   auto* c = app.add_subcommand("plot", "Figures of run folders (overlaid, e.g. PIDSAT beside RobustPI) and of the model; needs Python 3 with matplotlib");
-  c->add_option("run_dirs", a->runs, "Run folders (each with timeseries.csv and metrics.json), drawn together");
+  c->add_option("run_dirs", a->runs, "Run folders (each with timeseries.csv and metrics.json), drawn together; a `maglev sweep` folder of a guideway speed sweep draws its DAF against speed");
   c->add_option("--out", a->out, "Output folder (default: figures/ beside the first run folder; out/figures with --force-map alone)");
   c->add_option("--format", a->format, "png (default), svg or pdf")->check(CLI::IsMember({"png", "svg", "pdf"}));
   c->add_option("--name", a->name, "File name prefix of the run figures (default: the run folder's name without _pidsat/_robustpi)");
   c->add_flag("--force-map", a->force_map, "Also draw the model figures: force against current, eddy factor against speed, random profile and PSD");
-  c->add_option("--scenario", a->scenario, "Scenario whose parameters the model figures use (default: scenarios/paper/straight_random_robustpi.toml)");
+  c->add_option("--scenario", a->scenario, "Scenario whose parameters the model figures (and a sweep figure's marked resonance speeds) use (default: scenarios/paper/straight_random_robustpi.toml; the defaults for a sweep)");
   c->add_option("--set", a->sets, "Override a key of that scenario (repeatable)")->allow_extra_args(false)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   c->add_flag("--quiet", a->quiet, "Print nothing but errors");
   reg.add(c, [a] { return cmdPlot(*a); });

@@ -544,6 +544,62 @@ double countOf(double a, double b) {
   return std::ceil(ratio - 1e-9 * ratio);
 }
 
+/// The elastic guideway's cross-field checks (SPEC 12; guideway/spans.h): the row must lie on
+/// the track the run traverses, the spans the coils cover at once must fit the state's slots
+/// with one to spare, and RK4 must resolve the highest mode.
+std::optional<Violation> guidewayViolation(const Scenario& s) {
+  const GuidewayParams& g = s.guideway;
+  if (g.type != "spans") return std::nullopt;
+  using V = Violation;
+  // The coils' extent about the reference point (plant/vehicle.cc: bogies at (2 - j) spacing,
+  // coils at (1.5 - k) pitch; the single point's coils sit on it).
+  const bool vehicle = s.sim.plant == "vehicle";
+  const double half = vehicle ? 2.0 * s.vehicle.bogie_spacing + 1.5 * s.vehicle.coil_pitch : 0.0;
+  const double v = s.track.speed;
+  const double x_start = s.track.start_position + v * (0.0 - s.track.start_time);
+  const double x_end = s.track.start_position + v * (s.sim.duration - s.track.start_time);
+  const double front = std::max(x_start, x_end) + half, rear = std::min(x_start, x_end) - half;
+  if (g.first_pier > front) {
+    return V{{"guideway.first_pier", "track.start_position", "track.speed", "sim.duration"},
+             show("guideway.first_pier", g.first_pier, "m") +
+                 " lies beyond the track this run traverses (its coils reach at most " +
+                 formatReal(front) + " m): no coil would ever be on a span"};
+  }
+  if (g.span_count > 0) {
+    const double row_end = g.first_pier + static_cast<double>(g.span_count) * g.span_length;
+    if (row_end < rear) {
+      return V{{"guideway.span_count", "guideway.first_pier", "guideway.span_length"},
+               "the row of " + std::to_string(g.span_count) + " spans from " +
+                   show("guideway.first_pier", g.first_pier, "m") + " ends at " + formatReal(row_end) +
+                   " m, behind the track this run traverses (its coils start at " +
+                   formatReal(rear) + " m): no coil would ever be on a span"};
+    }
+  }
+  // Spans touched at once (during one step) <= the loaded slots: floor((2 half + v dt) / L) + 2.
+  constexpr int kLoaded = 4;  // guideway::kLoaded (a test checks that the two agree)
+  const double covered = std::floor((2.0 * half + std::abs(v) * s.sim.dt) / g.span_length) + 2.0;
+  if (covered > kLoaded) {
+    return V{{"guideway.span_length"},
+             show("guideway.span_length", g.span_length, "m") + " is too short for this vehicle: its coils (" +
+                 formatReal(2.0 * half) + " m from first to last) would cover up to " +
+                 formatReal(covered) + " spans at once, and the state holds " +
+                 std::to_string(kLoaded) + "; use spans longer than " +
+                 formatReal(2.0 * half / (kLoaded - 1)) + " m"};
+  }
+  // The highest mode against the step: omega_N dt <= 0.5 (RK4 then adds < 1e-4 of artificial
+  // damping per step to it).
+  const double n = static_cast<double>(g.modes), k = n * 3.14159265358979323846 / g.span_length;
+  const double omega = k * k * std::sqrt(g.bending_stiffness / g.mass_per_length);
+  if (omega * s.sim.dt > 0.5) {
+    return V{{"guideway.modes", "guideway.bending_stiffness", "sim.dt"},
+             "the guideway's highest mode (n = " + std::to_string(g.modes) + ", " +
+                 formatReal(omega / (2.0 * 3.14159265358979323846)) + " Hz) is too fast for " +
+                 show("sim.dt", s.sim.dt, "s") + ": omega_N dt = " + formatReal(omega * s.sim.dt) +
+                 " exceeds 0.5; use fewer guideway.modes, a smaller sim.dt, or a softer girder"};
+  }
+  return std::nullopt;
+}
+
 /// The first cross-field check that `s` fails, if any.
 std::optional<Violation> firstViolation(const Scenario& s) {
   const SimParams& sim = s.sim;
@@ -647,6 +703,7 @@ std::optional<Violation> firstViolation(const Scenario& s) {
              "actuator.current_loop = \"p\" (voltage control) needs its gain: set "
              "actuator.loop_kp > 0 V/A (e.g. 100)"};
   }
+  if (std::optional<Violation> g = guidewayViolation(s)) return g;
   if (out.columns.empty() || std::any_of(out.columns.begin(), out.columns.end(),
                                          [](const std::string& c) { return c.empty(); })) {
     return V{{"output.columns"},

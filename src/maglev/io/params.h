@@ -145,7 +145,10 @@ void visitScenario(Scenario& s, V& v) {
   TrackParams& track = s.track;
   v.real("track.speed", track.speed, "m/s", 0.0, 150.0, "vehicle speed v, constant");
   v.real("track.start_time", track.start_time, "s", 0.0, 1e5,
-         "t_track: track position x(t) = v (t - t_track)");
+         "t_track: track position x(t) = x_0 + v (t - t_track)");
+  v.real("track.start_position", track.start_position, "m", -1e6, 1e6,
+         "x_0: track position of the reference point (body centre, single point) at t_track; "
+         "with track.speed = 0 where the vehicle stands");
 
   IrregularityParams& irr = track.irregularity;
   v.choice("track.irregularity.type", irr.type, {"none", "sine", "random"},
@@ -204,6 +207,25 @@ void visitScenario(Scenario& s, V& v) {
          "current-loop gain K_p; 0 = designed, omega_c L_u(delta_0) (required > 0 for p)");
   v.real("actuator.loop_ki", act.loop_ki, "V/(A s)", 0.0, 1e9,
          "current-loop integral gain K_i; 0 = designed, omega_c R_u (unused for p)");
+
+  GuidewayParams& gw = s.guideway;
+  v.choice("guideway.type", gw.type, {"rigid", "spans"},
+           "guideway: rigid (the rail moves with the track profile only) or spans (a row of "
+           "simply supported elastic girders, modal; SPEC 12)");
+  v.real("guideway.span_length", gw.span_length, "m", 1.0, 1000.0, "span length L_g (pier to pier)");
+  v.real("guideway.mass_per_length", gw.mass_per_length, "kg/m", 1.0, 1e6,
+         "girder mass per length mu (both rails on one girder line)");
+  v.real("guideway.bending_stiffness", gw.bending_stiffness, "N m^2", 1e3, 1e16,
+         "girder bending stiffness EI");
+  v.real("guideway.damping_ratio", gw.damping_ratio, "-", 0.0, 1.0,
+         "modal damping ratio zeta_n of every mode");
+  v.integer("guideway.modes", gw.modes, "-", 1, 8,
+            "bending modes N per span, sin(n pi x / L_g), n = 1..N");
+  v.real("guideway.first_pier", gw.first_pier, "m", -1e6, 1e6,
+         "track position of the first pier: span k covers [first_pier + k L_g, first_pier + "
+         "(k+1) L_g]; the track before it is rigid");
+  v.integer("guideway.span_count", gw.span_count, "-", 0, 1000000000,
+            "number of spans in the row (the track after them is rigid); 0 = unbounded");
 
   OutputParams& out = s.output;
   v.real("output.every", out.every, "s", 1e-6, 10.0,

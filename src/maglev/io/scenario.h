@@ -120,7 +120,8 @@ struct CurveParams {
 
 struct TrackParams {
   double speed = 40.0;       ///< v [m/s]
-  double start_time = 1.0;   ///< t_track: x(t) = v (t - t_track) [s]
+  double start_time = 1.0;   ///< t_track: x(t) = x_0 + v (t - t_track) [s]
+  double start_position = 0.0;  ///< x_0: the reference point's position at t_track [m]
   IrregularityParams irregularity;
   CurveParams curve;
 };
@@ -214,6 +215,20 @@ struct FaultParams {
   bool operator==(const FaultParams&) const = default;
 };
 
+/// The elastic guideway (SPEC 12; guideway/): a row of simply supported modal Euler-Bernoulli
+/// spans, one girder line under both rails.
+struct GuidewayParams {
+  std::string type = "rigid";         ///< rigid | spans
+  double span_length = 25.0;          ///< L_g [m]
+  double mass_per_length = 5000.0;    ///< mu [kg/m]
+  double bending_stiffness = 2.5e10;  ///< EI [N m^2]
+  double damping_ratio = 0.02;        ///< zeta_n of every mode [-]
+  std::int64_t modes = 5;             ///< modes per span N [-]
+  double first_pier = 0.0;            ///< track position of the first pier [m]
+  std::int64_t span_count = 0;        ///< spans in the row; 0 = as many as the track needs [-]
+  bool operator==(const GuidewayParams&) const = default;
+};
+
 struct Scenario {
   std::string name = "unnamed";  ///< free text
   SimParams sim;
@@ -229,13 +244,18 @@ struct Scenario {
   SensorParams sensor;
   LoadParams load;
   std::vector<FaultParams> faults;  ///< the [[fault]] list (key "fault")
+  GuidewayParams guideway;
 };
 
-/// True when some Part II model (SPEC 9-11) differs from its default: such a scenario runs in
-/// the chain loop (sim/chain.h); otherwise the loop of sim/simulation.h, unchanged.
+/// True when the guideway is elastic (guideway.type = "spans", SPEC 12).
+inline bool usesSpans(const Scenario& sc) { return sc.guideway.type == "spans"; }
+
+/// True when some Part II model (SPEC 9-12) differs from its default: such a scenario runs in
+/// the chain loop (sim/chain.h); otherwise the loop of sim/simulation.h, unchanged. The other
+/// guideway keys matter only with guideway.type = "spans".
 inline bool usesChain(const Scenario& sc) {
   return !(sc.actuator == ActuatorParams{}) || !(sc.sensor == SensorParams{}) ||
-         !(sc.load == LoadParams{}) || !sc.faults.empty();
+         !(sc.load == LoadParams{}) || !sc.faults.empty() || usesSpans(sc);
 }
 
 /// The same scenario on a level, smooth track (no irregularity, no vertical curve): what the

@@ -117,6 +117,10 @@ class Vehicle {
   double bogieX(int j) const { return bogie_x_[j]; }
   double springX(int i) const { return spring_x_[i]; }
   double coilX(int k) const { return coil_x_[k]; }
+  /// Track position of coil c relative to the reference point [m] (c = 4 m + k, m = 2 j + side).
+  double coilOffset(int c) const {
+    return bogie_x_[c / kCoilsPerModule / 2] + coil_x_[c % kCoilsPerModule];
+  }
   double lateral(int side) const { return side == 0 ? b_y_ : -b_y_; }
 
   std::vector<std::string> unitNames() const;

@@ -20,6 +20,7 @@
 
 #include <toml++/toml.h>
 
+#include "maglev/guideway/spans.h"
 #include "maglev/io/config.h"
 #include "maglev/io/csv_reader.h"
 #include "maglev/io/csv_writer.h"
@@ -218,6 +219,21 @@ json columnRoles(const Scenario& sc) {
           {"adaptive_gain_rear", "adaptive_gain_1L_rear"}};
 }
 
+/// The elastic guideway's columns a run may have (docs/formats.md): drawn as roles of their own
+/// name, so that long runs keep them in the envelope.
+json withGirderRoles(const Scenario& sc, json roles) {
+  if (!usesSpans(sc)) return roles;
+  roles["girder_deflection"] = "girder_deflection";
+  roles["girder_accel"] = "girder_accel";
+  for (int j = 0; j < guideway::kSlots; ++j) {
+    const std::string a = "girder_slot" + std::to_string(j) + "_span";
+    const std::string b = "girder_slot" + std::to_string(j) + "_midspan";
+    roles[a] = a;
+    roles[b] = b;
+  }
+  return roles;
+}
+
 double jnum(const json& m, const char* key) {
   return m.contains(key) && m[key].is_number() ? m[key].get<double>() : std::nan("");
 }
@@ -244,7 +260,7 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
     throw PlotInputError(mj.string() + ": scenario: " + e.what());
   }
   const json& m = report["metrics"];
-  const json roles = columnRoles(sc);
+  const json roles = withGirderRoles(sc, columnRoles(sc));
   const std::string sig = m.value("W_signal", "");
 
   // Vertical-curve geometry z_geo = -h(s) under the units (mean of their coils, as the z_r
@@ -277,7 +293,9 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
     curve.eval(s, h, dh, ddh);
     return v * v * -ddh;
   };
-  auto position = [&](double time) { return v * (time - sc.track.start_time); };
+  auto position = [&](double time) {
+    return sc.track.start_position + v * (time - sc.track.start_time);
+  };
 
   // One pass over timeseries.csv, which is not held (docs/figures.md "Long runs"): the window
   // rows of the W signal for the spectrum (8 bytes per row each, like the run's own metrics),
@@ -379,6 +397,8 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
               {"target_gap", sc.sim.target_gap},
               {"current_max", sc.controller.current_max},
               {"speed", sc.track.speed},
+              {"start_time", sc.track.start_time},
+              {"start_position", sc.track.start_position},
               {"front_unit", m.value("front_unit", "")},
               {"rear_unit", m.value("rear_unit", "")},
               {"W_signal", sig},
@@ -395,6 +415,18 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
               {"geometry", nullptr},
               {"spectrum", nullptr},
               {"notes", json::array()}};
+  if (m.contains("guideway")) {
+    const json& g = m["guideway"];
+    run["girder"] = {{"first_pier", sc.guideway.first_pier},
+                     {"span_length", sc.guideway.span_length},
+                     {"slots", guideway::kSlots},
+                     {"static_midspan_mm", g.value("static_midspan_mm", 0.0)},
+                     {"max_midspan_mm", g.value("max_midspan_mm", 0.0)},
+                     {"daf", g.value("daf", 0.0)}};
+    if (!whole)
+      run["notes"].push_back("girder: the deflection along the track is drawn only for runs drawn whole "
+                             "(at most " + std::to_string(kDrawWholeRows) + " rows)");
+  }
   if (!whole)
     run["notes"].push_back("drawn from a min/max envelope of its " + std::to_string(rows) + " rows (" +
                            std::to_string(env_pre->buckets()) + " buckets of " +
@@ -591,6 +623,45 @@ json prepareRunSet(const std::vector<std::string>& run_dirs, const std::string& 
   std::string description = one_case ? runs[0]["case"].get<std::string>()
                                      : std::to_string(runs.size()) + " runs of different cases (see the legends)";
   return {{"kind", "runs"}, {"name", name}, {"description", description}, {"runs", runs}};
+}
+
+bool isSweepFolder(const std::string& dir) {
+  return fs::is_regular_file(fs::path(dir) / "results.csv") && fs::is_regular_file(fs::path(dir) / "sweep.json") &&
+         !fs::is_regular_file(fs::path(dir) / "timeseries.csv");
+}
+
+json prepareSweepFigures(const std::string& dir, const std::string& name, const Scenario& sc) {
+  const fs::path results = fs::path(dir) / "results.csv";
+  std::string header;
+  {
+    std::ifstream in(results);
+    std::getline(in, header);
+  }
+  auto has = [&](const std::string& c) {
+    std::stringstream ss(header);
+    for (std::string cell; std::getline(ss, cell, ',');)
+      if (cell == c || cell == "\"" + c + "\"") return true;
+    return false;
+  };
+  if (!has("daf"))
+    throw PlotInputError(dir + ": results.csv has no guideway columns (daf, max_midspan_mm): not a sweep on "
+                         "the elastic guideway (docs/guideway.md)");
+  if (!has("track.speed")) throw PlotInputError(dir + ": results.csv has no track.speed column: not a speed sweep");
+  // Where the bogie-passing frequency v / d (and its half and third) and the coil-passing
+  // frequency v / p meet the girder's first frequency.
+  const auto m = guideway::spanModelOf(sc.guideway);
+  const double f1 = m.frequencyHz(1), d = sc.vehicle.bogie_spacing, p = sc.vehicle.coil_pitch;
+  json markers = json::array();
+  for (int k = 1; k <= 3; ++k)
+    markers.push_back({{"speed_kmh", 3.6 * d * f1 / k},
+                       {"label", k == 1 ? "v/d = f_1" : "v/d = f_1/" + std::to_string(k)},
+                       {"color", "#2ca02c"}});
+  markers.push_back({{"speed_kmh", 3.6 * p * f1}, {"label", "v/p = f_1"}, {"color", "#9467bd"}});
+  return {{"kind", "sweep"}, {"name", name}, {"results", results.string()}, {"speed_column", "track.speed"},
+          {"group_column", has("controller.type") ? json("controller.type") : json(nullptr)},
+          {"markers", markers},
+          {"description", "f_1 = " + fmt("%.3f", f1) + " Hz (unloaded girder), bogie spacing d = " + fmt("%g", d) +
+                              " m, coil pitch p = " + fmt("%g", p) + " m; span " + fmt("%g", m.length) + " m"}};
 }
 
 json prepareModelFigures(const Scenario& sc, const std::string& data_dir) {

@@ -69,6 +69,15 @@ inline constexpr double kSpectrumLongUpTo = 100.0;
 nlohmann::json prepareRunSet(const std::vector<std::string>& run_dirs, const std::string& name,
                              const std::string& data_dir);
 
+/// True for a `maglev sweep` output folder (results.csv and sweep.json, no timeseries.csv).
+bool isSweepFolder(const std::string& dir);
+
+/// The job of a guideway speed sweep's figure (DAF, largest midspan deflection, gap error and W
+/// against speed, per controller) from its results.csv; `sc` gives the vehicle and girder
+/// (the marked resonance speeds). Throws PlotInputError for a sweep without the guideway's
+/// columns or without a track.speed axis.
+nlohmann::json prepareSweepFigures(const std::string& dir, const std::string& name, const Scenario& sc);
+
 /// Prepares the model figures from the force, eddy and irregularity parameters of `sc`:
 /// force against current at several gaps for each force model, the eddy factor against speed,
 /// a random profile with its PSD estimate against the target PSD. Writes CSV to `data_dir`.

@@ -6,15 +6,17 @@
 ///
 /// Composed continuous state, one std::array integrated by the same RK4:
 ///   [ plant states | actuator states (unit currents I_u, then 3 energy integrals) | guideway ]
-/// The guideway slice is empty here (RigidGuideway); issue 19's elastic guideway adds its
-/// modal states there and its deflection in Chain::kinematics.
+/// The guideway slice is empty with the rigid guideway (RigidGuideway); the elastic guideway
+/// (guideway::Spans, SPEC 12) holds its spans' modal coordinates and rates there.
 ///
 /// Order inside one step (t_n = n dt):
-///   kinematics from the track sample (gaps, rates; the guideway's deflection would be added
-///   here) -> dynamics with the actual currents (ideal: the held command; coil: the current
-///   states) -> at a control sample: sensors (gap, rate, acceleration at t_n with the currents
-///   held over the previous step, current) -> controllers -> current loop -> chopper voltage
-///   held over the control period -> the actuator's dI/dt from the circuit equation.
+///   guideway step boundary (spans the coils reach by t_n+1 enter their slots) -> kinematics
+///   from the track sample (gaps, rates) -> the guideway's deflection under every coil (gap -=
+///   w, rate -= dw/dt) -> dynamics with the actual currents (ideal: the held command; coil:
+///   the current states) -> at a control sample: sensors (gap, rate, acceleration at t_n with
+///   the currents held over the previous step, current) -> controllers -> current loop ->
+///   chopper voltage held over the control period -> the actuator's dI/dt from the circuit
+///   equation -> the guideway's modal derivative from the coil and contact forces.
 
 #include <algorithm>
 #include <array>
@@ -40,16 +42,25 @@
 namespace maglev::sim {
 
 /// The guideway component of the chain with the rigid guideway of Part I: no states, no
-/// deflection. Issue 19 replaces it by the elastic guideway (SPEC 12) with the same three
-/// members: its number of states, the deflection added to the rail under every coil after the
-/// plant's kinematics (gap -= w, rate -= dw/dt), and the modal derivative from the coil and
-/// contact forces in the workspace.
+/// deflection, nothing to do at a step boundary. The elastic guideway (guideway::Spans, SPEC
+/// 12) has the same members: its number of states and run-time data, the deflection added to
+/// the rail under every coil after the plant's kinematics (gap -= w, rate -= dw/dt), the modal
+/// derivative from the coil and contact forces in the workspace, and its step-boundary work
+/// (enter: spans the coils reach enter the state; record: outputs and per-span records;
+/// finish).
 struct RigidGuideway {
   static constexpr int kStates = 0;
+  struct Data {};
+  RigidGuideway() = default;
+  template <class Plant>
+  RigidGuideway(const Scenario& /*sc*/, const Plant& /*plant*/) {}
   template <class Workspace>
-  void deflect(const double* /*q*/, Workspace& /*ws*/) const {}
+  void deflect(double /*t*/, const double* /*q*/, Workspace& /*ws*/) const {}
   template <class Workspace>
-  void derivative(const double* /*q*/, const Workspace& /*ws*/, double* /*dq*/) const {}
+  void derivative(double /*t*/, const double* /*q*/, const Workspace& /*ws*/, double* /*dq*/) const {}
+  void enter(double /*t*/, double /*t_next*/, double* /*q*/, Data& /*d*/) const {}
+  void record(double /*t*/, const double* /*q*/, const double* /*dq*/, bool /*in_window*/, Data& /*d*/) const {}
+  void finish(const double* /*q*/, Data& /*d*/) const {}
 };
 
 /// Where each component's slice of the composed state sits.
@@ -71,13 +82,14 @@ struct ChainLayout {
 
 /// The chain's model: every Part II component's parameters after defaults and design, constant
 /// over a run (STYLE: model vs data). Its mutable counterpart is ChainData.
-template <class Plant>
+template <class Plant, class Guideway = RigidGuideway>
 class Chain {
  public:
   static constexpr int kUnits = Plant::kUnits;
   static constexpr int kCoilsPerUnit = Plant::kCoilsPerUnit;
   static constexpr int kCoils = Plant::kCoils;
-  using Layout = ChainLayout<Plant>;
+  using Layout = ChainLayout<Plant, Guideway>;
+  using GuidewayType = Guideway;
   using State = typename Layout::State;
   using PlantState = typename Plant::State;
   using Currents = typename Plant::Currents;
@@ -96,7 +108,8 @@ class Chain {
       : plant_(plant),
         type_(actuator::parseType(sc.actuator.type)),
         circuit_(actuator::circuitOf(sc)),
-        loop_design_(actuator::designLoop(sc, kCoilsPerUnit)) {
+        loop_design_(actuator::designLoop(sc, kCoilsPerUnit)),
+        guideway_(sc, plant) {
     loop_.kp = loop_design_.kp;
     loop_.ki = loop_design_.ki;
     loop_.period = loop_design_.period;
@@ -110,6 +123,7 @@ class Chain {
   const actuator::Circuit& circuit() const { return circuit_; }
   const actuator::LoopDesign& loopDesign() const { return loop_design_; }
   const actuator::CurrentLoop& currentLoop() const { return loop_; }
+  const Guideway& guideway() const { return guideway_; }
 
   /// The plant's initial state (on the skids), zero currents and energies.
   State initialState() const {
@@ -132,11 +146,11 @@ class Chain {
     }
   }
 
-  /// Gaps, gap rates and rails of every coil in state `x` (the plant's kinematics; the
-  /// guideway's deflection is added here by issue 19).
+  /// Gaps, gap rates and rails of every coil in state `x` at the track sample's time: the
+  /// plant's kinematics, then the guideway's deflection under every coil.
   void kinematics(const State& x, const Sample& track, Workspace& ws) const {
     plant_.kinematics(plantState(x), track, ws);
-    guideway_.deflect(x.data() + Layout::kGuidewayAt, ws);
+    guideway_.deflect(track.t, x.data() + Layout::kGuidewayAt, ws);
   }
 
   /// The composed derivative dx/dt = f(x, held, track, t) (the function issue 18 linearises:
@@ -148,8 +162,12 @@ class Chain {
     kinematics(x, track, ws);
     plantDynamics(t, x, cur, ws, dx, flags);
     actuatorDerivative(x, held, ws, dx);
-    guideway_.derivative(x.data() + Layout::kGuidewayAt, ws,
-                         dx.data() + Layout::kGuidewayAt);
+    guidewayDerivative(t, x, ws, dx);
+  }
+
+  /// The guideway part of the derivative from the forces in `ws` (after the plant's dynamics).
+  void guidewayDerivative(double t, const State& x, const Workspace& ws, State& dx) const {
+    guideway_.derivative(t, x.data() + Layout::kGuidewayAt, ws, dx.data() + Layout::kGuidewayAt);
   }
 
   /// The plant part of the derivative from the kinematics in `ws` with currents `cur`.
@@ -194,9 +212,11 @@ class Chain {
   /// After each RK4 step: the diodes keep every current state >= 0.
   void project(State& x) const {
     if (!currentIsState()) return;
+    // Through a pointer: GCC 12 folds the identical bodies of the rigid and elastic chains and
+    // then warns (-Warray-bounds) about the larger state's type on the smaller one.
+    double* cur = x.data() + Layout::kActuatorAt;
     for (int u = 0; u < kUnits; ++u) {
-      double& i = x[Layout::kActuatorAt + u];
-      if (i < 0.0) i = 0.0;
+      if (cur[u] < 0.0) cur[u] = 0.0;
     }
   }
 
@@ -225,15 +245,15 @@ class Chain {
   actuator::Circuit circuit_;
   actuator::LoopDesign loop_design_;
   actuator::CurrentLoop loop_;
-  RigidGuideway guideway_;
+  Guideway guideway_;
 };
 
 /// The chain's run-time data (STYLE: the model's mutable counterpart): what is held, the
 /// current loops' integrals, the last sample's values for outputs and metrics.
-template <class Plant>
+template <class Plant, class Guideway = RigidGuideway>
 struct ChainData {
   static constexpr int kUnits = Plant::kUnits;
-  using Held = typename Chain<Plant>::Held;
+  using Held = typename Chain<Plant, Guideway>::Held;
   Held held;
   std::array<double, kUnits> loop_integral{};
   std::array<std::uint8_t, kUnits> voltage_limit{};  ///< the chopper clamped at the last sample
@@ -247,6 +267,7 @@ struct ChainData {
   /// Somebody reads the accelerometer (a user law, the observer, the real sensors' columns):
   /// with the ideal actuator it costs one more plant evaluation per control sample.
   bool need_accel = true;
+  typename Guideway::Data guideway;  ///< the guideway's run-time data (spans in the state, records)
 };
 
 /// What the chain adds to the window statistics (per unit, arrays as WindowAccumulator).
@@ -264,14 +285,14 @@ struct ChainAccumulator {
 /// Runs `plant` in the chain with one controller per unit (see the file comment for the
 /// order). As simulate(); `row(t, x, dx, currents, ws, ms, data)` receives the plant's state
 /// and derivative and the actual currents. No heap allocation per step.
-template <class Plant, class Ctrl, class RowFn>
-LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
-                       std::array<Ctrl, Plant::kUnits>& ctrls, ChainData<Plant>& data,
+template <class Plant, class Guideway, class Ctrl, class RowFn>
+LoopInfo simulateChain(const Scenario& sc, const Chain<Plant, Guideway>& chain,
+                       std::array<Ctrl, Plant::kUnits>& ctrls, ChainData<Plant, Guideway>& data,
                        WindowAccumulator<Plant::kUnits>& acc,
                        ChainAccumulator<Plant::kUnits>& cacc, EventLog& events, RowFn&& row,
                        const std::atomic<bool>* stop = nullptr,
                        std::atomic<double>* progress = nullptr) {
-  using C = Chain<Plant>;
+  using C = Chain<Plant, Guideway>;
   using Layout = typename C::Layout;
   using State = typename C::State;
   using PlantState = typename Plant::State;
@@ -317,6 +338,7 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
     info.t_end = t;
     bool diverged = detail::beyond<Layout::kStates>(x.data(), kDivergenceBound);
     if (!diverged) {
+      chain.guideway().enter(t, t + dt, x.data() + Layout::kGuidewayAt, data.guideway);
       const auto& smp = track.at(plant, t);
       if (n % ctrl_stride == 0) {
         // Sense at t_n: the derivative with what was held over the previous step gives the
@@ -367,6 +389,7 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
           }
         }
         chain.actuatorDerivative(x, held, ws, dx);
+        chain.guidewayDerivative(t, x, ws, dx);
       } else {
         chain.derivative(t, x, held, smp, ws, dx, true);
       }
@@ -406,6 +429,8 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
     std::copy(dx.begin() + Layout::kPlantAt, dx.begin() + Layout::kPlantAt + Layout::kPlant, dxp.begin());
     const bool in_window = t >= from;
     const bool row_due = n % row_stride == 0;
+    chain.guideway().record(t, x.data() + Layout::kGuidewayAt, dx.data() + Layout::kGuidewayAt,
+                            in_window, data.guideway);
     if (in_window || row_due) plant.metricSignals(t, xp, dxp, ms);
     if (in_window) {
       if (acc.t_first < 0.0) {
@@ -471,6 +496,7 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant>& chain,
     chain.project(x);
   }
   cacc.window_distance = plant.track().speed() * (acc.t_last - acc.t_first);
+  chain.guideway().finish(x.data() + Layout::kGuidewayAt, data.guideway);
   events.finish(info.t_end);
   return info;
 }

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "maglev/control/design.h"
+#include "maglev/guideway/spans.h"
 #include "maglev/control/pidsat.h"
 #include "maglev/control/robust_pi.h"
 #include "maglev/io/config.h"
@@ -49,8 +50,9 @@ struct Rig {
   explicit Rig(const Scenario& sc)
       : force(sc.force),
         track(sc.track,
-              sc.track.speed * (0.0 - sc.track.start_time) - Plant::reach(sc),
-              sc.track.speed * (sc.sim.duration - sc.track.start_time) + Plant::reach(sc)),
+              sc.track.start_position + sc.track.speed * (0.0 - sc.track.start_time) - Plant::reach(sc),
+              sc.track.start_position + sc.track.speed * (sc.sim.duration - sc.track.start_time) +
+                  Plant::reach(sc)),
         plant(sc, force, track) {}
 };
 
@@ -63,6 +65,18 @@ constexpr const char* kActuatorSignals[] = {"voltage", "current_cmd"};
 constexpr const char* kMeasurementSignals[] = {"gap_meas", "gap_rate_meas", "accel_meas",
                                                "current_meas"};
 bool hasActuatorColumns(const Scenario& sc) { return sc.actuator.type != "ideal"; }
+
+/// The elastic guideway's columns (docs/formats.md): the midspan deflection and acceleration
+/// of the span under the reference point and its index, then each state slot's span index and
+/// midspan deflection (what `maglev plot` draws the deflection along the track from).
+std::vector<std::string> girderColumns() {
+  std::vector<std::string> c = {"girder_deflection", "girder_accel", "girder_span"};
+  for (int j = 0; j < guideway::kSlots; ++j) {
+    c.push_back("girder_slot" + std::to_string(j) + "_span");
+    c.push_back("girder_slot" + std::to_string(j) + "_midspan");
+  }
+  return c;
+}
 
 template <class Plant>
 std::vector<std::string> allColumnsOf(const Scenario& sc) {
@@ -80,6 +94,8 @@ std::vector<std::string> allColumnsOf(const Scenario& sc) {
     for (const char* sig : kMeasurementSignals)
       for (int u = 0; u < Plant::kUnits; ++u) cols.push_back(sig + Plant::unitSuffix(u));
   }
+  if (usesSpans(sc))
+    for (auto& c : girderColumns()) cols.push_back(c);
   return cols;
 }
 
@@ -96,6 +112,10 @@ std::vector<std::string> defaultColumnsOf(const Scenario& sc) {
   if (hasActuatorColumns(sc)) {
     for (int u : Plant::defaultControllerUnits())
       for (const char* sig : kActuatorSignals) cols.push_back(sig + Plant::unitSuffix(u));
+  }
+  if (usesSpans(sc)) {
+    cols.push_back("girder_deflection");
+    cols.push_back("girder_accel");
   }
   return cols;
 }
@@ -200,8 +220,8 @@ void nullNonFinite(nlohmann::json& j, const std::string& path, nlohmann::json& p
 /// The chain's additions to metrics.json (docs/formats.md 3.6): per unit the voltage and
 /// power figures, the run's energy balance and energy per km, and the components' derived
 /// parameters.
-template <class Plant>
-void chainMetrics(const Scenario& sc, const Chain<Plant>& chain,
+template <class Plant, class Guideway>
+void chainMetrics(const Scenario& sc, const Chain<Plant, Guideway>& chain,
                   const ChainAccumulator<Plant::kUnits>& cacc, const WindowAccumulator<Plant::kUnits>& acc,
                   const std::vector<std::string>& units, nlohmann::json& m) {
   using nlohmann::json;
@@ -242,11 +262,67 @@ void chainMetrics(const Scenario& sc, const Chain<Plant>& chain,
   m["chain"] = {{"actuator", act}};
 }
 
-/// Runs `ctrls` on the rig's plant in the loop of sim/simulation.h (kChain false: every Part II
-/// model off) or in the chain loop of sim/chain.h (kChain true), and builds the report.
-template <bool kChain, class Plant, class Ctrl>
+/// The elastic guideway's metrics (docs/formats.md 3.7): the model's modal parameters, the
+/// static reference, each span's largest midspan deflection and its DAF, the energy balance.
+void guidewayMetrics(const Scenario& sc, const guideway::Spans& gw, const guideway::SpansData& d,
+                     const double* g, nlohmann::json& m) {
+  using nlohmann::json;
+  const auto& md = gw.model();
+  json freq = json::array();
+  for (int n = 1; n <= md.modes; ++n) freq.push_back(md.frequencyHz(n));
+  const double ref = gw.staticMidspanReference();
+  json spans = json::array();
+  double worst = 0.0, worst_accel = 0.0, residual_ratio = 0.0;
+  std::int64_t worst_span = -1;
+  for (const auto& r : d.done) {
+    spans.push_back({{"index", r.index},
+                     {"start_m", md.spanStart(r.index)},
+                     {"max_midspan_mm", r.max_midspan * 1e3},
+                     {"time_of_max", r.time_of_max},
+                     {"daf", ref > 0.0 ? r.max_midspan / ref : 0.0},
+                     {"peak_accel", r.peak_accel},
+                     {"residual_mm", r.residual * 1e3},
+                     {"live_at_end", r.live_at_end}});
+    if (r.max_midspan > worst) worst = r.max_midspan, worst_span = r.index;
+    worst_accel = std::max(worst_accel, r.peak_accel);
+    if (!r.live_at_end && r.max_midspan > 0.0) residual_ratio = std::max(residual_ratio, r.residual / r.max_midspan);
+  }
+  const double work = g[guideway::Spans::kWork], dissipated = g[guideway::Spans::kDissipated];
+  const double energy = gw.modalEnergy(g);
+  m["guideway"] = {
+      {"type", sc.guideway.type},
+      {"span_length", md.length},
+      {"modes", md.modes},
+      {"frequencies_hz", freq},
+      {"modal_mass_kg", md.modalMass()},
+      {"damping_ratio", md.damping_ratio},
+      {"loaded_slots", guideway::kLoaded},
+      {"free_spans", guideway::kFree},
+      {"static_midspan_mm", ref * 1e3},
+      {"static_midspan_beam_mm", gw.staticMidspanBeam() * 1e3},
+      {"max_midspan_mm", worst * 1e3},
+      {"daf", ref > 0.0 ? worst / ref : 0.0},
+      {"daf_span", worst_span},
+      {"peak_midspan_accel", worst_accel},
+      {"dropped_residual_ratio", residual_ratio},
+      {"spans", spans},
+      {"energy", {{"work_J", work},
+                  {"dissipated_J", dissipated},
+                  {"modal_J", energy},
+                  {"released_J", d.released_energy},
+                  {"balance_residual_J", work - dissipated - energy - d.released_energy}}}};
+}
+
+/// Which loop runs: sim/simulation.h (every Part II model off), or the chain of sim/chain.h
+/// on the rigid guideway or on the elastic one.
+enum class Loop { ideal, chain, spans };
+
+/// Runs `ctrls` on the rig's plant in the loop `kLoop` and builds the report.
+template <Loop kLoop, class Plant, class Ctrl>
 RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Plant::kUnits>& ctrls,
                   const RunOptions& opt, double beta1) {
+  constexpr bool kChain = kLoop != Loop::ideal;
+  using Guideway = std::conditional_t<kLoop == Loop::spans, guideway::Spans, RigidGuideway>;
   const auto t0 = std::chrono::steady_clock::now();
   RunResult res;
   const auto all = allColumnsOf<Plant>(sc);
@@ -257,11 +333,16 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
 
   const Plant& plant = rig.plant;
   // The chain's model (built before any file is created: a bad setup throws here).
-  std::unique_ptr<Chain<Plant>> chain;
-  std::unique_ptr<ChainData<Plant>> data;
+  std::unique_ptr<Chain<Plant, Guideway>> chain;
+  std::unique_ptr<ChainData<Plant, Guideway>> data;
   if constexpr (kChain) {
-    chain = std::make_unique<Chain<Plant>>(sc, plant);
-    data = std::make_unique<ChainData<Plant>>();
+    chain = std::make_unique<Chain<Plant, Guideway>>(sc, plant);
+    data = std::make_unique<ChainData<Plant, Guideway>>();
+    if constexpr (kLoop == Loop::spans) {
+      // One record per span the run passes, allocated once.
+      const double travel = std::abs(sc.track.speed) * sc.sim.duration + 2.0 * Plant::reach(sc);
+      data->guideway.done.reserve(static_cast<std::size_t>(travel / sc.guideway.span_length) + 2 * guideway::kSlots);
+    }
     data->need_accel = control::kIsUnitController<Ctrl>;
     if constexpr (control::kIsUnitController<Ctrl>) {
       for (int u = 0; u < Plant::kUnits; ++u) data->voltage_out[u] = ctrls[u].outputsVoltage() ? 1 : 0;
@@ -314,7 +395,7 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   if constexpr (kChain) {
     auto on_row = [&](double t, const typename Plant::State& x, const typename Plant::State& dx,
                       const typename Plant::Currents& cur, const typename Plant::Workspace& ws,
-                      const plant::MetricSignals&, const ChainData<Plant>& d) {
+                      const plant::MetricSignals&, const ChainData<Plant, Guideway>& d) {
       int k = fill(t, x, dx, cur, ws);
       if (actuator_columns) {
         for (int u = 0; u < Plant::kUnits; ++u) values[k++] = d.held.voltage[u];
@@ -325,6 +406,16 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
         for (int u = 0; u < Plant::kUnits; ++u) values[k++] = d.meas[u].gap_rate;
         for (int u = 0; u < Plant::kUnits; ++u) values[k++] = d.meas[u].accel;
         for (int u = 0; u < Plant::kUnits; ++u) values[k++] = d.meas[u].current;
+      }
+      if constexpr (kLoop == Loop::spans) {
+        const auto& g = d.guideway;
+        values[k++] = g.centre_midspan;
+        values[k++] = g.centre_accel;
+        values[k++] = static_cast<double>(g.centre_span);
+        for (int j = 0; j < guideway::kSlots; ++j) {
+          values[k++] = static_cast<double>(g.slot_span[j]);
+          values[k++] = g.slot_midspan[j];
+        }
       }
       return emit();
     };
@@ -414,6 +505,8 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   if constexpr (kChain) {
     if (usesChain(sc)) chainMetrics(sc, *chain, cacc, acc, units, m);
   }
+  if constexpr (kLoop == Loop::spans)
+    guidewayMetrics(sc, chain->guideway(), data->guideway, data->guideway.final_state.data(), m);
   json non_finite = json::array();
   nullNonFinite(m, "metrics", non_finite);
   m["not_finite"] = non_finite;  // [] unless a metric could not be computed as a number
@@ -458,8 +551,9 @@ RunResult runControllers(const Scenario& sc, const Rig<Plant>& rig, const RunOpt
           "(Python, or a C++ control::ControlLaw) and this run has none; \"coil\" puts the "
           "built-in controllers behind the current loop");
     auto ctrls = makeControllers<Plant, Builtin>(seq, make);
-    if (opt.force_chain || usesChain(sc)) return runWith<true>(sc, rig, ctrls, opt, beta1);
-    return runWith<false>(sc, rig, ctrls, opt, beta1);
+    if (usesSpans(sc)) return runWith<Loop::spans>(sc, rig, ctrls, opt, beta1);
+    if (opt.force_chain || usesChain(sc)) return runWith<Loop::chain>(sc, rig, ctrls, opt, beta1);
+    return runWith<Loop::ideal>(sc, rig, ctrls, opt, beta1);
   }
   using Unit = control::UnitController<Builtin>;
   auto ctrls = makeControllers<Plant, Unit>(seq, [&](int u) {
@@ -467,7 +561,8 @@ RunResult runControllers(const Scenario& sc, const Rig<Plant>& rig, const RunOpt
     return voltage ? Unit(control::CustomController::voltageLaw(std::move(laws[u])))
                    : Unit(control::CustomController(std::move(laws[u]), sc.controller.current_max));
   });
-  return runWith<true>(sc, rig, ctrls, opt, beta1);
+  if (usesSpans(sc)) return runWith<Loop::spans>(sc, rig, ctrls, opt, beta1);
+  return runWith<Loop::chain>(sc, rig, ctrls, opt, beta1);
 }
 
 template <class Plant>

@@ -129,6 +129,8 @@ std::vector<std::string> headerOf(const SweepSpec& spec) {
   std::vector<std::string> h = {"index", "id", "status", "error"};
   for (const auto& a : spec.axes) h.push_back(a.key);
   for (const auto& m : metricColumns()) h.push_back(m);
+  if (spec.guideway)
+    for (const auto& m : guidewayMetricColumns()) h.push_back(m);
   return h;
 }
 
@@ -138,12 +140,12 @@ std::string num(double v) {
   return s;
 }
 
-std::vector<std::string> metricCells(const json& report) {
+std::vector<std::string> metricCells(const json& report, bool guideway) {
   const auto& m = report.at("metrics");
   auto get = [&](const json& j) { return j.is_number() ? num(j.get<double>()) : std::string(); };
   const auto& fu = m.at("units").at(m.at("front_unit").get<std::string>());
   const json& ctrl = m.at("controller");
-  return {get(m.value("W", json())),
+  std::vector<std::string> cells = {get(m.value("W", json())),
           get(m.value("W_front_end", json())),
           get(m.value("W_rear_end", json())),
           get(m.at("a_m_rms")),
@@ -158,6 +160,11 @@ std::vector<std::string> metricCells(const json& report) {
           get(fu.at("rms_current")),
           get(fu.at("time_at_limit")),
           get(ctrl.value("beta1", json()))};
+  if (guideway) {
+    const json gw = m.value("guideway", json::object());
+    for (const auto& k : guidewayMetricColumns()) cells.push_back(get(gw.value(k, json())));
+  }
+  return cells;
 }
 
 }  // namespace
@@ -167,6 +174,12 @@ const std::vector<std::string>& metricColumns() {
       "W", "W_front_end", "W_rear_end", "a_m_rms", "a_m_rms_raw", "max_e_front_mm",
       "max_e_rear_mm", "e_rms_front_mm", "e_rms_rear_mm", "contacts", "contacts_total",
       "peak_current_front", "rms_current_front", "time_at_limit_front", "beta1"};
+  return cols;
+}
+
+const std::vector<std::string>& guidewayMetricColumns() {
+  static const std::vector<std::string> cols = {"daf", "max_midspan_mm", "static_midspan_mm",
+                                                "peak_midspan_accel"};
   return cols;
 }
 
@@ -257,13 +270,21 @@ SweepSpec loadSweep(const std::string& path) {
         throw SweepError(path + ": key 'vary." + a.key + "': mode zip needs lists of equal length");
   // Type-check every value of every axis on the base scenario now, not at run time.
   Scenario base = spec.base.empty() ? Scenario{} : loadScenario(spec.base, spec.sets);
+  spec.guideway = !spec.base.empty() && usesSpans(base);
   for (const auto& a : spec.axes) {
     if (a.key == "scenario") {
-      for (const auto& v : a.values)
+      for (const auto& v : a.values) {
         if (!fs::exists(unquote(v)))
           throw SweepError(path + ": key 'vary.scenario': no such file " + unquote(v));
+        try {
+          spec.guideway = spec.guideway || usesSpans(loadScenario(unquote(v), spec.sets));
+        } catch (const ConfigError&) {
+          // Reported when the run is set up (status error), as before.
+        }
+      }
       continue;
     }
+    if (a.key.rfind("guideway.", 0) == 0) spec.guideway = true;
     for (const auto& v : a.values) {
       Scenario probe = base;
       try {
@@ -393,7 +414,8 @@ SweepResult runSweep(const SweepSpec& spec, const SweepOptions& opt) {
       const RunSpec& r = *todo[i];
       std::vector<std::string> cells = {std::to_string(r.index), r.id, "", ""};
       for (const auto& p : r.params) cells.push_back(unquote(p.second));
-      std::vector<std::string> metrics(metricColumns().size());
+      std::vector<std::string> metrics(metricColumns().size() +
+                                       (spec.guideway ? guidewayMetricColumns().size() : 0));
       try {
         const Scenario sc = scenarioOf(spec, r);
         sim::RunOptions ro;
@@ -404,7 +426,7 @@ SweepResult runSweep(const SweepSpec& spec, const SweepOptions& opt) {
         cells[2] = out.status == sim::RunStatus::diverged ? "diverged"
                    : out.report.at("failure").get<bool>() ? "failed"
                                                           : "ok";
-        metrics = metricCells(out.report);
+        metrics = metricCells(out.report, spec.guideway);
       } catch (const std::exception& e) {
         cells[2] = "error";
         cells[3] = e.what();
@@ -545,7 +567,9 @@ json summarize(const Table& results, const std::vector<std::string>& by) {
     std::map<std::string, int> status;
     for (const auto* r : rows) ++status[(*r)[status_col]];
     g["status"] = status;
-    for (const auto& mname : metricColumns()) {
+    std::vector<std::string> names = metricColumns();
+    for (const auto& gc : guidewayMetricColumns()) names.push_back(gc);
+    for (const auto& mname : names) {
       const int c = static_cast<int>(std::find(results.header.begin(), results.header.end(), mname) -
                                      results.header.begin());
       if (c >= static_cast<int>(results.header.size())) continue;

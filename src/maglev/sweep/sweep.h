@@ -36,6 +36,9 @@ struct SweepSpec {
   std::vector<Axis> axes;           ///< in file order
   std::vector<std::string> sets;    ///< fixed overrides applied to every run ("KEY=VALUE")
   bool keep_runs = false;           ///< write a per-run folder (timeseries.csv, metrics.json)
+  /// Some run is on the elastic guideway (the base or a varied scenario has guideway.type =
+  /// "spans", or a guideway key is varied): results.csv gets guidewayMetricColumns() too.
+  bool guideway = false;
 };
 
 /// One run of a sweep: its index in the full sweep, its stable id, and its parameter values.
@@ -59,6 +62,9 @@ std::pair<int, int> parseShard(const std::string& text);
 
 /// The metrics columns of results.csv, in order.
 const std::vector<std::string>& metricColumns();
+/// The elastic guideway's columns after them in a sweep with `guideway` (docs/sweeps.md):
+/// metrics.json's guideway.daf, max_midspan_mm, static_midspan_mm, peak_midspan_accel.
+const std::vector<std::string>& guidewayMetricColumns();
 
 struct SweepOptions {
   std::string out_dir;

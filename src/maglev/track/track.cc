@@ -114,6 +114,7 @@ double cachedScale(const RandomProfileSpec& spec, double lo, double hi) {
 Track::Track(const TrackParams& p, double s_min, double s_max, std::size_t whole_limit)
     : speed_(p.speed),
       start_time_(p.start_time),
+      start_position_(p.start_position),
       amplitude_(p.irregularity.amplitude),
       wavenumber_(2.0 * std::numbers::pi / p.irregularity.wavelength),
       onset_(p.irregularity.onset_length),

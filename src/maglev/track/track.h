@@ -74,8 +74,10 @@ class Track {
   /// Geometry only: z_geo = -h(s), its slope and its curvature -h''(s).
   void geometry(double s, double& z, double& dz_ds, double& d2z_ds2) const;
 
-  /// Track position of the reference point at time t: x(t) = v (t - t_track).
-  double position(double t) const { return speed_ * (t - start_time_); }
+  /// Track position of the reference point at time t: x(t) = x_0 + v (t - t_track) (with
+  /// x_0 = 0, the default, the same double as v (t - t_track): adding +0.0 is exact).
+  double position(double t) const { return start_position_ + speed_ * (t - start_time_); }
+  double startPosition() const { return start_position_; }
   double speed() const { return speed_; }
   const VerticalCurve& curve() const { return curve_; }
 
@@ -100,7 +102,7 @@ class Track {
     dz_ds = dzg + dz_ds;
   }
   Kind kind_;
-  double speed_, start_time_;
+  double speed_, start_time_, start_position_;
   double amplitude_, wavenumber_, onset_;
   bool independent_;
   VerticalCurve curve_;

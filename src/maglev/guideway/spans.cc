@@ -1,0 +1,434 @@
+#include "maglev/guideway/spans.h"
+
+#include <cstring>
+#include <stdexcept>
+
+#include "maglev/simd.h"
+
+namespace maglev::guideway {
+
+SpanModel spanModelOf(const GuidewayParams& p) {
+  SpanModel m;
+  m.length = p.span_length;
+  m.mass_per_length = p.mass_per_length;
+  m.bending_stiffness = p.bending_stiffness;
+  m.damping_ratio = p.damping_ratio;
+  if (p.modes < 1 || p.modes > kMaxModes)
+    throw std::invalid_argument("guideway.modes must be 1.." + std::to_string(kMaxModes));
+  m.modes = static_cast<int>(p.modes);
+  m.first_pier = p.first_pier;
+  m.count = p.span_count;
+  m.inv_length = 1.0 / p.span_length;
+  const double c = std::sqrt(p.bending_stiffness / p.mass_per_length);
+  for (int n = 1; n <= kMaxModes; ++n) {
+    const double k = static_cast<double>(n) * std::numbers::pi / p.span_length;
+    m.omega[n - 1] = k * k * c;
+  }
+  return m;
+}
+
+double midspanInfluence(double length, double ei, double a) {
+  if (a <= 0.0 || a >= length) return 0.0;
+  const double b = a <= 0.5 * length ? a : length - a;
+  return b * (3.0 * length * length - 4.0 * b * b) / (48.0 * ei);
+}
+
+double midspanInfluenceModal(const SpanModel& m, double a) {
+  if (a <= 0.0 || a >= m.length) return 0.0;
+  double w = 0.0;
+  for (int n = 1; n <= m.modes; n += 2) {
+    const double mid = ((n - 1) / 2) % 2 == 0 ? 1.0 : -1.0;  // sin(n pi / 2)
+    const double om = m.omega[n - 1];
+    w += m.loadFactor() * std::sin(static_cast<double>(n) * std::numbers::pi * a / m.length) * mid / (om * om);
+  }
+  return w;
+}
+
+double staticMidspan(const SpanModel& m, const double* offsets, const double* loads, int n,
+                     double* beam) {
+  // The reference point at span position u: the coils at u + offset_i. A scan of 2000 steps
+  // over the span (the exact midspan included; a symmetric load peaks there).
+  auto at = [&](double u, bool exact) {
+    double w = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double a = u + offsets[i];
+      w += loads[i] * (exact ? midspanInfluence(m.length, m.bending_stiffness, a)
+                             : midspanInfluenceModal(m, a));
+    }
+    return w;
+  };
+  constexpr int kSteps = 2000;
+  double best = at(0.5 * m.length, false), best_u = 0.5 * m.length;
+  for (int k = 0; k <= kSteps; ++k) {
+    const double u = m.length * static_cast<double>(k) / kSteps;
+    const double w = at(u, false);
+    if (w > best) best = w, best_u = u;
+  }
+  if (beam) *beam = at(best_u, true);
+  return best;
+}
+
+// ---- the component ----------------------------------------------------------------------
+
+Spans::Spans(const Scenario& sc)
+    : model_(spanModelOf(sc.guideway)),
+      speed_(sc.track.speed),
+      x0_(sc.track.start_position),
+      t0_(sc.track.start_time) {
+  // The free spans every millisecond (at least every step): the exact transition of a damped
+  // oscillator over h = stride dt, per mode.
+  for (int n = 0; n < kMaxModes; ++n) {
+    damping2_[n] = 2.0 * model_.damping_ratio * model_.omega[n];
+    stiffness2_[n] = model_.omega[n] * model_.omega[n];
+  }
+  free_stride_ = std::max(1, static_cast<int>(std::lround(1.0e-3 / sc.sim.dt)));
+  const double h = free_stride_ * sc.sim.dt, zeta = model_.damping_ratio;
+  for (int n = 0; n < kMaxModes; ++n) {
+    const double om = model_.omega[n], wd = om * std::sqrt(std::max(0.0, 1.0 - zeta * zeta));
+    const double e = std::exp(-zeta * om * h);
+    const double c = std::cos(wd * h), sn = wd * h > 1e-9 ? std::sin(wd * h) / wd : h;
+    transition_[n] = {e * (c + zeta * om * sn), e * sn, -e * om * om * sn, e * (c - zeta * om * sn)};
+  }
+}
+
+void Spans::setCoils(const double* offsets, const double* loads, int n) {
+  // Distinct longitudinal positions, front first (the left and right coils share one).
+  std::array<double, kMaxCoils> uniq{};
+  int m = 0;
+  for (int c = 0; c < n; ++c)
+    if (std::find(uniq.begin(), uniq.begin() + m, offsets[c]) == uniq.begin() + m) uniq[m++] = offsets[c];
+  std::sort(uniq.begin(), uniq.begin() + m, [](double a, double b) { return a > b; });
+  if (m > kMaxPositions)
+    throw std::invalid_argument("guideway: the plant's coils sit at " + std::to_string(m) +
+                                " distinct track positions; at most " +
+                                std::to_string(kMaxPositions) + " are supported");
+  positions_ = m;
+  const double k = std::numbers::pi / model_.length;
+  for (int p = 0; p < m; ++p) {
+    offset_[p] = uniq[p];
+    for (int j = 0; j < kMaxModes; ++j) {
+      sin_nb_[j][p] = std::sin(static_cast<double>(j + 1) * k * offset_[p]);
+      cos_nb_[j][p] = std::cos(static_cast<double>(j + 1) * k * offset_[p]);
+    }
+  }
+  for (int c = 0; c < n; ++c)
+    position_of_coil_[c] = static_cast<int>(std::find(uniq.begin(), uniq.begin() + m, offsets[c]) - uniq.begin());
+  std::array<int, kMaxPositions> count{};
+  for (int c = 0; c < n; ++c) {
+    const int p = position_of_coil_[c];
+    if (count[p] < 2) coils_at_[p][count[p]] = c;
+    ++count[p];
+  }
+  pairs_ = std::all_of(count.begin(), count.begin() + m, [](int c2) { return c2 == 2; });
+  static_midspan_ = staticMidspan(model_, offsets, loads, n, &static_midspan_beam_);
+}
+
+// The helpers below pass 64-byte vectors by value inside this file only (GCC warns that the
+// ABI of such calls depends on AVX-512; no call crosses a translation unit).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wpsabi"
+#endif
+
+namespace {
+
+/// Eight doubles, one per mode (kMaxModes): lane-wise arithmetic, the same in every clone.
+typedef double Modes __attribute__((vector_size(8 * sizeof(double))));
+static_assert(kMaxModes == 8);
+
+inline Modes loadModes(const double* p) {
+  Modes v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+inline void storeModes(double* p, Modes v) { std::memcpy(p, &v, sizeof v); }
+/// The lanes' sum in a fixed order.
+inline double sumModes(Modes v) {
+  return ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]));
+}
+
+}  // namespace
+
+MAGLEV_TARGET_CLONES void Spans::fill(double t, SpanSample& s) const {
+  s.t = t;
+  const int np = positions_, nm = model_.modes;
+  constexpr int npad = kMaxPositions;
+  const double x = position(t);
+  // On span k, sin(n pi xi / L) = (-1)^(n k) sin(n (a + b_p)), a = pi (x - first_pier) / L
+  // (the reference point), b_p = pi offset_p / L: by angle addition from sin(n a), cos(n a)
+  // (one sincos per time, then a rotation per mode) and the constant sin(n b_p), cos(n b_p).
+  const double kl = std::numbers::pi / model_.length;
+  const double a = kl * (x - model_.first_pier), sa = std::sin(a), ca = std::cos(a);
+  alignas(64) double odd[kMaxPositions] = {}, even[kMaxPositions] = {};
+  std::array<std::int64_t, kMaxPositions> span{};
+  for (int p = 0; p < np; ++p) span[p] = model_.spanAt(x + offset_[p]);
+  for (int p = 0; p < np; ++p) {
+    const bool on = span[p] >= 0;
+    odd[p] = !on ? 0.0 : ((span[p] & 1) != 0 ? -1.0 : 1.0);  // (-1)^k for odd n
+    even[p] = on ? 1.0 : 0.0;
+    s.base[p] = on ? index(slotOf(span[p]), 0) : 0;
+  }
+  double sn = sa, cn = ca;
+  for (int n = 0; n < nm; ++n) {
+    const double dk = speed_ * kl * static_cast<double>(n + 1);
+    const double* sb = sin_nb_[n].data();
+    const double* cb = cos_nb_[n].data();
+    const double* sg = n % 2 == 0 ? odd : even;  // mode n+1: odd when n is even
+    double* ph = s.phi[n].data();
+    double* vd = s.vdphi[n].data();
+    for (int p = 0; p < npad; ++p) {
+      ph[p] = sg[p] * (sn * cb[p] + cn * sb[p]);
+      vd[p] = sg[p] * (dk * (cn * cb[p] - sn * sb[p]));
+    }
+    const double sp = sn * ca + cn * sa;
+    cn = cn * ca - sn * sa;
+    sn = sp;
+  }
+  // By position for the loads (modes beyond N stay zero).
+  for (int p = 0; p < np; ++p)
+    for (int n = 0; n < nm; ++n) s.phi_p[p][n] = s.phi[n][p];
+  s.segments = 0;
+  for (int p = 0; p < np;) {
+    if (span[p] < 0) {
+      ++p;
+      continue;
+    }
+    int q = p + 1;
+    while (q < np && span[q] == span[p]) ++q;
+    s.seg_begin[s.segments] = p;
+    s.seg_end[s.segments] = q;
+    s.seg_slot[s.segments] = slotOf(span[p]);
+    ++s.segments;
+    p = q;
+  }
+}
+
+MAGLEV_TARGET_CLONES void Spans::deflectionAt(double t, const double* g, double* w_out,
+                                              double* wd_out, double* wt_out) const {
+  const SpanSample& s = sample(t);
+  const double* q = g;
+  const double* qd = g + kModal;
+  const int nm = model_.modes, np = positions_;
+  constexpr int npad = kMaxPositions;  // every position (the unused ones' shapes are zero)
+  // Each position's modal coordinates (its span's, spread over the span's run of positions),
+  // then the sums over the modes, vectorised over the positions.
+  alignas(64) double w[kMaxPositions] = {}, wd[kMaxPositions] = {}, wt[kMaxPositions] = {};
+  alignas(64) double qn[kMaxPositions] = {}, qdn[kMaxPositions] = {};
+  for (int n = 0; n < nm; ++n) {
+    for (int k = 0; k < s.segments; ++k) {
+      const int b = index(s.seg_slot[k], 0) + n;
+      const double v = q[b], vd = qd[b];
+      for (int p = s.seg_begin[k]; p < s.seg_end[k]; ++p) qn[p] = v, qdn[p] = vd;
+    }
+    const double* ph = s.phi[n].data();
+    const double* vdp = s.vdphi[n].data();
+    for (int p = 0; p < npad; ++p) {
+      const double local = ph[p] * qdn[p];
+      w[p] += ph[p] * qn[p];
+      wd[p] += local + vdp[p] * qn[p];
+      wt[p] += local;
+    }
+  }
+  for (int p = 0; p < np; ++p) w_out[p] = w[p], wd_out[p] = wd[p];
+  if (wt_out)
+    for (int p = 0; p < np; ++p) wt_out[p] = wt[p];
+}
+
+MAGLEV_TARGET_CLONES void Spans::derivativeFromLoads(double t, const double* g, const double* load,
+                                                     double* dg) const {
+  const SpanSample& s = sample(t);
+  // Generalised forces sum_i P_i sin(n pi xi_i / L) of each loaded slot [N], one lane per
+  // mode; two partial sums (even and odd positions) per lane, added at the end.
+  alignas(64) double gen[kModal] = {};
+  for (int k = 0; k < s.segments; ++k) {
+    Modes a0 = {}, a1 = {};
+    const int e = s.seg_end[k];
+    int p = s.seg_begin[k];
+    for (; p + 1 < e; p += 2) {
+      a0 += load[p] * loadModes(s.phi_p[p].data());
+      a1 += load[p + 1] * loadModes(s.phi_p[p + 1].data());
+    }
+    if (p < e) a0 += load[p] * loadModes(s.phi_p[p].data());
+    storeModes(gen + index(s.seg_slot[k], 0), a0 + a1);
+  }
+  // The modal equations of every mode of every slot (modes beyond N stay at rest: no load).
+  const double lf = model_.loadFactor();
+  const Modes c2 = loadModes(damping2_.data()), k2 = loadModes(stiffness2_.data());
+  Modes power = {}, diss = {};
+  for (int j = 0; j < kLoaded; ++j) {
+    const int b = index(j, 0);
+    const Modes qj = loadModes(g + b), vj = loadModes(g + kModal + b), fj = loadModes(gen + b);
+    const Modes c = c2 * vj;
+    storeModes(dg + b, vj);
+    storeModes(dg + kModal + b, lf * fj - c - k2 * qj);
+    power += vj * fj;
+    diss += c * vj;
+  }
+  dg[kWork] = sumModes(power);
+  dg[kDissipated] = model_.modalMass() * sumModes(diss);
+}
+
+double Spans::midspan(const double* v) const {
+  double w = 0.0;
+  for (int n = 0; n < model_.modes; n += 2) w += ((n / 2) % 2 == 0 ? 1.0 : -1.0) * v[n];
+  return w;
+}
+
+double Spans::energyOf(const double* q, const double* qd) const {
+  double e = 0.0;
+  for (int n = 0; n < model_.modes; ++n) {
+    const double om = model_.omega[n];
+    e += qd[n] * qd[n] + om * om * q[n] * q[n];
+  }
+  return 0.5 * model_.modalMass() * e;
+}
+
+double Spans::boundOf(const double* q, const double* qd) const {
+  // A bound of the future |w(L/2)| in free vibration: the sum of the odd modes' amplitudes
+  // sqrt(q^2 + (q'/omega)^2) (exact without damping, which only lowers it).
+  double bound = 0.0;
+  for (int n = 0; n < model_.modes; n += 2) {
+    const double r = qd[n] / model_.omega[n];
+    bound += std::sqrt(q[n] * q[n] + r * r);
+  }
+  return bound;
+}
+
+double Spans::modalEnergy(const double* g) const {
+  double e = 0.0;
+  for (int j = 0; j < kLoaded; ++j) e += energyOf(g + index(j, 0), g + kModal + index(j, 0));
+  return e;
+}
+
+void Spans::drop(FreeSpan& f, Data& d) const {
+  f.record.residual = boundOf(f.q.data(), f.qd.data());
+  if (f.record.in_window) d.done.push_back(f.record);
+}
+
+void Spans::release(int j, double t, double* g, Data& d) const {
+  SpanRecord& r = d.live[j];
+  double* q = g + index(j, 0);
+  double* qd = g + kModal + index(j, 0);
+  if (r.index >= 0) {
+    d.released_energy += energyOf(q, qd);
+    if (d.n_free == kFree) {  // no place: the oldest free span goes
+      drop(d.free[0], d);
+      std::rotate(d.free.begin(), d.free.begin() + 1, d.free.end());
+      --d.n_free;
+    }
+    FreeSpan& f = d.free[d.n_free++];
+    f.record = r;
+    std::copy(q, q + kMaxModes, f.q.begin());
+    std::copy(qd, qd + kMaxModes, f.qd.begin());
+    f.t = t;
+    f.age = -1;  // record() at this same time counts it to 0
+  }
+  r = SpanRecord{};
+  std::fill(q, q + kMaxModes, 0.0);
+  std::fill(qd, qd + kMaxModes, 0.0);
+}
+
+void Spans::enter(double t, double t_next, double* g, Data& d) const {
+  // The coils' front and rear (positions are ordered front first) at both ends of the step.
+  const double front = position(t_next) + offset_[0];
+  const std::int64_t hi_front = model_.spanAt(front);
+  if (hi_front >= 0 && hi_front <= d.entered_hi) return;  // the usual case: nothing new
+  std::int64_t lo = std::numeric_limits<std::int64_t>::max(), hi = -1;
+  for (const double tt : {t, t_next})
+    for (const int p : {0, positions_ - 1}) {
+      const std::int64_t k = model_.spanAt(position(tt) + offset_[p]);
+      if (k < 0) continue;
+      lo = std::min(lo, k);
+      hi = std::max(hi, k);
+    }
+  if (hi < 0) {
+    // Only an interior position may be on the row (a row shorter than the vehicle).
+    for (int p = 0; p < positions_; ++p) {
+      const std::int64_t k = model_.spanAt(position(t) + offset_[p]);
+      if (k >= 0) lo = std::min(lo, k), hi = std::max(hi, k);
+    }
+  }
+  if (hi < 0 || hi <= d.entered_hi) return;
+  if (d.entered_hi == std::numeric_limits<std::int64_t>::min()) d.entered_hi = lo - 1;
+  for (std::int64_t k = std::max(lo, d.entered_hi + 1); k <= hi; ++k) {
+    const int j = slotOf(k);
+    release(j, t, g, d);
+    d.live[j].index = k;
+  }
+  d.entered_hi = hi;
+}
+
+void Spans::record(double t, const double* g, const double* dg, bool in_window, Data& d) const {
+  for (int j = 0; j < kLoaded; ++j) {
+    SpanRecord& r = d.live[j];
+    const double w = r.index >= 0 ? midspan(g + index(j, 0)) : 0.0;
+    d.slot_span[j] = r.index;
+    d.slot_midspan[j] = w;
+    if (r.index < 0 || !in_window) continue;
+    r.in_window = true;
+    if (std::abs(w) > r.max_midspan) r.max_midspan = std::abs(w), r.time_of_max = t;
+    const double a = std::abs(midspan(dg + kModal + index(j, 0)));
+    if (a > r.peak_accel) r.peak_accel = a;
+  }
+  // The free spans, every free_stride_ steps of their own.
+  int kept = 0;
+  for (int i = 0; i < d.n_free; ++i) {
+    FreeSpan& f = d.free[i];
+    if (++f.age >= free_stride_) {
+      f.age = 0;
+      for (int n = 0; n < model_.modes; ++n) {
+        const auto& a = transition_[n];
+        const double q = f.q[n], qd = f.qd[n];
+        f.q[n] = a[0] * q + a[1] * qd;
+        f.qd[n] = a[2] * q + a[3] * qd;
+      }
+      f.t = t;
+      const double w = std::abs(midspan(f.q.data()));
+      if (in_window) {
+        f.record.in_window = true;
+        if (w > f.record.max_midspan) f.record.max_midspan = w, f.record.time_of_max = t;
+      }
+      // Dropped once it can no longer reach 1 % of its largest deflection.
+      if (boundOf(f.q.data(), f.qd.data()) < 0.01 * f.record.max_midspan) {
+        drop(f, d);
+        continue;
+      }
+    }
+    if (kept != i) d.free[kept] = f;
+    ++kept;
+  }
+  d.n_free = kept;
+  for (int i = 0; i < kFree; ++i) {
+    d.slot_span[kLoaded + i] = i < d.n_free ? d.free[i].record.index : -1;
+    d.slot_midspan[kLoaded + i] = i < d.n_free ? midspan(d.free[i].q.data()) : 0.0;
+  }
+  d.centre_span = model_.spanAt(position(t));
+  const int j = d.centre_span >= 0 ? slotOf(d.centre_span) : 0;
+  if (d.centre_span >= 0 && d.live[j].index == d.centre_span) {
+    d.centre_midspan = midspan(g + index(j, 0));
+    d.centre_accel = midspan(dg + kModal + index(j, 0));
+  } else {
+    d.centre_span = -1;
+    d.centre_midspan = d.centre_accel = 0.0;
+  }
+}
+
+void Spans::finish(const double* g, Data& d) const {
+  std::copy(g, g + kStates, d.final_state.begin());
+  for (int j = 0; j < kLoaded; ++j) {
+    SpanRecord& r = d.live[j];
+    if (r.index < 0) continue;
+    r.live_at_end = true;
+    r.residual = boundOf(g + index(j, 0), g + kModal + index(j, 0));
+    if (r.in_window) d.done.push_back(r);
+    r = SpanRecord{};
+  }
+  for (int i = 0; i < d.n_free; ++i) {
+    d.free[i].record.live_at_end = true;
+    drop(d.free[i], d);
+  }
+  d.n_free = 0;
+  std::sort(d.done.begin(), d.done.end(),
+            [](const SpanRecord& a, const SpanRecord& b) { return a.index < b.index; });
+}
+
+}  // namespace maglev::guideway

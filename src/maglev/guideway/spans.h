@@ -1,0 +1,285 @@
+#pragma once
+/// The elastic guideway (SPEC 12; docs/guideway.md): a row of simply supported Euler-Bernoulli
+/// spans of length L, one girder line carrying both rails, each span modal:
+///
+///   w(xi, t) = sum_n q_n(t) sin(n pi xi / L),   xi = s - (first_pier + k L) on span k
+///   q_n'' + 2 zeta omega_n q_n' + omega_n^2 q_n = (2 / (mu L)) sum_i P_i sin(n pi xi_i / L)
+///   omega_n = (n pi / L)^2 sqrt(EI / mu)
+///
+/// P_i, positive down (z down), is what coil i puts on the girder: its levitation force (the
+/// magnet pulls the rail down toward it) minus the contact force on the magnet (a skid that
+/// pushes the magnet up pushes the girder down). The deflection w, positive down and measured
+/// from the girder's line under its own weight, shrinks the gap: delta = z_m - (z_r + w), and
+/// the gap rate loses dw/dt = w_t + v w_x (the convective term of the moving coil).
+///
+/// A component of the chain loop (sim/chain.h). Its slice of the composed state holds the
+/// modal coordinates and rates of the spans the coils are on: span k in slot k mod kLoaded
+/// (kLoaded slots; the checks keep the spans a vehicle covers at once below that), then the
+/// work done on the girders by the coil forces and the energy dissipated by the modal damping.
+/// A span enters its slot, at rest, when the first coil reaches it; the span that held the slot
+/// (kLoaded spans behind, no coil on it) leaves the state and vibrates on freely, propagated
+/// exactly (its modes' transition matrices) every millisecond, outside the state: at most kFree
+/// such spans, each dropped once its amplitude bound is under 1 % of its largest deflection, or
+/// the oldest when a new one needs the place. The plants never see the guideway: the loop
+/// subtracts its deflection from each coil's gap after the plant's kinematics and hands it the
+/// coil forces after the dynamics.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <numbers>
+#include <tuple>
+#include <vector>
+
+#include "maglev/io/scenario.h"
+
+namespace maglev::guideway {
+
+/// The most modes per span (guideway.modes <= this); the state holds this many per slot.
+inline constexpr int kMaxModes = 8;
+/// Spans in the composed state (the spans the coils are on): span k in slot k mod kLoaded.
+inline constexpr int kLoaded = 4;
+/// Spans the vehicle has left that keep vibrating (outside the state).
+inline constexpr int kFree = 8;
+/// Columns girder_slot<j>_*: the loaded slots, then the free spans.
+inline constexpr int kSlots = kLoaded + kFree;
+/// Most coils, and most distinct coil positions along the track, a plant may have (the vehicle
+/// has 40 coils at 20 positions; loops over the positions run over all kMaxPositions, the
+/// unused ones with zero shapes, so that they vectorise at a fixed length).
+inline constexpr int kMaxCoils = 40;
+inline constexpr int kMaxPositions = 24;
+/// The guideway's slice of the composed state: q and q' of kMaxModes modes in each loaded
+/// slot, then the work of the coil forces on the girders and the energy dissipated [J].
+inline constexpr int kStatesOfSpans = 2 * kLoaded * kMaxModes + 2;
+
+/// One span's modal parameters (every span of the row alike), from the guideway keys.
+struct SpanModel {
+  double length = 25.0;             ///< L [m]
+  double mass_per_length = 5000.0;  ///< mu [kg/m]
+  double bending_stiffness = 2.5e10;  ///< EI [N m^2]
+  double damping_ratio = 0.02;      ///< zeta [-]
+  int modes = 5;                    ///< N [-]
+  double first_pier = 0.0;          ///< track position of span 0's first pier [m]
+  std::int64_t count = 0;           ///< spans in the row; 0 = unbounded
+  double inv_length = 1.0 / 25.0;   ///< 1 / L [1/m]
+  std::array<double, kMaxModes> omega{};  ///< omega_n [rad/s] (n = 1..8 at index n-1)
+
+  /// Modal mass of every mode, mu L / 2 [kg].
+  double modalMass() const { return 0.5 * mass_per_length * length; }
+  /// The factor 2 / (mu L) of the modal load [1/kg].
+  double loadFactor() const { return 2.0 / (mass_per_length * length); }
+  /// Natural frequency of mode n (1-based) [Hz].
+  double frequencyHz(int n) const { return omega[n - 1] / (2.0 * std::numbers::pi); }
+  /// Index of the span at track position s, or -1 off the row (before the first pier, past
+  /// the last span).
+  std::int64_t spanAt(double s) const {
+    const double u = (s - first_pier) * inv_length;
+    if (!(u >= 0.0)) return -1;
+    const auto k = static_cast<std::int64_t>(u);
+    return (count > 0 && k >= count) ? -1 : k;
+  }
+  /// Track position where span k starts [m].
+  double spanStart(std::int64_t k) const { return first_pier + static_cast<double>(k) * length; }
+};
+
+/// The span model of the guideway keys.
+SpanModel spanModelOf(const GuidewayParams& p);
+
+/// Midspan deflection of a simply supported Euler-Bernoulli beam under a unit downward point
+/// load at a (0 <= a <= L), exact: a (3 L^2 - 4 a^2) / (48 EI) for a <= L/2, symmetric [m/N].
+double midspanInfluence(double length, double ei, double a);
+/// The same from the model's N modes: sum_n 2 sin(n pi a / L) sin(n pi / 2) / (mu L omega_n^2).
+double midspanInfluenceModal(const SpanModel& m, double a);
+
+/// The static reference of the dynamic amplification factor: the largest midspan deflection of
+/// one span under the given static coil loads (`loads[i]` at offsets[i] from the reference
+/// point, N, down), over every position of the reference point, from the model's N modes (so
+/// that a vehicle crawling over a span has DAF -> 1) [m]. `beam`, when given, receives the same
+/// position's deflection from the exact beam formula.
+double staticMidspan(const SpanModel& m, const double* offsets, const double* loads, int n,
+                     double* beam = nullptr);
+
+/// One span's record over a run (metrics.json guideway.spans).
+struct SpanRecord {
+  std::int64_t index = -1;
+  double max_midspan = 0.0;     ///< largest |w(L/2)| inside the metrics window [m]
+  double time_of_max = -1.0;    ///< when [s]
+  double peak_accel = 0.0;      ///< largest |w''(L/2)| inside the window while loaded [m/s^2]
+  double residual = 0.0;        ///< bound of |w(L/2)| when dropped: sum_n |s_n| amplitude_n [m]
+  bool in_window = false;       ///< recorded at some time inside the window
+  bool live_at_end = false;     ///< still vibrating when the run ended (not dropped)
+};
+
+/// A span the vehicle has left, vibrating freely outside the composed state.
+struct FreeSpan {
+  SpanRecord record;
+  std::array<double, kMaxModes> q{}, qd{};  ///< modal coordinates [m] and rates [m/s]
+  double t = 0.0;                           ///< the time they are at [s]
+  int age = 0;                              ///< steps since the last propagation
+};
+
+/// The guideway's run-time data (STYLE: model vs data): which span is in which loaded slot,
+/// the free spans, each span's record, and the last step boundary's outputs.
+struct SpansData {
+  std::int64_t entered_hi = std::numeric_limits<std::int64_t>::min();  ///< highest span entered
+  std::array<SpanRecord, kLoaded> live{};  ///< index -1: the slot is empty
+  std::array<FreeSpan, kFree> free{};      ///< the first n_free are in use, oldest first
+  int n_free = 0;
+  std::vector<SpanRecord> done;            ///< dropped spans (after finish(): every span)
+  double released_energy = 0.0;  ///< modal energy of the spans that left the state [J]
+  // The last step boundary's outputs (time-series columns).
+  std::int64_t centre_span = -1;  ///< span under the reference point (-1: none)
+  double centre_midspan = 0.0;    ///< its midspan deflection [m], z down
+  double centre_accel = 0.0;      ///< its midspan acceleration [m/s^2], z down
+  std::array<std::int64_t, kSlots> slot_span{};  ///< loaded slots, then free spans (-1: none)
+  std::array<double, kSlots> slot_midspan{};     ///< their midspan deflections [m]
+  std::array<double, kStatesOfSpans> final_state{};  ///< the guideway's slice at the end
+};
+
+/// What the guideway needs at one time, independent of the state: for every coil position its
+/// span's first state index (slot * kMaxModes; 0 off the row), the mode shapes
+/// sin(n pi xi / L) by mode and by position, and v times their slopes, all zero off the row;
+/// and the runs of consecutive positions on one span (positions are ordered front first).
+struct SpanSample {
+  double t = std::numeric_limits<double>::quiet_NaN();
+  int segments = 0;
+  std::array<int, kLoaded + 1> seg_begin{}, seg_end{}, seg_slot{};
+  alignas(64) std::array<int, kMaxPositions> base{};
+  alignas(64) std::array<std::array<double, kMaxPositions>, kMaxModes> phi{};    ///< [n][p]
+  alignas(64) std::array<std::array<double, kMaxPositions>, kMaxModes> vdphi{};  ///< [n][p]
+  alignas(64) std::array<std::array<double, kMaxModes>, kMaxPositions> phi_p{};  ///< [p][n]
+};
+
+/// The elastic guideway component of the chain loop (see the file comment).
+class Spans {
+ public:
+  static constexpr int kModal = kLoaded * kMaxModes;
+  static constexpr int kStates = kStatesOfSpans;
+  static constexpr int kWork = 2 * kModal, kDissipated = 2 * kModal + 1;
+  static_assert(kStates == 2 * kModal + 2);
+  using Data = SpansData;
+
+  /// The model of the scenario's guideway keys for `plant` (its coil offsets and its static
+  /// load per coil; the track's motion and the step from the scenario).
+  template <class Plant>
+  Spans(const Scenario& sc, const Plant& plant) : Spans(sc) {
+    static_assert(Plant::kCoils <= kMaxCoils);
+    std::array<double, Plant::kCoils> off{}, loads{};
+    for (int c = 0; c < Plant::kCoils; ++c) off[c] = plant.coilOffset(c);
+    loads.fill(plant.staticLoadPerCoil());
+    setCoils(off.data(), loads.data(), Plant::kCoils);
+  }
+
+  const SpanModel& model() const { return model_; }
+  /// The static reference of the DAF (staticMidspan under the plant's nominal load) [m], and
+  /// the same position's deflection from the exact beam formula.
+  double staticMidspanReference() const { return static_midspan_; }
+  double staticMidspanBeam() const { return static_midspan_beam_; }
+  /// Distinct coil positions along the track (left and right share one), front first.
+  int positions() const { return positions_; }
+  double positionOffset(int p) const { return offset_[p]; }
+  int positionOfCoil(int c) const { return position_of_coil_[c]; }
+  /// State index (inside the guideway slice) of mode n (0-based) of loaded slot j: its
+  /// coordinate q; its rate q' is at + kModal.
+  static constexpr int index(int slot, int n) { return slot * kMaxModes + n; }
+  static int slotOf(std::int64_t span) { return static_cast<int>(span % kLoaded); }
+  /// Reference-point track position x(t) = x_0 + v (t - t_track) [m].
+  double position(double t) const { return x0_ + speed_ * (t - t0_); }
+
+  /// After the plant's kinematics at time t: the deflection w under every coil is subtracted
+  /// from its gap and added to its rail position, dw/dt = w_t + v w_x from its gap rate.
+  template <class Workspace>
+  void deflect(double t, const double* g, Workspace& ws) const {
+    std::array<double, kMaxPositions> w, wd;
+    deflectionAt(t, g, w.data(), wd.data(), nullptr);
+    constexpr int n = static_cast<int>(std::tuple_size_v<decltype(ws.gap)>);
+    std::array<double, n> wc, wdc;
+    for (int c = 0; c < n; ++c) wc[c] = w[position_of_coil_[c]], wdc[c] = wd[position_of_coil_[c]];
+    for (int c = 0; c < n; ++c) {
+      ws.gap[c] -= wc[c];
+      ws.gap_rate[c] -= wdc[c];
+      ws.rail[c] += wc[c];
+    }
+  }
+
+  /// The guideway's slice of dx/dt at time t from the coil forces in `ws` (after the plant's
+  /// dynamics): each position's girder load P = levitation force - contact force on the magnet.
+  template <class Workspace>
+  void derivative(double t, const double* g, const Workspace& ws, double* dg) const {
+    std::array<double, kMaxPositions> load;
+    if (pairs_) {  // two coils at every position (the plants of this project): a gather
+      for (int p = 0; p < positions_; ++p) {
+        const int a = coils_at_[p][0], b = coils_at_[p][1];
+        load[p] = (ws.force[a] - ws.contact_force[a]) + (ws.force[b] - ws.contact_force[b]);
+      }
+    } else {
+      load.fill(0.0);
+      constexpr int n = static_cast<int>(std::tuple_size_v<decltype(ws.force)>);
+      for (int c = 0; c < n; ++c) load[position_of_coil_[c]] += ws.force[c] - ws.contact_force[c];
+    }
+    derivativeFromLoads(t, g, load.data(), dg);
+  }
+
+  /// The same from the girder load at each position (`load[p]`, N, down).
+  void derivativeFromLoads(double t, const double* g, const double* load, double* dg) const;
+  /// Deflection w, its total rate dw/dt = w_t + v w_x and (when `wt` is not null) its local
+  /// rate w_t at every coil position at time t [m, m/s].
+  void deflectionAt(double t, const double* g, double* w, double* wd, double* wt) const;
+
+  /// Step boundary before the step from t to t_next: enters every span that a coil reaches by
+  /// t_next (its loaded slot zeroed; the span that held it, which no coil is on, goes on
+  /// vibrating outside the state).
+  void enter(double t, double t_next, double* g, Data& d) const;
+  /// Step boundary after the derivative `dg` at t: the outputs, each span's record, and every
+  /// millisecond the free spans' propagation.
+  void record(double t, const double* g, const double* dg, bool in_window, Data& d) const;
+  /// End of the run: every span's record joins the dropped ones, sorted by span index.
+  void finish(const double* g, Data& d) const;
+
+  /// Modal energy of the loaded spans, sum (mu L / 4) (q'^2 + omega_n^2 q^2) [J].
+  double modalEnergy(const double* g) const;
+  /// Midspan value sum_n v_n sin(n pi / 2) of a span's modal vector `v` (q, q' or q'').
+  double midspan(const double* v) const;
+  /// How many steps apart the free spans are propagated (1 ms, at least one step).
+  int freeStride() const { return free_stride_; }
+
+ private:
+  explicit Spans(const Scenario& sc);
+  void setCoils(const double* offsets, const double* loads, int n);
+  const SpanSample& sample(double t) const {
+    if (cache_[0].t == t) return cache_[0];
+    if (cache_[1].t == t) return cache_[1];
+    SpanSample& s = cache_[next_];
+    next_ ^= 1;
+    fill(t, s);
+    return s;
+  }
+  void fill(double t, SpanSample& s) const;
+  double energyOf(const double* q, const double* qd) const;
+  double boundOf(const double* q, const double* qd) const;
+  void release(int j, double t, double* g, Data& d) const;
+  void drop(FreeSpan& f, Data& d) const;
+
+  SpanModel model_;
+  double speed_, x0_, t0_;
+  int positions_ = 0;
+  std::array<double, kMaxPositions> offset_{};
+  /// sin(n pi offset_p / L), cos(...) by mode n (0-based: n + 1) and position p.
+  alignas(64) std::array<std::array<double, kMaxPositions>, kMaxModes> sin_nb_{}, cos_nb_{};
+  std::array<int, kMaxCoils> position_of_coil_{};
+  bool pairs_ = false;  ///< every position has exactly two coils, coils_at_[p]
+  std::array<std::array<int, 2>, kMaxPositions> coils_at_{};
+  double static_midspan_ = 0.0, static_midspan_beam_ = 0.0;
+  // The free spans' exact transition over free_stride_ steps, per mode: [q, q'] <- A [q, q'].
+  std::array<double, kMaxModes> damping2_{}, stiffness2_{};  ///< 2 zeta omega_n, omega_n^2
+  int free_stride_ = 1;
+  std::array<std::array<double, 4>, kMaxModes> transition_{};
+  // The two most recent samples, keyed by the exact time (as plant::TrackCache); so a Spans
+  // object is not to be shared between threads (each run builds its own).
+  mutable std::array<SpanSample, 2> cache_{};
+  mutable int next_ = 0;
+};
+
+}  // namespace maglev::guideway
