@@ -493,7 +493,8 @@ def fig_girder(job, runs, out):
     gr = [r for r in runs if r.get("girder")]
     whole = [r for r in gr if r["series_rows_per_bucket"] == 1 and col(r, "girder_slot0_span") is not None]
     nrows = 2 + (1 if whole else 0)
-    fig, axes = new_figure(nrows, job, "elastic guideway", height=HEAD_H + ROW_H * nrows + (0.6 if whole else 0))
+    fig, axes = new_figure(nrows, job, "elastic guideway", sharex=False,
+                           height=HEAD_H + ROW_H * nrows + (0.6 if whole else 0))
     k0 = 0
     if whole:
         r = whole[0]
@@ -537,6 +538,7 @@ def fig_girder(job, runs, out):
         ax.grid(False)
         k0 = 1
     axd, axa = axes[k0], axes[k0 + 1]
+    axa.sharex(axd)
     for k, r in enumerate(gr):
         d = col(r, "girder_deflection")
         a = col(r, "girder_accel")
@@ -735,8 +737,10 @@ def fig_sweep_speed(job, out):
     """DAF, largest midspan deflection, gap error and W against speed (a guideway sweep)."""
     t = read_table(job["results"])
     speed = as_float(t[job["speed_column"]]) * 3.6
-    groups = t.get(job["group_column"]) if job.get("group_column") else None
+    cols = [c for c in job.get("group_columns", []) if c in t]
+    groups = [" ".join(t[c][i] for c in cols) for i in range(len(speed))] if cols else None
     labels = sorted(set(groups)) if groups else [""]
+    names = {"pidsat": "PIDSAT", "robustpi": "RobustPI", "spans": "spans", "rigid": "rigid guideway"}
     panels = [("daf", "DAF [-]", "dynamic amplification factor (largest midspan / static midspan)"),
               ("max_midspan_mm", "w(L/2) [mm]", "largest midspan deflection over the four spans"),
               ("max_e_front_mm", "max|e| [mm]", "largest gap error of the leading unit (1L front)"),
@@ -755,9 +759,17 @@ def fig_sweep_speed(job, out):
         for k, g in enumerate(labels):
             m = np.array([gg == g for gg in groups]) if groups else np.ones(len(y), bool)
             o = np.argsort(speed[m])
-            color = {"pidsat": COLORS["PIDSAT"], "robustpi": COLORS["RobustPI"]}.get(g, OTHERS[k % len(OTHERS)])
-            ax.plot(speed[m][o], y[m][o], "o-", ms=3, color=color,
-                    label={"pidsat": "PIDSAT", "robustpi": "RobustPI"}.get(g, g or None))
+            if not np.isfinite(y[m]).any():
+                continue
+            words = g.split()
+            color = OTHERS[k % len(OTHERS)]
+            if "pidsat" in words:
+                color = COLORS["PIDSAT"]
+            if "robustpi" in words:
+                color = COLORS["RobustPI"]
+            ls = "--" if "rigid" in words else "-"
+            ax.plot(speed[m][o], y[m][o], marker="o" if ls == "-" else None, ms=3, ls=ls, color=color,
+                    label=", ".join(names.get(w, w) for w in words) or None)
         for mk in job.get("markers", []):
             if speed.min() <= mk["speed_kmh"] <= speed.max():
                 ax.axvline(mk["speed_kmh"], color=mk.get("color", "0.4"), lw=0.8, ls=mk.get("ls", ":"))
@@ -768,10 +780,10 @@ def fig_sweep_speed(job, out):
     if "daf" in t:
         axes[0].axhline(1.0, color="k", lw=0.6)
     top = axes[0]
-    for mk in job.get("markers", []):
+    for i, mk in enumerate(job.get("markers", [])):
         if speed.min() <= mk["speed_kmh"] <= speed.max():
-            top.text(mk["speed_kmh"], 1.0, mk["label"], transform=top.get_xaxis_transform(), rotation=90,
-                     ha="right", va="top", fontsize=7, color=mk.get("color", "0.3"))
+            top.text(mk["speed_kmh"], 0.98 - 0.3 * (i % 2), mk["label"], transform=top.get_xaxis_transform(),
+                     rotation=90, ha="right", va="top", fontsize=7, color=mk.get("color", "0.3"))
     axes[-1].set_xlabel("speed [km/h]")
     fig.subplots_adjust(left=0.08, right=0.98, top=1.0 - 0.85 / (HEAD_H + 2.3 * len(panels)),
                         bottom=0.5 / (HEAD_H + 2.3 * len(panels)), hspace=0.45)

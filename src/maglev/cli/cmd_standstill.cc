@@ -100,6 +100,13 @@ void evaluate(const Scenario& base, Case& c, const StandstillArgs& a) {
     c.error = e.what();
     return;
   }
+  // The fastest oscillatory pole the girder's deflection shows (girder share >= 0.02): a mode
+  // without the girder in it (a pitch or roll mode) cannot be fitted from this signal.
+  for (const auto& p : c.lin.poles)
+    if (p.z.imag() > 1e-12 && p.girder_share >= 0.02 && p.frequencyHz() < 50.0) {
+      c.seen = p;
+      break;
+    }
   if (!c.simulate) return;
   sim::RunOptions opt;
   opt.keep_series = true;
@@ -140,13 +147,6 @@ void evaluate(const Scenario& base, Case& c, const StandstillArgs& a) {
     return best <= 0.15 * f_lin;
   };
   c.sim_ok = match(c.lin.girder.frequencyHz(), c.sim_growth, c.sim_freq);
-  // The fastest oscillatory pole the girder's deflection shows (girder share >= 0.02): a mode
-  // without the girder in it (a pitch or roll mode) cannot be fitted from this signal.
-  for (const auto& p : c.lin.poles)
-    if (p.z.imag() > 1e-12 && p.girder_share >= 0.02 && p.frequencyHz() < 50.0) {
-      c.seen = p;
-      break;
-    }
   c.sim_worst_ok = match(c.seen.frequencyHz(), c.sim_worst_growth, c.sim_worst_freq);
   c.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }

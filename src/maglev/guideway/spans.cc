@@ -320,6 +320,7 @@ void Spans::release(int j, double t, double* g, Data& d) const {
     std::copy(q, q + kMaxModes, f.q.begin());
     std::copy(qd, qd + kMaxModes, f.qd.begin());
     f.t = t;
+    f.midspan = midspan(q);
     f.age = -1;  // record() at this same time counts it to 0
   }
   r = SpanRecord{};
@@ -382,7 +383,8 @@ void Spans::record(double t, const double* g, const double* dg, bool in_window, 
         f.qd[n] = a[2] * q + a[3] * qd;
       }
       f.t = t;
-      const double w = std::abs(midspan(f.q.data()));
+      f.midspan = midspan(f.q.data());
+      const double w = std::abs(f.midspan);
       if (in_window) {
         f.record.in_window = true;
         if (w > f.record.max_midspan) f.record.max_midspan = w, f.record.time_of_max = t;
@@ -399,12 +401,12 @@ void Spans::record(double t, const double* g, const double* dg, bool in_window, 
   d.n_free = kept;
   for (int i = 0; i < kFree; ++i) {
     d.slot_span[kLoaded + i] = i < d.n_free ? d.free[i].record.index : -1;
-    d.slot_midspan[kLoaded + i] = i < d.n_free ? midspan(d.free[i].q.data()) : 0.0;
+    d.slot_midspan[kLoaded + i] = i < d.n_free ? d.free[i].midspan : 0.0;
   }
   d.centre_span = model_.spanAt(position(t));
   const int j = d.centre_span >= 0 ? slotOf(d.centre_span) : 0;
   if (d.centre_span >= 0 && d.live[j].index == d.centre_span) {
-    d.centre_midspan = midspan(g + index(j, 0));
+    d.centre_midspan = d.slot_midspan[j];
     d.centre_accel = midspan(dg + kModal + index(j, 0));
   } else {
     d.centre_span = -1;

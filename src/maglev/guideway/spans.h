@@ -117,6 +117,7 @@ struct FreeSpan {
   SpanRecord record;
   std::array<double, kMaxModes> q{}, qd{};  ///< modal coordinates [m] and rates [m/s]
   double t = 0.0;                           ///< the time they are at [s]
+  double midspan = 0.0;                     ///< w(L/2) at that time [m]
   int age = 0;                              ///< steps since the last propagation
 };
 

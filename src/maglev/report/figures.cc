@@ -658,7 +658,12 @@ json prepareSweepFigures(const std::string& dir, const std::string& name, const 
                        {"color", "#2ca02c"}});
   markers.push_back({{"speed_kmh", 3.6 * p * f1}, {"label", "v/p = f_1"}, {"color", "#9467bd"}});
   return {{"kind", "sweep"}, {"name", name}, {"results", results.string()}, {"speed_column", "track.speed"},
-          {"group_column", has("controller.type") ? json("controller.type") : json(nullptr)},
+          {"group_columns", [&] {
+             json g = json::array();
+             for (const char* c : {"controller.type", "guideway.type"})
+               if (has(c)) g.push_back(c);
+             return g;
+           }()},
           {"markers", markers},
           {"description", "f_1 = " + fmt("%.3f", f1) + " Hz (unloaded girder), bogie spacing d = " + fmt("%g", d) +
                               " m, coil pitch p = " + fmt("%g", p) + " m; span " + fmt("%g", m.length) + " m"}};
