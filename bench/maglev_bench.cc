@@ -213,6 +213,19 @@ void runCase(benchmark::State& st, const std::string& file, const std::vector<st
 }
 void BM_Run10sStraightRandomPidsat(benchmark::State& st) { runCase(st, paper("straight_random_pidsat")); }
 void BM_Run10sStraightRandomRobustPi(benchmark::State& st) { runCase(st, paper("straight_random_robustpi")); }
+// The levitation chain (issue 17): the same 10-s run with the coil, chopper and PI current loop
+// and the real sensors (noise on every gap, accelerometer and current sensor, the observer's
+// rate). Budget: at most 1.5x BM_Run10sStraightRandomPidsat (docs/performance.md).
+void BM_Run10sStraightRandomPidsatCoilRealSensors(benchmark::State& st) {
+  runCase(st, paper("straight_random_pidsat"),
+          {"actuator.type=coil", "sensor.type=real", "sensor.rate=observer"});
+}
+void BM_Run10sStraightRandomPidsatCoil(benchmark::State& st) {
+  runCase(st, paper("straight_random_pidsat"), {"actuator.type=coil"});
+}
+void BM_Run10sStraightRandomPidsatRealSensors(benchmark::State& st) {
+  runCase(st, paper("straight_random_pidsat"), {"sensor.type=real", "sensor.rate=observer"});
+}
 // The same 10-s PIDSAT run on the elastic guideway (SPEC 12; docs/guideway.md): 25-m spans
 // from 60 m behind the start, so that the vehicle is on spans all the run (about 18 spans),
 // and the rigid run in the chain loop (the loop the spans run in, with its guideway empty).
@@ -244,6 +257,9 @@ BENCHMARK(BM_Run10sStraightRandomRobustPi)->Unit(benchmark::kMillisecond)->UseRe
 BENCHMARK(BM_Run10sStraightRandomPidsatSpans)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Run10sStraightRandomPidsatChain)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Run5sSinglePointPidsat)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Run10sStraightRandomPidsatCoilRealSensors)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Run10sStraightRandomPidsatCoil)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Run10sStraightRandomPidsatRealSensors)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

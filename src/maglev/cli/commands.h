@@ -63,6 +63,8 @@ void addSweepCommands(CLI::App& app, CommandRegistry& reg);
 void addPlotCommand(CLI::App& app, CommandRegistry& reg);
 /// standstill: the elastic guideway's standstill self-excitation study (cmd_standstill.cc).
 void addStandstillCommand(CLI::App& app, CommandRegistry& reg);
+/// robustness: the two controllers under the real levitation chain (robustness.cc).
+void addRobustnessCommand(CLI::App& app, CommandRegistry& reg);
 
 int cmdRun(const RunArgs& a, const std::atomic<bool>* stop);
 int cmdSperling(const SperlingArgs& a);

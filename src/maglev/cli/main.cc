@@ -72,6 +72,7 @@ int main(int argc, char** argv) {
   addSweepCommands(app, reg);
   addPlotCommand(app, reg);
   addStandstillCommand(app, reg);
+  addRobustnessCommand(app, reg);
 
   try {
     app.parse(argc, argv);

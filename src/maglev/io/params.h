@@ -13,6 +13,21 @@ namespace maglev {
 
 /// Calls `v` once per Scenario field (in file order): v.real / v.integer / v.boolean / v.choice /
 /// v.text / v.strings (see io/config.h for the signatures). Units "-" mean dimensionless.
+/// Calls `v` once per field of one [[fault]] entry (keys relative to the entry: "kind", ...).
+template <class V>
+void visitFault(FaultParams& f, V& v) {
+  v.choice("kind", f.kind,
+           {"amplifier_off", "current_stuck", "sensor_stuck", "sensor_bias", "sensor_dropout",
+            "sensor_noise", "accelerometer_off"},
+           "what fails (required; SPEC 11, docs/model.md)");
+  v.text("unit", f.unit, "the unit it fails on, as named in metrics.json (required)");
+  v.real("time", f.time, "s", 0.0, 1e5, "when it starts (required)");
+  v.real("value", f.value, "-", -1e6, 1e6,
+         "sensor_bias: the bias [m]; sensor_noise: the factor on sigma_g (> 0); required by both");
+  v.real("duration", f.duration, "s", 0.0, 1e5,
+         "how long it lasts; 0 = to the end of the run (sensor_dropout: required > 0)");
+}
+
 template <class V>
 void visitScenario(Scenario& s, V& v) {
   constexpr std::int64_t kInt64Max = std::numeric_limits<std::int64_t>::max();
@@ -207,6 +222,72 @@ void visitScenario(Scenario& s, V& v) {
          "current-loop gain K_p; 0 = designed, omega_c L_u(delta_0) (required > 0 for p)");
   v.real("actuator.loop_ki", act.loop_ki, "V/(A s)", 0.0, 1e9,
          "current-loop integral gain K_i; 0 = designed, omega_c R_u (unused for p)");
+
+  SensorParams& sen = s.sensor;
+  v.choice("sensor.type", sen.type, {"ideal", "real"},
+           "sensors: ideal (the true gap, rate, acceleration, current) or real (low-pass, "
+           "bias, noise, quantiser, delay; SPEC 10)");
+  v.choice("sensor.rate", sen.rate, {"true", "difference", "observer"},
+           "gap rate: true, difference (backward difference of the measured gap, then a "
+           "low-pass) or observer (gap and accelerometer fused)");
+  v.real("sensor.gap_cutoff", sen.gap_cutoff, "Hz", 0.0, 1e6,
+         "gap sensor's first-order low-pass f_g; 0 = none");
+  v.real("sensor.gap_bias", sen.gap_bias, "m", -0.01, 0.01, "gap sensor's bias");
+  v.real("sensor.gap_noise", sen.gap_noise, "m", 0.0, 0.01, "gap sensor's white noise, RMS sigma_g");
+  v.real("sensor.gap_quantum", sen.gap_quantum, "m", 0.0, 0.01,
+         "gap sensor's quantisation step q; 0 = none");
+  v.integer("sensor.gap_delay", sen.gap_delay, "periods", 0, 64,
+            "gap sensor's delay d in whole control periods: the controller at sample n sees "
+            "sample n - d");
+  v.real("sensor.accel_cutoff", sen.accel_cutoff, "Hz", 0.0, 1e6,
+         "accelerometer's first-order low-pass f_a; 0 = none");
+  v.real("sensor.accel_bias", sen.accel_bias, "m/s^2", -100.0, 100.0, "accelerometer's bias");
+  v.real("sensor.accel_noise", sen.accel_noise, "m/s^2", 0.0, 100.0,
+         "accelerometer's white noise, RMS sigma_a");
+  v.real("sensor.current_noise", sen.current_noise, "A", 0.0, 100.0,
+         "current sensor's white noise, RMS sigma_I (the current loop reads it)");
+  v.real("sensor.rate_cutoff", sen.rate_cutoff, "Hz", 0.0, 1e6,
+         "low-pass f_r after the backward difference (rate = difference); 0 = none");
+  v.real("sensor.observer_bandwidth", sen.observer_bandwidth, "Hz", 0.1, 1e5,
+         "observer poles' natural frequency omega_o / (2 pi) (rate = observer)");
+  v.real("sensor.observer_damping", sen.observer_damping, "-", 0.01, 10.0,
+         "observer poles' damping ratio");
+  v.integer("sensor.noise_seed", sen.noise_seed, "-", 0, kInt64Max,
+            "seed of the sensors' noise streams (one per sensor, from the seed and its place)");
+
+  LoadParams& load = s.load;
+  v.real("load.payload_mass", load.payload_mass, "kg", -1e5, 1e5,
+         "point mass added to the car body (single point: to the magnet); negative: a lighter "
+         "body (SPEC 11)");
+  v.real("load.payload_x", load.payload_x, "m", -20.0, 20.0,
+         "its longitudinal position on the body (forward +; vehicle only)");
+  v.real("load.payload_y", load.payload_y, "m", -5.0, 5.0,
+         "its lateral position on the body (left +; vehicle only)");
+  v.real("load.payload_time", load.payload_time, "s", 0.0, 1e5, "when the payload starts to board");
+  v.real("load.payload_ramp", load.payload_ramp, "s", 0.0, 1e5,
+         "boarding time: the mass rises linearly over it; 0 = a step");
+  v.boolean("load.feedforward_payload", load.feedforward_payload,
+            "tell PIDSAT's feedforward the payload (each unit's static share); false: nominal");
+  const auto timeFunction = [&v](const std::string& table, TimeFunctionParams& f,
+                                 std::string_view unit, std::string_view what) {
+    const std::string doc = std::string(what) + ": ";
+    v.choice(table + ".type", f.type, {"none", "step", "ramp", "sine", "gust", "table"},
+             doc + "none, step, ramp, sine, gust (1 - cos) or a CSV table of (t, value)");
+    v.real(table + ".amplitude", f.amplitude, unit, -1e8, 1e8,
+           doc + "step and ramp final value, sine amplitude, gust peak");
+    v.real(table + ".time", f.time, "s", 0.0, 1e5, doc + "start time t_0");
+    v.real(table + ".duration", f.duration, "s", 1e-6, 1e5, doc + "ramp rise time, gust length");
+    v.real(table + ".period", f.period, "s", 1e-6, 1e5, doc + "sine period");
+    v.text(table + ".table", f.table,
+           doc + "CSV file of (t [s], value) rows, linearly interpolated, end values held; a "
+                 "relative path in a scenario file is relative to that file");
+  };
+  timeFunction("load.force", load.force, "N",
+               "vertical force on the body centre (single point: on the magnet), z down");
+  timeFunction("load.pitch_moment", load.pitch_moment, "N m",
+               "pitch moment on the body, positive lifts the front (vehicle only)");
+  timeFunction("load.roll_moment", load.roll_moment, "N m",
+               "roll moment on the body, positive lowers the left side (vehicle only)");
 
   GuidewayParams& gw = s.guideway;
   v.choice("guideway.type", gw.type, {"rigid", "spans"},

@@ -7,14 +7,14 @@
 /// Composed continuous state, one std::array integrated by the same RK4:
 ///   [ plant states | actuator states (unit currents I_u, then 3 energy integrals) | guideway ]
 /// The guideway slice is empty with the rigid guideway (RigidGuideway); the elastic guideway
-/// (guideway::Spans, SPEC 12) holds its spans' modal coordinates and rates there.
+/// (guideway::Spans, SPEC 12; docs/guideway.md) holds its spans' modal coordinates there.
 ///
 /// Order inside one step (t_n = n dt):
-///   guideway step boundary (spans the coils reach by t_n+1 enter their slots) -> kinematics
-///   from the track sample (gaps, rates) -> the guideway's deflection under every coil (gap -=
-///   w, rate -= dw/dt) -> dynamics with the actual currents (ideal: the held command; coil:
-///   the current states) -> at a control sample: sensors (gap, rate, acceleration at t_n with
-///   the currents held over the previous step, current) -> controllers -> current loop ->
+///   guideway step boundary (the spans the coils reach by t_n+1 enter its slots) -> kinematics
+///   from the track sample (gaps, rates), then the guideway's deflection under every coil
+///   (gap -= w, rate -= dw/dt) -> dynamics with the actual currents (ideal: the held command;
+///   coil: the current states) -> at a control sample: sensors (gap, rate, acceleration at t_n
+///   with the currents held over the previous step, current) -> controllers -> current loop ->
 ///   chopper voltage held over the control period -> the actuator's dI/dt from the circuit
 ///   equation -> the guideway's modal derivative from the coil and contact forces.
 
@@ -23,6 +23,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 #include <limits>
 #include <type_traits>
 #include <vector>
@@ -32,12 +33,16 @@
 
 #include "maglev/actuator/coil.h"
 #include "maglev/control/controller.h"
+#include "maglev/fault/faults.h"
 #include "maglev/io/scenario.h"
+#include "maglev/load/loads.h"
 #include "maglev/metrics/run_metrics.h"
 #include "maglev/plant/common.h"
+#include "maglev/sensor/sensors.h"
 #include "maglev/sim/checks.h"
 #include "maglev/sim/events.h"
 #include "maglev/sim/simulation.h"
+#include "maglev/simd.h"
 
 namespace maglev::sim {
 
@@ -102,6 +107,7 @@ class Chain {
     Currents current{};
     Currents voltage{};
     std::array<std::uint8_t, kUnits> frozen{};
+    bool any_frozen = false;
   };
 
   Chain(const Scenario& sc, const Plant& plant)
@@ -109,6 +115,8 @@ class Chain {
         type_(actuator::parseType(sc.actuator.type)),
         circuit_(actuator::circuitOf(sc)),
         loop_design_(actuator::designLoop(sc, kCoilsPerUnit)),
+        sensor_design_(sensor::designSensors(sc)),
+        loads_(sc, plant),
         guideway_(sc, plant) {
     loop_.kp = loop_design_.kp;
     loop_.ki = loop_design_.ki;
@@ -123,6 +131,8 @@ class Chain {
   const actuator::Circuit& circuit() const { return circuit_; }
   const actuator::LoopDesign& loopDesign() const { return loop_design_; }
   const actuator::CurrentLoop& currentLoop() const { return loop_; }
+  const sensor::SensorDesign& sensorDesign() const { return sensor_design_; }
+  const load::Loads<Plant>& loads() const { return loads_; }
   const Guideway& guideway() const { return guideway_; }
 
   /// The plant's initial state (on the skids), zero currents and energies.
@@ -142,14 +152,14 @@ class Chain {
     }
     for (int u = 0; u < kUnits; ++u) {
       const double i = x[Layout::kActuatorAt + u];
-      cur[u] = i > 0.0 ? i : 0.0;
+      cur[u] = i > 0.0 ? i : 0.0;  // a select: the loop vectorises
     }
   }
 
-  /// Gaps, gap rates and rails of every coil in state `x` at the track sample's time: the
-  /// plant's kinematics, then the guideway's deflection under every coil.
+  /// Gaps, gap rates and rails of every coil in state `x` (the plant's kinematics; the
+  /// guideway's deflection is added here by issue 19).
   void kinematics(const State& x, const Sample& track, Workspace& ws) const {
-    plant_.kinematics(plantState(x), track, ws);
+    plant_.kinematicsAt(x.data() + Layout::kPlantAt, track, ws);
     guideway_.deflect(track.t, x.data() + Layout::kGuidewayAt, ws);
   }
 
@@ -161,7 +171,7 @@ class Chain {
     actualCurrents(x, held, cur);
     kinematics(x, track, ws);
     plantDynamics(t, x, cur, ws, dx, flags);
-    actuatorDerivative(x, held, ws, dx);
+    actuatorDerivative(cur, held, ws, dx);
     guidewayDerivative(t, x, ws, dx);
   }
 
@@ -170,43 +180,29 @@ class Chain {
     guideway_.derivative(t, x.data() + Layout::kGuidewayAt, ws, dx.data() + Layout::kGuidewayAt);
   }
 
-  /// The plant part of the derivative from the kinematics in `ws` with currents `cur`.
+  /// The plant part of the derivative from the kinematics in `ws` with currents `cur`, the
+  /// loads (payload, external forces) applied to the body's accelerations.
   void plantDynamics(double t, const State& x, const Currents& cur, Workspace& ws, State& dx,
                      bool flags) const {
-    PlantState dxp;
-    plant_.dynamics(t, plantState(x), cur, ws, dxp, flags);
-    std::copy(dxp.begin(), dxp.end(), dx.begin() + Layout::kPlantAt);
+    plant_.dynamicsAt(t, x.data() + Layout::kPlantAt, cur, ws, dx.data() + Layout::kPlantAt, flags);
+    if (loads_.active()) loads_.apply(t, dx.data() + Layout::kPlantAt);
   }
 
   /// The actuator part: each unit's dI/dt from the circuit equation (a frozen unit: 0, held by
   /// the voltage R I minus the motion EMF), and the energy integrals' rates. Zero for ideal.
-  void actuatorDerivative(const State& x, const Held& held, const Workspace& ws, State& dx) const {
+  /// `cur` are the actual currents (actualCurrents) of the state being differentiated.
+  void actuatorDerivative(const Currents& cur, const Held& held, const Workspace& ws, State& dx) const {
     double* d = dx.data() + Layout::kActuatorAt;
     if (!currentIsState()) {
       std::fill(d, d + Layout::kActuator, 0.0);
       return;
     }
-    double p_in = 0.0, p_r = 0.0, p_mech = 0.0;
-    for (int u = 0; u < kUnits; ++u) {
-      const double xi = x[Layout::kActuatorAt + u];
-      const double i = xi > 0.0 ? xi : 0.0;
-      const int c0 = Plant::unitFirstCoil(u);
-      const double* gap = ws.gap.data() + c0;
-      const double* rate = ws.gap_rate.data() + c0;
-      double voltage = held.voltage[u];
-      if (held.frozen[u]) {
-        d[u] = 0.0;
-        voltage = circuit_.resistance * i - circuit_.motionEmf(i, gap, rate, kCoilsPerUnit);
-      } else {
-        d[u] = circuit_.currentRate(voltage, i, gap, rate, kCoilsPerUnit);
-      }
-      p_in += voltage * i;
-      p_r += circuit_.resistance * i * i;
-    }
-    for (int c = 0; c < kCoils; ++c) p_mech -= ws.force[c] * ws.gap_rate[c];
-    d[kUnits] = p_in;
-    d[kUnits + 1] = p_r;
-    d[kUnits + 2] = p_mech;
+    static_assert(Plant::unitFirstCoil(kUnits - 1) == kCoilsPerUnit * (kUnits - 1),
+                  "the units' coils are contiguous");
+    actuator::unitCurrentRates(circuit_, {ws.gap.data(), ws.gap_rate.data(), ws.force.data(),
+                                          cur.data(), held.voltage.data(), held.frozen.data(),
+                                          held.any_frozen},
+                               kUnits, kCoilsPerUnit, d, d + kUnits);
   }
 
   /// After each RK4 step: the diodes keep every current state >= 0.
@@ -245,6 +241,8 @@ class Chain {
   actuator::Circuit circuit_;
   actuator::LoopDesign loop_design_;
   actuator::CurrentLoop loop_;
+  sensor::SensorDesign sensor_design_;
+  load::Loads<Plant> loads_;
   Guideway guideway_;
 };
 
@@ -254,7 +252,13 @@ template <class Plant, class Guideway = RigidGuideway>
 struct ChainData {
   static constexpr int kUnits = Plant::kUnits;
   using Held = typename Chain<Plant, Guideway>::Held;
+  ChainData(const Chain<Plant, Guideway>& chain, const Scenario& sc, const std::vector<std::string>& units)
+      : sensors(chain.sensorDesign()), faults(sc.faults, units), has_faults(!sc.faults.empty()) {}
   Held held;
+  sensor::SensorBank<kUnits> sensors;  ///< filter, delay-line and noise-stream states
+  fault::FaultSchedule faults;         ///< the [[fault]] list and when each took effect
+  fault::UnitFaults<kUnits> active{};  ///< what the faults do at the current sample
+  bool has_faults = false;
   std::array<double, kUnits> loop_integral{};
   std::array<std::uint8_t, kUnits> voltage_limit{};  ///< the chopper clamped at the last sample
   /// Units whose controller returns the chopper voltage (actuator.type = voltage, a user law).
@@ -267,6 +271,8 @@ struct ChainData {
   /// Somebody reads the accelerometer (a user law, the observer, the real sensors' columns):
   /// with the ideal actuator it costs one more plant evaluation per control sample.
   bool need_accel = true;
+  /// An exception thrown inside the loop, for the caller to rethrow (simulateChain).
+  std::exception_ptr error;
   typename Guideway::Data guideway;  ///< the guideway's run-time data (spans in the state, records)
 };
 
@@ -284,9 +290,16 @@ struct ChainAccumulator {
 
 /// Runs `plant` in the chain with one controller per unit (see the file comment for the
 /// order). As simulate(); `row(t, x, dx, currents, ws, ms, data)` receives the plant's state
-/// and derivative and the actual currents. No heap allocation per step.
+/// and derivative and the actual currents. No heap allocation per step. Compiled for the CPU's
+/// vector width (MAGLEV_TARGET_CLONES; without FMA contraction or reassociation every clone
+/// computes the same bits): its per-unit loops and the RK4 algebra on the composed state.
+#if defined(__GNUC__) && !defined(__clang__)
+#define MAGLEV_CHAIN_FLATTEN __attribute__((flatten))
+#else
+#define MAGLEV_CHAIN_FLATTEN
+#endif
 template <class Plant, class Guideway, class Ctrl, class RowFn>
-LoopInfo simulateChain(const Scenario& sc, const Chain<Plant, Guideway>& chain,
+MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario& sc, const Chain<Plant, Guideway>& chain,
                        std::array<Ctrl, Plant::kUnits>& ctrls, ChainData<Plant, Guideway>& data,
                        WindowAccumulator<Plant::kUnits>& acc,
                        ChainAccumulator<Plant::kUnits>& cacc, EventLog& events, RowFn&& row,
@@ -323,7 +336,8 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant, Guideway>& chain,
   Currents actual{};
   typename Plant::Workspace ws, stage_ws;
   std::array<control::Measurement, kUnits> truth;
-  std::array<double, kUnits> accel{};
+  std::array<double, kUnits> accel{}, true_gap{}, true_rate{}, meas_current{};
+  std::array<std::uint8_t, kUnits> forced{};
   plant::MetricSignals ms;
   LoopInfo info;
   plant::TrackCache<typename Plant::Sample> track;
@@ -333,6 +347,11 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant, Guideway>& chain,
   };
   bool energy_started = false;
 
+  // Anything thrown inside the loop (a user law, the row writer) is caught here and handed to
+  // the caller in data.error, which rethrows it after this function has returned: an exception
+  // must not unwind through this target-cloned function's frame (GCC 12 restores the caller's
+  // registers wrongly when unwinding out of a clone that realigns its stack for AVX-512).
+  try {
   for (std::int64_t n = 0;; ++n) {
     const double t = static_cast<double>(n) * dt;
     info.t_end = t;
@@ -352,12 +371,11 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant, Guideway>& chain,
           chain.kinematics(x, smp, ws);
         }
         plant.senseFrom(t, ws, truth);
-        for (int u = 0; u < kUnits; ++u) {
-          control::Measurement& m = data.meas[u];
-          m = truth[u];
-          m.accel = accel[u];
-          m.current = actual[u];
-        }
+        for (int u = 0; u < kUnits; ++u) true_gap[u] = truth[u].gap, true_rate[u] = truth[u].gap_rate;
+        if (data.has_faults) data.faults.at(t, data.active);
+        data.sensors.sample(true_gap.data(), true_rate.data(), accel.data(), actual.data(),
+                            data.has_faults ? data.active.sensors.data() : nullptr, data.meas.data());
+        for (int u = 0; u < kUnits; ++u) data.meas[u].t = t;
         for (int u = 0; u < kUnits; ++u) {
           const double out = ctrls[u].update(data.meas[u]);
           if (data.voltage_out[u]) {
@@ -368,32 +386,47 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant, Guideway>& chain,
           }
         }
         // Actuate: ideal holds the commands; coil runs each unit's current loop and chopper.
+        // Faults: amplifier_off (ideal: 0 A; coil: -U_dc, the integral frozen), current_stuck
+        // (ideal: the command held; coil: the current state frozen).
+        const auto& af = data.active;
         if (!is_state) {
-          for (int u = 0; u < kUnits; ++u) held.current[u] = data.commanded[u];
+          for (int u = 0; u < kUnits; ++u) {
+            if (data.has_faults && af.amplifier_off[u]) held.current[u] = 0.0;
+            else if (!(data.has_faults && af.current_stuck[u])) held.current[u] = data.commanded[u];
+          }
           chain.actualCurrents(x, held, actual);
           chain.plantDynamics(t, x, actual, ws, dx, true);
         } else {
-          const auto& loop = chain.currentLoop();
           const auto& circuit = chain.circuit();
+          for (int u = 0; u < kUnits; ++u) meas_current[u] = data.meas[u].current;
+          // The current loops of every unit at once; then what replaces a unit's loop: a
+          // voltage-mode law's output through the chopper, a failed amplifier's -U_dc.
+          for (int u = 0; u < kUnits; ++u)
+            forced[u] = data.voltage_out[u] | (data.has_faults ? af.amplifier_off[u] : std::uint8_t{0});
+          chain.currentLoop().updateAll(data.commanded.data(), meas_current.data(), forced.data(), kUnits,
+                                        data.loop_integral.data(), held.voltage.data(),
+                                        data.voltage_limit.data());
+          held.any_frozen = false;
           for (int u = 0; u < kUnits; ++u) {
-            bool lim = false;
-            if (data.voltage_out[u]) {
+            held.frozen[u] = data.has_faults ? af.current_stuck[u] : std::uint8_t{0};
+            held.any_frozen = held.any_frozen || held.frozen[u] != 0;
+            if (!forced[u]) continue;
+            if (data.has_faults && af.amplifier_off[u]) {
+              held.voltage[u] = -circuit.dc_voltage;
+              data.voltage_limit[u] = 1;
+            } else {
               const double vc = data.command_voltage[u];
               held.voltage[u] = circuit.chop(vc);
-              lim = vc > circuit.dc_voltage || vc < -circuit.dc_voltage;
-            } else {
-              held.voltage[u] = loop.update(data.commanded[u], data.meas[u].current,
-                                            data.loop_integral[u], lim);
+              data.voltage_limit[u] = (vc > circuit.dc_voltage || vc < -circuit.dc_voltage) ? 1 : 0;
             }
-            data.voltage_limit[u] = lim ? 1 : 0;
           }
         }
-        chain.actuatorDerivative(x, held, ws, dx);
+        chain.actuatorDerivative(actual, held, ws, dx);
         chain.guidewayDerivative(t, x, ws, dx);
       } else {
         chain.derivative(t, x, held, smp, ws, dx, true);
+        chain.actualCurrents(x, held, actual);
       }
-      chain.actualCurrents(x, held, actual);
       diverged = detail::beyond<Layout::kStates>(dx.data(), kDivergenceBound) ||
                  detail::beyond<kUnits>(data.commanded.data(), kDivergenceBound) ||
                  detail::beyond<kUnits>(held.voltage.data(), kDivergenceBound);
@@ -425,12 +458,15 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant, Guideway>& chain,
       }
     }
 
-    std::copy(x.begin() + Layout::kPlantAt, x.begin() + Layout::kPlantAt + Layout::kPlant, xp.begin());
-    std::copy(dx.begin() + Layout::kPlantAt, dx.begin() + Layout::kPlantAt + Layout::kPlant, dxp.begin());
     const bool in_window = t >= from;
     const bool row_due = n % row_stride == 0;
     chain.guideway().record(t, x.data() + Layout::kGuidewayAt, dx.data() + Layout::kGuidewayAt,
                             in_window, data.guideway);
+    // The plant's slices as its own state type, for its metric and output functions.
+    if (row_due)
+      std::copy(x.begin() + Layout::kPlantAt, x.begin() + Layout::kPlantAt + Layout::kPlant, xp.begin());
+    if (in_window || row_due)
+      std::copy(dx.begin() + Layout::kPlantAt, dx.begin() + Layout::kPlantAt + Layout::kPlant, dxp.begin());
     if (in_window || row_due) plant.metricSignals(t, xp, dxp, ms);
     if (in_window) {
       if (acc.t_first < 0.0) {
@@ -471,10 +507,6 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant, Guideway>& chain,
         acc.magnet_rows.push_back(ms.magnet_accel - ms.magnet_accel_geo);
       }
     }
-    cacc.e_in = x[Layout::kEnergyAt];
-    cacc.e_resistive = x[Layout::kEnergyAt + 1];
-    cacc.e_mech = x[Layout::kEnergyAt + 2];
-    cacc.w_end = chain.magneticEnergy(x, ws);
     if (row_due) {
       if (!row(t, xp, dxp, actual, ws, ms, data)) {
         info.steps_done = n;
@@ -495,6 +527,14 @@ LoopInfo simulateChain(const Scenario& sc, const Chain<Plant, Guideway>& chain,
     stepper.do_step(system, x, dx, t, dt);
     chain.project(x);
   }
+  } catch (...) {
+    data.error = std::current_exception();
+  }
+  // The energy balance at the last step evaluated (x and ws are that step's).
+  cacc.e_in = x[Layout::kEnergyAt];
+  cacc.e_resistive = x[Layout::kEnergyAt + 1];
+  cacc.e_mech = x[Layout::kEnergyAt + 2];
+  cacc.w_end = chain.magneticEnergy(x, ws);
   cacc.window_distance = plant.track().speed() * (acc.t_last - acc.t_first);
   chain.guideway().finish(x.data() + Layout::kGuidewayAt, data.guideway);
   events.finish(info.t_end);

@@ -113,6 +113,10 @@ std::vector<std::string> defaultColumnsOf(const Scenario& sc) {
     for (int u : Plant::defaultControllerUnits())
       for (const char* sig : kActuatorSignals) cols.push_back(sig + Plant::unitSuffix(u));
   }
+  if (sc.sensor.type != "ideal" || sc.sensor.rate != "true") {
+    for (int u : Plant::defaultControllerUnits())
+      for (const char* sig : {"gap_meas", "gap_rate_meas"}) cols.push_back(sig + Plant::unitSuffix(u));
+  }
   if (usesSpans(sc)) {
     cols.push_back("girder_deflection");
     cols.push_back("girder_accel");
@@ -259,7 +263,30 @@ void chainMetrics(const Scenario& sc, const Chain<Plant, Guideway>& chain,
     act["loop_time_constant_s"] = ld.time_constant;
     act["loop_static_gain"] = ld.static_gain;
   }
-  m["chain"] = {{"actuator", act}};
+  const auto& sd = chain.sensorDesign();
+  json sens = {{"type", sc.sensor.type}, {"rate", sc.sensor.rate}};
+  if (sd.real) {
+    sens["gap_filter_pole"] = sd.gap_a;
+    sens["gap_delay_periods"] = sd.gap_delay;
+    sens["accel_filter_pole"] = sd.accel_a;
+  }
+  if (sd.rate == sensor::RateKind::difference) sens["rate_filter_pole"] = sd.rate_a;
+  if (sd.rate == sensor::RateKind::observer) {
+    sens["observer_l1"] = sd.l1;
+    sens["observer_l2"] = sd.l2;
+    sens["observer_phi"] = {{sd.phi[0][0], sd.phi[0][1]}, {sd.phi[1][0], sd.phi[1][1]}};
+    sens["observer_gamma"] = {{sd.gamma[0][0], sd.gamma[0][1]}, {sd.gamma[1][0], sd.gamma[1][1]}};
+  }
+  json loads = {{"payload_mass", sc.load.payload_mass},
+                {"feedforward_payload", sc.load.feedforward_payload},
+                {"force", sc.load.force.type}};
+  if (Plant::kHasBody) {
+    loads["payload_x"] = sc.load.payload_x;
+    loads["payload_y"] = sc.load.payload_y;
+    loads["pitch_moment"] = sc.load.pitch_moment.type;
+    loads["roll_moment"] = sc.load.roll_moment.type;
+  }
+  m["chain"] = {{"actuator", act}, {"sensors", sens}, {"loads", loads}};
 }
 
 /// The elastic guideway's metrics (docs/formats.md 3.7): the model's modal parameters, the
@@ -337,13 +364,14 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
   std::unique_ptr<ChainData<Plant, Guideway>> data;
   if constexpr (kChain) {
     chain = std::make_unique<Chain<Plant, Guideway>>(sc, plant);
-    data = std::make_unique<ChainData<Plant, Guideway>>();
+    data = std::make_unique<ChainData<Plant, Guideway>>(*chain, sc, plant.unitNames());
     if constexpr (kLoop == Loop::spans) {
       // One record per span the run passes, allocated once.
       const double travel = std::abs(sc.track.speed) * sc.sim.duration + 2.0 * Plant::reach(sc);
       data->guideway.done.reserve(static_cast<std::size_t>(travel / sc.guideway.span_length) + 2 * guideway::kSlots);
     }
-    data->need_accel = control::kIsUnitController<Ctrl>;
+    data->need_accel = control::kIsUnitController<Ctrl> || sc.sensor.type == "real" ||
+                       sc.sensor.rate == "observer";
     if constexpr (control::kIsUnitController<Ctrl>) {
       for (int u = 0; u < Plant::kUnits; ++u) data->voltage_out[u] = ctrls[u].outputsVoltage() ? 1 : 0;
     }
@@ -420,6 +448,7 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
       return emit();
     };
     info = simulateChain(sc, *chain, ctrls, *data, acc, cacc, events, on_row, opt.stop, opt.progress);
+    if (data->error) std::rethrow_exception(data->error);
   } else {
     auto on_row = [&](double t, const typename Plant::State& x, const typename Plant::State& dx,
                       const typename Plant::Currents& cur, const typename Plant::Workspace& ws,
@@ -520,7 +549,10 @@ RunResult runWith(const Scenario& sc, const Rig<Plant>& rig, std::array<Ctrl, Pl
                 {"run", {{"steps", info.steps_done},
                          {"t_end", info.t_end},
                          {"version", MAGLEV_VERSION}}}};
-  if constexpr (kChain) res.report["run"]["loop"] = "chain";
+  if constexpr (kChain) {
+    res.report["run"]["loop"] = "chain";
+    if (usesChain(sc)) res.report["events"]["faults"] = data->faults.toJson(units, sc.sim.control_period);
+  }
   res.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   res.report["run"]["wall_time_s"] = res.wall_time;
   if (csv) {
@@ -565,6 +597,32 @@ RunResult runControllers(const Scenario& sc, const Rig<Plant>& rig, const RunOpt
   return runWith<Loop::chain>(sc, rig, ctrls, opt, beta1);
 }
 
+/// PIDSAT's feedforward per unit told the payload (load.feedforward_payload): each unit's
+/// static-equilibrium current at the target gap for its share of the loaded weight. The
+/// vehicle's body, rigid on 20 equal springs, shares the payload's weight as
+/// Loads::springShares; a module carries its two springs and itself on its two units, which at
+/// +-0.7 m balance the springs' moment about its centre (+-1.3 m).
+template <class Plant>
+std::vector<double> payloadFeedforward(const Scenario& sc, const Plant& plant,
+                                       const magnet::LevitationForce& force) {
+  const double g = sc.sim.gravity, gap = sc.sim.target_gap, mp = sc.load.payload_mass;
+  std::vector<double> out(Plant::kUnits);
+  if constexpr (Plant::kHasBody) {
+    const auto shares = load::Loads<Plant>::springShares(plant, mp, sc.load.payload_x, sc.load.payload_y, g);
+    const double preload = sc.vehicle.body_mass * g / Plant::kSprings;
+    const double ratio = plant.springX(0) / (0.5 * (plant.coilX(0) + plant.coilX(1)));
+    for (int m = 0; m < Plant::kModules; ++m) {
+      const double sa = preload + shares[2 * m], sb = preload + shares[2 * m + 1];
+      const double total = sa + sb + sc.vehicle.module_mass * g, diff = ratio * (sa - sb);
+      out[2 * m] = force.equilibriumCurrent(gap, 0.25 * (total + diff), 1.0);
+      out[2 * m + 1] = force.equilibriumCurrent(gap, 0.25 * (total - diff), 1.0);
+    }
+  } else {
+    out[0] = force.equilibriumCurrent(gap, (sc.single_point.mass + mp) * g / Plant::kCoils, 1.0);
+  }
+  return out;
+}
+
 template <class Plant>
 RunResult runPlant(const Scenario& sc, const RunOptions& opt) {
   resolveColumnsOf<Plant>(sc);  // fail on bad columns before building anything
@@ -591,9 +649,19 @@ RunResult runPlant(const Scenario& sc, const RunOptions& opt) {
   const double ff = !sc.controller.pidsat.feedforward             ? 0.0
                     : sc.controller.pidsat.feedforward_current > 0.0 ? sc.controller.pidsat.feedforward_current
                                                                      : plant.feedforwardCurrent();
-  return runControllers<Plant, control::PidSat>(sc, *rig, opt, 0.0, laws, [&](int) {
+  std::vector<double> ffs(Plant::kUnits, ff);
+  if (sc.controller.pidsat.feedforward && sc.controller.pidsat.feedforward_current == 0.0 &&
+      sc.load.feedforward_payload && sc.load.payload_mass != 0.0) {
+    try {
+      ffs = payloadFeedforward(sc, plant, rig->force);
+    } catch (const std::domain_error& e) {
+      throw std::invalid_argument(std::string("key 'load.feedforward_payload': the payload's static "
+                                              "load cannot be levitated at sim.target_gap: ") + e.what());
+    }
+  }
+  return runControllers<Plant, control::PidSat>(sc, *rig, opt, 0.0, laws, [&](int u) {
     return control::PidSat(sc.controller.pidsat, sc.controller.current_max, sc.sim.target_gap,
-                           ff, ts);
+                           ffs[u], ts);
   });
 }
 
