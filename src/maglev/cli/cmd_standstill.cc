@@ -22,7 +22,7 @@
 #include "maglev/cli/commands.h"
 #include "maglev/guideway/standstill.h"
 #include "maglev/io/config.h"
-#include "maglev/io/csv_writer.h"
+#include "maglev/io/files.h"
 #include "maglev/io/text.h"
 #include "maglev/report/figures.h"
 #include "maglev/sim/run.h"
@@ -244,9 +244,9 @@ int cmdStandstill(const StandstillArgs& a) {
     }
   }
   try {
-    fs::create_directories(a.out);
-  } catch (const fs::filesystem_error& e) {
-    std::fprintf(stderr, "maglev standstill: cannot create %s: %s\n", a.out.c_str(), e.code().message().c_str());
+    io::createFolder(a.out);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "maglev standstill: %s\n", e.what());
     return kExitError;
   }
   evaluateAll(base, cases, a, jobs, [&](int d, int n) {
@@ -386,13 +386,16 @@ int cmdStandstill(const StandstillArgs& a) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   js["wall_time_s"] = wall;
   try {
-    io::writeFileAtomic(a.out + "/standstill.json", js.dump(1) + "\n");
-    io::writeFileAtomic(a.out + "/cases.csv", csv);
-    io::writeFileAtomic(a.out + "/curves.csv", curve_csv);
-    io::writeFileAtomic(a.out + "/standstill.md",
-                        "# Standstill self-excitation (maglev standstill)\n\nElastic guideway:\n\n" + md +
-                            "\nRigid guideway (linear model):\n\n" + md_rigid + "\nStability boundaries (linear model):\n\n" +
-                            md_b);
+    // One result: the tables and the JSON committed as a set, standstill.json last (io/files.h).
+    io::PendingFile f_cases(a.out + "/cases.csv"), f_curves(a.out + "/curves.csv"),
+        f_md(a.out + "/standstill.md"), f_json(a.out + "/standstill.json");
+    f_cases.write(csv);
+    f_curves.write(curve_csv);
+    f_md.write("# Standstill self-excitation (maglev standstill)\n\nElastic guideway:\n\n" + md +
+               "\nRigid guideway (linear model):\n\n" + md_rigid + "\nStability boundaries (linear model):\n\n" +
+               md_b);
+    f_json.write(js.dump(1) + "\n");
+    io::commitTogether({&f_cases, &f_curves, &f_md, &f_json});
   } catch (const std::exception& e) {
     std::fprintf(stderr, "maglev standstill: %s\n", e.what());
     return kExitError;

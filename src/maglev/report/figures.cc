@@ -29,6 +29,7 @@
 #include "maglev/load/time_function.h"
 #include "maglev/sensor/sensors.h"
 #include "maglev/io/csv_writer.h"
+#include "maglev/io/files.h"
 #include "maglev/magnet/force.h"
 #include "maglev/metrics/sperling.h"
 #include "maglev/report/envelope.h"
@@ -258,6 +259,19 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
   }
   if (!report.contains("scenario") || !report.contains("metrics"))
     throw PlotInputError(mj.string() + ": no \"scenario\" or \"metrics\" object (not a maglev metrics.json?)");
+  // The pair must be one run's (io::commitTogether): the series' size and digest as recorded.
+  if (const json* rec = report.contains("run") ? &report["run"] : nullptr; rec && rec->contains("timeseries")) {
+    io::Digest d;
+    try {
+      d = io::fileDigest(csv.string());
+    } catch (const io::InputError& e) {
+      throw PlotInputError(e.what());
+    }
+    const json& ts = (*rec)["timeseries"];
+    if (ts.value("digest", "") != d.hex() || ts.value("bytes", std::uint64_t{0}) != d.bytes())
+      throw PlotInputError(dir + ": timeseries.csv does not belong to metrics.json (its size or digest differs "
+                           "from what metrics.json records: two runs wrote the folder); run it again");
+  }
   Scenario sc;
   try {
     sc = scenarioFromJson(report["scenario"]);
@@ -642,9 +656,11 @@ bool isSweepFolder(const std::string& dir) {
 json prepareSweepFigures(const std::string& dir, const std::string& name, const Scenario& sc) {
   const fs::path results = fs::path(dir) / "results.csv";
   std::string header;
-  {
-    std::ifstream in(results);
-    std::getline(in, header);
+  try {
+    const std::string text = io::readRegularFile(results.string());
+    header = text.substr(0, text.find('\n'));
+  } catch (const io::InputError& e) {
+    throw PlotInputError(e.what());
   }
   auto has = [&](const std::string& c) {
     std::stringstream ss(header);
