@@ -111,6 +111,7 @@ TEST(Spans, ModalFrequenciesAreTheClosedForm) {
   for (int n = 1; n <= guideway::kMaxModes; ++n) {
     const double k = n * std::numbers::pi / 25.0;
     EXPECT_NEAR(m.omega[n - 1], k * k * std::sqrt(2.5e10 / 5000.0), 1e-12 * m.omega[n - 1]) << n;
+    if (n == 1) RecordProperty("relative_difference_mode1", std::to_string(m.omega[0] / (k * k * std::sqrt(2.5e10 / 5000.0)) - 1.0));
   }
   EXPECT_NEAR(m.frequencyHz(1), 5.6199, 1e-4);
   p.span_length = 32.0, p.mass_per_length = 7000.0, p.bending_stiffness = 4e10;
@@ -148,6 +149,7 @@ TEST(Spans, ConstantForceCrossingASpanMatchesTheModalSeries) {
   EXPECT_GT(checked, 5000);
   EXPECT_GT(peak, 1.05 * p * guideway::midspanInfluence(m.length, m.bending_stiffness, 12.5));
   EXPECT_LT(worst / peak, 1e-3) << "largest difference " << worst << " m of " << peak << " m";
+  RecordProperty("relative_difference", std::to_string(worst / peak));
 }
 
 TEST(Spans, CrawlingForceFollowsTheStaticInfluenceLine) {
@@ -166,6 +168,7 @@ TEST(Spans, CrawlingForceFollowsTheStaticInfluenceLine) {
     worst = std::max(worst, std::abs(gw.midspan(g.data()) - p * guideway::midspanInfluence(m.length, m.bending_stiffness, a)));
   });
   EXPECT_LT(worst / peak, 1.5e-3) << worst;
+  RecordProperty("relative_difference", std::to_string(worst / peak));
 }
 
 TEST(Spans, WorkOfAMovingForceIsTheModalEnergyItPutsIn) {
@@ -190,6 +193,8 @@ TEST(Spans, WorkOfAMovingForceIsTheModalEnergyItPutsIn) {
   ASSERT_GT(energy, 1.0);
   EXPECT_NEAR(work / energy, 1.0, 1e-5) << work << " J against " << energy << " J";
   EXPECT_NEAR(work_state / energy, 1.0, 1e-7);
+  RecordProperty("trapezoid_relative", std::to_string(work / energy - 1.0));
+  RecordProperty("state_relative", std::to_string(work_state / energy - 1.0));
 }
 
 TEST(Spans, SpansLeftBehindVibrateFreely) {
@@ -229,6 +234,7 @@ TEST(Spans, SpansLeftBehindVibrateFreely) {
   });
   EXPECT_GT(seen_free, 100);
   EXPECT_LT(worst, 1e-6 * peak) << worst << " of " << peak;
+  RecordProperty("relative_difference", std::to_string(worst / peak));
 }
 
 /// The vehicle parked with its centre at midspan of span 0 (25 m from 0), levitated by PIDSAT
@@ -260,6 +266,8 @@ TEST(Spans, ParkedVehicleDeflectsTheSpanAsTheBeamFormulaSays) {
     }
   const double w = column(r, "girder_deflection").back();
   EXPECT_NEAR(w / beam, 1.0, 1e-3) << w << " m against " << beam << " m";
+  RecordProperty("midspan_mm", std::to_string(w * 1e3));
+  RecordProperty("relative_difference", std::to_string(w / beam - 1.0));
   EXPECT_NEAR(beam, 2.93e-3, 0.05e-3);
   // And near the DAF's static reference (the nominal loads, each coil (m_c + 10 m_m) g / 40).
   EXPECT_NEAR(w / (names["static_midspan_mm"].get<double>() * 1e-3), 1.0, 5e-3);
@@ -287,6 +295,7 @@ TEST(Spans, GapRateIncludesTheConvectiveTerm) {
   }
   ASSERT_GT(largest, 1e-3);
   EXPECT_LT(worst, 2e-3 * largest) << worst << " of " << largest;
+  RecordProperty("relative_difference", std::to_string(worst / largest));
 }
 
 TEST(Spans, VeryStiffGirderGivesTheRigidGuidewaysGaps) {
@@ -312,6 +321,7 @@ TEST(Spans, VeryStiffGirderGivesTheRigidGuidewaysGaps) {
   EXPECT_EQ(compared, 60);  // 20 unit gaps, 40 coil gaps
   EXPECT_LT(worst, 1e-6);
   EXPECT_GT(worst, 1e-8);  // the girder is there
+  RecordProperty("largest_gap_difference_um", std::to_string(worst * 1e6));
 }
 
 TEST(Spans, RunEnergyBalanceCloses) {
@@ -328,6 +338,7 @@ TEST(Spans, RunEnergyBalanceCloses) {
   EXPECT_EQ(e["dissipated_J"].get<double>(), 0.0);
   EXPECT_GT(e["released_J"].get<double>(), 0.0);
   EXPECT_LT(std::abs(e["balance_residual_J"].get<double>()) / work, 1e-6) << e.dump();
+  RecordProperty("relative_residual", std::to_string(e["balance_residual_J"].get<double>() / work));
 }
 
 TEST(Spans, RigidByDefaultAndSpansOnlyWhenAsked) {

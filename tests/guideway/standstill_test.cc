@@ -59,7 +59,11 @@ TEST(Standstill, LinearGirderPoleIsTheSimulatedOscillation) {
     const Scenario sc = parkedPoint(more);
     SCOPED_TRACE(sc.controller.type + " " + sc.actuator.type);
     const auto lin = guideway::linearStandstill(sc);
-    ASSERT_GT(lin.girder.girder_share, 0.9);
+    // The girder pole is the first bending mode's (5.62 Hz unloaded), not mode 2 (22.5 Hz),
+    // which a load at midspan does not reach (a pure girder pole). In it the magnet follows
+    // the rail, so the plant's displacement is of the girder's order (share 0.3-0.9).
+    ASSERT_GT(lin.girder.girder_share, 0.25);
+    ASSERT_NEAR(lin.girder.frequencyHz(), 5.6, 0.5);
     ASSERT_LT(std::abs(lin.fastest.z), 1.0);
     sim::RunOptions opt;
     opt.keep_series = true;
@@ -73,6 +77,8 @@ TEST(Standstill, LinearGirderPoleIsTheSimulatedOscillation) {
         best = std::abs(p.frequency - lin.girder.frequencyHz()), growth = p.growth;
     EXPECT_LT(best, 1e-3 * lin.girder.frequencyHz());
     EXPECT_NEAR(growth, lin.girder.s.real(), 0.01 * std::abs(lin.girder.s.real()) + 1e-3);
+    RecordProperty(sc.controller.type + "_" + sc.actuator.type + "_linear_growth", std::to_string(lin.girder.s.real()));
+    RecordProperty(sc.controller.type + "_" + sc.actuator.type + "_simulated_growth", std::to_string(growth));
   }
 }
 

@@ -80,8 +80,9 @@ StandstillLinear analyse(const Scenario& sc) {
   const auto& ld = chain.loopDesign();
   const double r_u = chain.circuit().resistance;
 
-  // The live girder coordinates: every mode of the spans the coils are on.
-  std::vector<int> gq;
+  // The live girder coordinates: every mode of the spans the coils are on (`first`: the
+  // positions in gq of their first modes).
+  std::vector<int> gq, first;
   if constexpr (G::kStates > 0) {
     const auto& gw = chain.guideway();
     std::vector<int> slots;
@@ -91,7 +92,10 @@ StandstillLinear analyse(const Scenario& sc) {
         slots.push_back(Spans::slotOf(k));
     }
     for (int j : slots)
-      for (int n = 0; n < gw.model().modes; ++n) gq.push_back(L::kGuidewayAt + Spans::index(j, n));
+      for (int n = 0; n < gw.model().modes; ++n) {
+        if (n == 0) first.push_back(static_cast<int>(gq.size()));
+        gq.push_back(L::kGuidewayAt + Spans::index(j, n));
+      }
   }
   const int nq = static_cast<int>(gq.size());
   auto rateOf = [&](int i) { return i + Spans::kModal; };
@@ -282,10 +286,14 @@ StandstillLinear analyse(const Scenario& sc) {
     Pole p;
     p.z = ev[k];
     p.s = std::log(p.z) / ts;
-    double g = 0.0, mech = 0.0;
-    for (int i = 0; i < nq; ++i) g = std::max(g, std::abs(vec(n - 2 * nq + i, k)));
-    for (int i = 0; i < kPos; ++i) mech = std::max(mech, std::abs(vec(i, k)) * plant.coordinateScale(i));
-    p.girder_share = g > 0.0 ? g / std::max(g, mech) : 0.0;
+    // The first bending mode's participation: its largest coordinate against the largest of
+    // every girder coordinate and plant displacement (a higher mode the loads do not reach,
+    // such as mode 2 under a load at midspan, is a pure girder pole of share 0 here).
+    double g = 0.0, other = 0.0;
+    for (int i : first) g = std::max(g, std::abs(vec(n - 2 * nq + i, k)));
+    for (int i = 0; i < nq; ++i) other = std::max(other, std::abs(vec(n - 2 * nq + i, k)));
+    for (int i = 0; i < kPos; ++i) other = std::max(other, std::abs(vec(i, k)) * plant.coordinateScale(i));
+    p.girder_share = g > 0.0 ? g / std::max(g, other) : 0.0;
     out.poles.push_back(p);
   }
   std::sort(out.poles.begin(), out.poles.end(), [](const Pole& x, const Pole& y) { return x.s.real() > y.s.real(); });

@@ -22,7 +22,7 @@ namespace maglev::guideway {
 /// s = ln(z) / T_s [1/s].
 struct Pole {
   std::complex<double> z, s;
-  double girder_share = 0.0;  ///< the eigenvector's girder participation (0..1)
+  double girder_share = 0.0;  ///< the eigenvector's first-bending-mode participation (0..1)
   double frequencyHz() const;
   double dampingRatio() const;
 };
@@ -30,7 +30,7 @@ struct Pole {
 /// The linear closed loop at standstill.
 struct StandstillLinear {
   std::vector<Pole> poles;     ///< every pole, the fastest-growing first
-  Pole girder;                 ///< the oscillatory pole with the largest girder share
+  Pole girder;                 ///< the oscillatory pole with the largest first-mode share
   Pole worst;                  ///< the oscillatory pole with the largest growth rate Re(s)
   Pole fastest;                ///< the pole of largest |z| (oscillatory or not): stable iff |z| < 1
   int states = 0;              ///< order of the discrete closed loop
