@@ -197,6 +197,8 @@ MAGLEV_TARGET_CLONES void Spans::fill(double t, SpanSample& s) const {
     s.seg_begin[s.segments] = p;
     s.seg_end[s.segments] = q;
     s.seg_slot[s.segments] = slotOf(span[p]);
+    auto& mask = s.seg_mask[static_cast<std::size_t>(s.segments)];
+    for (int r = 0; r < npad; ++r) mask[r] = (r >= p && r < q) ? 1.0 : 0.0;
     ++s.segments;
     p = q;
   }
@@ -209,15 +211,18 @@ MAGLEV_TARGET_CLONES void Spans::deflectionAt(double t, const double* g, double*
   const double* qd = g + kModal;
   const int nm = model_.modes, np = positions_;
   constexpr int npad = kMaxPositions;  // every position (the unused ones' shapes are zero)
-  // Each position's modal coordinates (its span's, spread over the span's run of positions),
-  // then the sums over the modes, vectorised over the positions.
+  // Each position's modal coordinates (its span's: the runs' masks times the span's value, in
+  // whole vectors: scalar stores into the arrays then read as vectors stall on the store
+  // forwarding), then the sums over the modes, vectorised over the positions. Exact: each
+  // position gets 1 * its span's value plus zeros.
   alignas(64) double w[kMaxPositions] = {}, wd[kMaxPositions] = {}, wt[kMaxPositions] = {};
-  alignas(64) double qn[kMaxPositions] = {}, qdn[kMaxPositions] = {};
   for (int n = 0; n < nm; ++n) {
+    alignas(64) double qn[kMaxPositions] = {}, qdn[kMaxPositions] = {};
     for (int k = 0; k < s.segments; ++k) {
       const int b = index(s.seg_slot[k], 0) + n;
       const double v = q[b], vd = qd[b];
-      for (int p = s.seg_begin[k]; p < s.seg_end[k]; ++p) qn[p] = v, qdn[p] = vd;
+      const double* mk = s.seg_mask[static_cast<std::size_t>(k)].data();
+      for (int p = 0; p < npad; ++p) qn[p] += mk[p] * v, qdn[p] += mk[p] * vd;
     }
     const double* ph = s.phi[n].data();
     const double* vdp = s.vdphi[n].data();

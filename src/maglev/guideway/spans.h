@@ -142,12 +142,15 @@ struct SpansData {
 /// What the guideway needs at one time, independent of the state: for every coil position its
 /// span's first state index (slot * kMaxModes; 0 off the row), the mode shapes
 /// sin(n pi xi / L) by mode and by position, and v times their slopes, all zero off the row;
-/// and the runs of consecutive positions on one span (positions are ordered front first).
+/// and the runs of consecutive positions on one span (positions are ordered front first), with
+/// a 0/1 mask of each run's positions.
 struct SpanSample {
   double t = std::numeric_limits<double>::quiet_NaN();
   int segments = 0;
   std::array<int, kLoaded + 1> seg_begin{}, seg_end{}, seg_slot{};
   alignas(64) std::array<int, kMaxPositions> base{};
+  /// Per run of positions (segment) 1 at its positions, 0 elsewhere (and at unused positions).
+  alignas(64) std::array<std::array<double, kMaxPositions>, kLoaded> seg_mask{};
   alignas(64) std::array<std::array<double, kMaxPositions>, kMaxModes> phi{};    ///< [n][p]
   alignas(64) std::array<std::array<double, kMaxPositions>, kMaxModes> vdphi{};  ///< [n][p]
   alignas(64) std::array<std::array<double, kMaxModes>, kMaxPositions> phi_p{};  ///< [p][n]
