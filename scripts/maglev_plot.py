@@ -872,8 +872,8 @@ def fig_sweep_speed(job, out):
     fig.subplots_adjust(left=0.08, right=0.98, top=1.0 - 0.85 / (HEAD_H + 2.3 * len(panels)),
                         bottom=0.5 / (HEAD_H + 2.3 * len(panels)), hspace=0.45)
     return fig, axes, "DAF, largest midspan deflection, gap error and W against speed from a sweep's results.csv; " \
-        "dotted lines: the speeds where the bogie-passing frequency v/d (or its half, third) meets the loaded " \
-        "girder's first frequency."
+        "dotted lines: the speeds where the bogie-passing frequency v/d (or its half, third) and the " \
+        "coil-passing frequency v/p meet the unloaded girder's first frequency f_1."
 
 
 def fig_standstill(job, out):

@@ -67,9 +67,10 @@ TEST(Registry, EveryFieldOnceWithDocUnitAndRange) {
   RegistryChecker checker;
   visitScenario(s, checker);
   EXPECT_TRUE(checker.problems.empty()) << ::testing::PrintToString(checker.problems);
-  // 138 fields in scenario.h: a new field needs a line in params.h (and this count bumped).
+  // 147 fields in scenario.h (138 + the 9 guideway keys of issue 19: guideway.* and
+  // track.start_position): a new field needs a line in params.h (and this count bumped).
   // (The [[fault]] list's entries are visited by visitFault: faultKeys().)
-  EXPECT_EQ(checker.keys.size(), 138u);
+  EXPECT_EQ(checker.keys.size(), 147u);
   EXPECT_EQ(std::set<std::string>(checker.keys.begin(), checker.keys.end()).size(),
             checker.keys.size());
   EXPECT_EQ(checker.keys, allKeys());
