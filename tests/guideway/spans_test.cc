@@ -299,12 +299,13 @@ TEST(Spans, GapRateIncludesTheConvectiveTerm) {
 }
 
 TEST(Spans, VeryStiffGirderGivesTheRigidGuidewaysGaps) {
-  // EI = 1e14 N m^2 (static deflection 0.75 um), one mode (f_1 = 355 Hz): the moving vehicle's
-  // unit gaps differ from the rigid guideway's by less than 1 um throughout.
+  // EI = 4e14 N m^2 (static deflection 0.19 um; 1e14 gave a largest difference of 0.95 um, too
+  // near the limit), one mode (f_1 = 711 Hz, omega_1 dt = 0.45): the moving vehicle's unit gaps
+  // differ from the rigid guideway's by less than 1 um throughout.
   const std::vector<std::string> base = {"sim.duration=2.5", "sim.metrics_from=2", "output.columns=gap_*"};
   Scenario rigid = loadScenario(source("scenarios/paper/straight_random_pidsat.toml"), base);
   std::vector<std::string> stiff = base;
-  for (const char* s : {"guideway.type=spans", "guideway.first_pier=-60", "guideway.bending_stiffness=1e14",
+  for (const char* s : {"guideway.type=spans", "guideway.first_pier=-60", "guideway.bending_stiffness=4e14",
                         "guideway.modes=1"})
     stiff.push_back(s);
   const auto a = run(rigid), b = run(loadScenario(source("scenarios/paper/straight_random_pidsat.toml"), stiff));
