@@ -235,6 +235,17 @@ void BM_Run10sStraightRandomPidsatSpans(benchmark::State& st) {
 void BM_Run10sStraightRandomPidsatChain(benchmark::State& st) {
   runCase(st, paper("straight_random_pidsat"), {}, true);
 }
+// Real sensors with the difference estimator: nobody reads the accelerometer or the current
+// sensor (PIDSAT, ideal actuator), so they are not sampled; ...Sampled records their columns,
+// which makes the loop sample them (one more plant evaluation and two noise draws per unit per
+// sample: the work every real-sensor run did before).
+void BM_Run10sStraightRandomPidsatRealSensorsDifference(benchmark::State& st) {
+  runCase(st, paper("straight_random_pidsat"), {"sensor.type=real", "sensor.rate=difference"});
+}
+void BM_Run10sStraightRandomPidsatRealSensorsDifferenceSampled(benchmark::State& st) {
+  runCase(st, paper("straight_random_pidsat"),
+          {"sensor.type=real", "sensor.rate=difference", "output.columns=default,accel_meas_*,current_meas_*"});
+}
 void BM_Run5sSinglePointPidsat(benchmark::State& st) {
   runCase(st, std::string(MAGLEV_SOURCE_DIR) + "/scenarios/single_point_pid_sine.toml");
 }
@@ -260,6 +271,8 @@ BENCHMARK(BM_Run5sSinglePointPidsat)->Unit(benchmark::kMillisecond)->UseRealTime
 BENCHMARK(BM_Run10sStraightRandomPidsatCoilRealSensors)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Run10sStraightRandomPidsatCoil)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Run10sStraightRandomPidsatRealSensors)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Run10sStraightRandomPidsatRealSensorsDifference)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Run10sStraightRandomPidsatRealSensorsDifferenceSampled)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

@@ -64,8 +64,10 @@ int main(int argc, char** argv) {
   reg.add(c_rep, [&] { return cmdReproduce(rep, reg.stop); });
   addSweepCommands(app, reg);
   addPlotCommand(app, reg);
-  addStandstillCommand(app, reg);
+  addComfortCommand(app, reg);
+  addExportCommand(app, reg);
   addRobustnessCommand(app, reg);
+  addStandstillCommand(app, reg);
 
   // Handlers first: a signal while the arguments are parsed is then already handled.
   installSignalHandlers();

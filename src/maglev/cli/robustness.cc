@@ -24,8 +24,11 @@
 #include <toml++/toml.h>
 
 #include "maglev/cli/commands.h"
+#include "maglev/cli/process.h"
 #include "maglev/io/config.h"
 #include "maglev/io/csv_writer.h"
+#include "maglev/io/files.h"
+#include "maglev/io/series_writer.h"
 #include "maglev/magnet/force.h"
 #include "maglev/plant/single_point.h"
 #include "maglev/plant/vehicle.h"
@@ -65,8 +68,8 @@ struct Study {
 };
 
 /// A bad study file: what() names the file and the entry.
-struct StudyError : std::runtime_error {
-  using std::runtime_error::runtime_error;
+struct StudyError : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
 };
 
 std::string findStudy(const std::string& given) {
@@ -100,11 +103,17 @@ std::vector<std::string> strings(const toml::table& t, const char* key, const st
 }
 
 Study loadStudy(const std::string& path) {
+  std::string content;
+  try {
+    content = io::readRegularFile(path);  // a regular file only (io/files.h): never a FIFO or folder
+  } catch (const io::InputError& e) {
+    throw StudyError(path + ": cannot read the study file: " + e.reason);
+  }
   toml::table t;
   try {
-    t = toml::parse_file(path);
+    t = toml::parse(content, path);
   } catch (const toml::parse_error& e) {
-    throw StudyError(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
+    throw StudyError(path + ":" + std::to_string(e.source().begin.line) + ": " + tomlErrorMessage(e, content));
   }
   Study s;
   s.file = path;
@@ -163,6 +172,7 @@ struct Job {
   Scenario sc;
   sim::RunResult result;
   std::string error;
+  bool stopped_in_setup = false;
 };
 
 double num(const json& v) { return v.is_number() ? v.get<double>() : std::nan(""); }
@@ -263,6 +273,10 @@ std::string markdownTable(const Study& st, const json& rows, double wall, unsign
 int runRobustness(const RobustnessArgs& a, const std::atomic<bool>* stop) {
   Study st;
   std::vector<Job> jobs;
+  // The study's tables are one result, committed together with robustness.json last (io/files.h).
+  const std::string md_path = a.out + "/robustness.md", csv_path = a.out + "/robustness.csv",
+                    json_path = a.out + "/robustness.json";
+  std::vector<std::string> targets = {md_path, csv_path, json_path};
   try {
     st = loadStudy(findStudy(a.study));
     std::map<std::string, std::pair<double, double>> nominal;  // file -> (ff, beta1)
@@ -304,9 +318,15 @@ int runRobustness(const RobustnessArgs& a, const std::atomic<bool>* stop) {
         }
       }
     }
-  } catch (const StudyError& e) {
-    std::fprintf(stderr, "maglev robustness: %s\n", e.what());
-    return kExitBadInput;
+    // An input that is one of the outputs is refused before anything runs (io::InputError).
+    for (const auto& j : jobs)
+      for (const std::string& f : {io::seriesFileName(j.sc.output.format), std::string("metrics.json")})
+        targets.push_back(j.dir + "/" + f);
+    io::refuseOutputAsInput(st.file, targets);
+    for (const auto& j : jobs) {
+      io::refuseOutputAsInput(j.file, targets);
+      for (const std::string& f : inputFiles(j.sc)) io::refuseOutputAsInput(f, targets);  // load tables
+    }
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "maglev robustness: %s\n", e.what());
     return kExitBadInput;
@@ -318,7 +338,9 @@ int runRobustness(const RobustnessArgs& a, const std::atomic<bool>* stop) {
     std::fprintf(stderr, "maglev robustness: no condition selected (--only names none of the study's)\n");
     return kExitBadInput;
   }
-  fs::create_directories(a.out);
+  // An output that cannot be written (a folder named robustness.json) fails now, not at the end.
+  io::createFolder(a.out);
+  io::checkOutputTargets(targets);
   const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
   const unsigned threads = std::min<unsigned>(a.jobs > 0 ? static_cast<unsigned>(a.jobs) : hw,
                                               static_cast<unsigned>(jobs.size()));
@@ -336,6 +358,8 @@ int runRobustness(const RobustnessArgs& a, const std::atomic<bool>* stop) {
         opt.out_dir = j.dir;
         opt.stop = stop;
         j.result = sim::runScenario(j.sc, opt);
+      } catch (const sim::SetupInterrupted&) {
+        j.stopped_in_setup = true;  // stopped before its first step: no files, as interrupted
       } catch (const std::exception& e) {
         j.error = e.what();
       }
@@ -357,8 +381,9 @@ int runRobustness(const RobustnessArgs& a, const std::atomic<bool>* stop) {
       return kExitError;
     }
   for (const auto& j : jobs)
-    if (j.result.status == sim::RunStatus::interrupted) {
-      std::fprintf(stderr, "maglev robustness: interrupted; no table written\n");
+    if (j.stopped_in_setup || j.result.status == sim::RunStatus::interrupted) {
+      std::fprintf(stderr, "maglev robustness: interrupted; the run folders hold complete files up to then, "
+                           "no table written%s\n", stoppedBy().c_str());
       return kExitInterrupted;
     }
 
@@ -379,7 +404,6 @@ int runRobustness(const RobustnessArgs& a, const std::atomic<bool>* stop) {
   for (const auto& c : st.cases) cases.push_back({{"name", c.name}, {"label", c.label}});
   const json out = {{"study", st.file}, {"name", st.name}, {"wall_time_s", wall}, {"threads", threads},
                     {"overrides", a.sets}, {"cases", cases}, {"conditions", conditions}, {"rows", rows}};
-  io::writeFileAtomic(a.out + "/robustness.json", out.dump(2) + "\n");
   std::string csv = "case,condition,controller,status,verdict,max_e_front_mm,max_e_rear_mm,e_rms_front_mm,"
                     "e_rms_rear_mm,peak_current_A,peak_voltage_V,contacts,W\n";
   for (const auto& row : rows) {
@@ -392,9 +416,14 @@ int runRobustness(const RobustnessArgs& a, const std::atomic<bool>* stop) {
     csv += "," + std::to_string(row["contacts"].get<long long>()) + "," +
            (row["W"].is_number() ? fmt(row["W"].get<double>(), 4) : std::string()) + "\n";
   }
-  io::writeFileAtomic(a.out + "/robustness.csv", csv);
   const std::string md = markdownTable(st, rows, wall, threads);
-  io::writeFileAtomic(a.out + "/robustness.md", md);
+  {
+    io::PendingFile md_file(md_path), csv_file(csv_path), json_file(json_path);
+    md_file.write(md);
+    csv_file.write(csv);
+    json_file.write(out.dump(2) + "\n");
+    io::commitTogether({&md_file, &csv_file, &json_file});
+  }
 
   int rc = kExitOk;
   if (!a.no_figures) {
@@ -434,7 +463,14 @@ void addRobustnessCommand(CLI::App& app, CommandRegistry& reg) {
       ->allow_extra_args(false)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   c->add_flag("--quiet", args->quiet, "Print nothing but errors");
   c->add_flag("--no-figures", args->no_figures, "Skip DIR/figures/ (no Python needed)");
-  reg.add(c, [args, &reg] { return runRobustness(*args, reg.stop); });
+  reg.add(c, [args, &reg] {
+    try {
+      return runRobustness(*args, reg.stop);
+    } catch (const std::exception& e) {  // io::IoError: an output that cannot be written
+      std::fprintf(stderr, "maglev robustness: error: %s\n", e.what());
+      return kExitError;
+    }
+  });
 }
 
 }  // namespace maglev::cli

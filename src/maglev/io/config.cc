@@ -18,6 +18,7 @@
 #include <variant>
 
 #include "maglev/io/params.h"
+#include "maglev/load/time_function.h"
 
 namespace maglev {
 
@@ -883,6 +884,17 @@ std::optional<Violation> firstViolation(const Scenario& s) {
              "output.columns must name at least one column (or \"default\"), "
              "and no name may be empty"};
   }
+  // Last, as it reads files: a load table must be a readable regular file of (t, value) rows.
+  for (const auto& [t, f] : {std::pair<const char*, const TimeFunctionParams*>{"load.force", &s.load.force},
+                             {"load.pitch_moment", &s.load.pitch_moment},
+                             {"load.roll_moment", &s.load.roll_moment}}) {
+    if (f->type != "table") continue;
+    try {
+      (void)load::readTable(f->table);
+    } catch (const std::invalid_argument& e) {
+      return V{{std::string(t) + ".table", std::string(t) + ".type"}, e.what()};
+    }
+  }
   return std::nullopt;
 }
 
@@ -1021,6 +1033,13 @@ void validateScenario(const Scenario& s, const std::string& file) {
   if (std::optional<Violation> v = firstViolation(s)) {
     throw ConfigError(file, 0, v->keys.front(), v->message);
   }
+}
+
+std::vector<std::string> inputFiles(const Scenario& s) {
+  std::vector<std::string> files;
+  for (const TimeFunctionParams* f : {&s.load.force, &s.load.pitch_moment, &s.load.roll_moment})
+    if (f->type == "table") files.push_back(f->table);
+  return files;
 }
 
 nlohmann::json scenarioToJson(const Scenario& s) {

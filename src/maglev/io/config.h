@@ -59,6 +59,10 @@ nlohmann::json getValue(const Scenario& s, const std::string& key);
 /// Cross-field checks (timing, gaps, run size, wavelengths); throws ConfigError naming the key.
 void validateScenario(const Scenario& s, const std::string& file);
 
+/// The files a run of `s` reads besides its scenario file: the CSV tables of the load time
+/// functions of type "table" (load.force, load.pitch_moment, load.roll_moment).
+std::vector<std::string> inputFiles(const Scenario& s);
+
 /// Every key as nested JSON objects following the dotted keys.
 nlohmann::json scenarioToJson(const Scenario& s);
 

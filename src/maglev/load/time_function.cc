@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <tuple>
 
 #include "maglev/io/csv_reader.h"
 
@@ -22,21 +23,26 @@ TimeFunction::TimeFunction(const TimeFunctionParams& p, const std::string& key)
   else if (p.type == "table") kind_ = Kind::table;
   else throw std::invalid_argument("key '" + key + ".type': unknown function '" + p.type + "'");
   if (kind_ != Kind::table) return;
-  io::CsvTable tab;
   try {
-    tab = io::readCsv(p.table);
-  } catch (const std::exception& e) {
+    std::tie(t_, v_) = readTable(p.table);
+  } catch (const std::invalid_argument& e) {
     throw std::invalid_argument("key '" + key + ".table': " + e.what());
   }
+}
+
+std::pair<std::vector<double>, std::vector<double>> readTable(const std::string& path) {
+  io::CsvTable tab;
+  try {
+    tab = io::readCsv(path);  // a regular file only (io/files.h): a FIFO or folder is refused
+  } catch (const std::exception& e) {
+    throw std::invalid_argument(e.what());
+  }
   if (tab.columns.size() != 2 || tab.columns[0].empty())
-    throw std::invalid_argument("key '" + key + ".table': " + p.table +
-                                ": expected two columns (t [s], value) and at least one row");
+    throw std::invalid_argument(path + ": expected two columns (t [s], value) and at least one row");
   for (std::size_t i = 1; i < tab.columns[0].size(); ++i)
     if (!(tab.columns[0][i] > tab.columns[0][i - 1]))
-      throw std::invalid_argument("key '" + key + ".table': " + p.table + ": t must increase "
-                                  "strictly (data row " + std::to_string(i + 1) + ")");
-  t_ = std::move(tab.columns[0]);
-  v_ = std::move(tab.columns[1]);
+      throw std::invalid_argument(path + ": t must increase strictly (data row " + std::to_string(i + 1) + ")");
+  return {std::move(tab.columns[0]), std::move(tab.columns[1])};
 }
 
 TimeFunction TimeFunction::fromTable(std::vector<double> t, std::vector<double> value) {

@@ -30,9 +30,11 @@
 #include "maglev/sensor/sensors.h"
 #include "maglev/io/csv_writer.h"
 #include "maglev/io/files.h"
+#include "maglev/io/series_writer.h"
 #include "maglev/magnet/force.h"
 #include "maglev/metrics/sperling.h"
 #include "maglev/report/envelope.h"
+#include "maglev/sweep/sweep.h"
 #include "maglev/track/random_profile.h"
 #include "maglev/track/track.h"
 
@@ -246,32 +248,17 @@ double jnum(const json& m, const char* key) {
 
 /// One run of a set: reads it, writes its derived data, returns its entry of the job.
 json prepareRun(const std::string& dir, const std::string& data_prefix) {
-  const fs::path csv = fs::path(dir) / "timeseries.csv", mj = fs::path(dir) / "metrics.json";
-  if (!fs::is_directory(dir)) throw PlotInputError(dir + ": no such run folder");
-  for (const fs::path& p : {csv, mj})
-    if (!fs::is_regular_file(p))
-      throw PlotInputError(dir + ": no " + p.filename().string() + " (not a `maglev run` output folder?)");
-  json report;
+  // The pair must be one run's (io::commitTogether): metrics.json and the series file it records
+  // (timeseries.csv or timeseries.h5), with the size and digest it records.
+  io::RunPair pair;
   try {
-    report = json::parse(slurp(mj));
-  } catch (const json::exception& e) {
-    throw PlotInputError(mj.string() + ": not valid JSON: " + e.what());
+    pair = io::openRunPair(dir);
+  } catch (const io::InputError& e) {
+    throw PlotInputError(e.what());
   }
-  if (!report.contains("scenario") || !report.contains("metrics"))
-    throw PlotInputError(mj.string() + ": no \"scenario\" or \"metrics\" object (not a maglev metrics.json?)");
-  // The pair must be one run's (io::commitTogether): the series' size and digest as recorded.
-  if (const json* rec = report.contains("run") ? &report["run"] : nullptr; rec && rec->contains("timeseries")) {
-    io::Digest d;
-    try {
-      d = io::fileDigest(csv.string());
-    } catch (const io::InputError& e) {
-      throw PlotInputError(e.what());
-    }
-    const json& ts = (*rec)["timeseries"];
-    if (ts.value("digest", "") != d.hex() || ts.value("bytes", std::uint64_t{0}) != d.bytes())
-      throw PlotInputError(dir + ": timeseries.csv does not belong to metrics.json (its size or digest differs "
-                           "from what metrics.json records: two runs wrote the folder); run it again");
-  }
+  const fs::path csv = pair.series, mj = pair.metrics_path;
+  const bool from_h5 = csv.extension() == ".h5";
+  json report = std::move(pair.report);
   Scenario sc;
   try {
     sc = scenarioFromJson(report["scenario"]);
@@ -329,9 +316,12 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
   // must not be drawn at a time inside).
   std::unique_ptr<Envelope> env_pre, env_win;
   std::vector<double> t_all, tw, x, row;
+  // A timeseries.h5 is not read by the script: while the run is short enough to be drawn whole,
+  // its drawn columns are kept here and written to the data folder as CSV.
+  std::vector<std::vector<double>> whole_cols;
   const double window_from = sc.sim.metrics_from - 1e-12;
   try {
-    io::streamCsv(
+    io::streamSeries(
         csv.string(),
         [&](const std::vector<std::string>& names) {
           auto find = [&](const std::string& name) {
@@ -367,11 +357,14 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
           env_pre = std::make_unique<Envelope>(drawn.size(), kDrawBuckets);
           env_win = std::make_unique<Envelope>(drawn.size(), kDrawBuckets);
           row.resize(drawn.size());
+          if (from_h5) whole_cols.assign(drawn.size(), {});
         },
         [&](std::span<const double> r) {
           const double t = r[t_col];
           if (t_all.size() <= kDrawWholeRows) t_all.push_back(t);
           for (std::size_t k = 0; k < drawn.size(); ++k) row[k] = r[drawn[k]];
+          if (from_h5 && t_all.size() <= kDrawWholeRows)
+            for (std::size_t k = 0; k < drawn.size(); ++k) whole_cols[k].push_back(row[k]);
           // The figures' own test of the window (maglev_plot.py: t >= metrics_from).
           (t >= sc.sim.metrics_from ? env_win : env_pre)->add(row);
           if (have_sig && t >= window_from) {
@@ -380,6 +373,8 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
           }
         });
   } catch (const io::CsvError& e) {
+    throw PlotInputError(e.what());
+  } catch (const io::InputError& e) {
     throw PlotInputError(e.what());
   }
 
@@ -390,6 +385,10 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
   std::vector<double> t_drawn;
   if (whole) {
     t_drawn = std::move(t_all);
+    if (from_h5) {  // the script reads CSV: the drawn columns, every row
+      series = data_prefix + "_series.csv";
+      writeColumns(series, drawn_names, whole_cols);
+    }
   } else {
     auto cols = env_pre->columns();
     const auto win = env_win->columns();
@@ -399,6 +398,7 @@ json prepareRun(const std::string& dir, const std::string& data_prefix) {
     writeColumns(series, drawn_names, cols);
   }
   t_all = {};
+  whole_cols = {};
 
   json run = {{"dir", dir},
               {"timeseries", csv.string()},
@@ -634,12 +634,21 @@ json prepareRunSet(const std::vector<std::string>& run_dirs, const std::string& 
   json runs = json::array();
   for (std::size_t k = 0; k < run_dirs.size(); ++k)
     runs.push_back(prepareRun(run_dirs[k], data_dir + "/" + name + "_run" + std::to_string(k + 1)));
-  // Labels: the controller, plus the folder name where that alone is ambiguous.
-  for (auto& r : runs) {
+  // Labels: the controller, plus what tells the runs apart where that alone is ambiguous: a
+  // sweep run's parameter values (its sweep_run.json, docs/sweeps.md), else the folder name.
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    auto& r = runs[k];
     int same = 0;
     for (const auto& o : runs) same += o["controller"] == r["controller"];
-    r["label"] = same > 1 ? r["controller"].get<std::string>() + " (" + r["name"].get<std::string>() + ")"
-                          : r["controller"].get<std::string>();
+    std::string what = r["name"].get<std::string>();
+    if (const fs::path info = fs::path(run_dirs[k]) / "sweep_run.json"; fs::exists(info)) {
+      try {
+        what = json::parse(io::readRegularFile(info.string())).at("label").get<std::string>();
+      } catch (const std::exception&) {
+        // not a sweep run's file (or not a regular one): keep the folder name
+      }
+    }
+    r["label"] = same > 1 ? r["controller"].get<std::string>() + " (" + what + ")" : r["controller"].get<std::string>();
   }
   bool one_case = true;
   for (const auto& r : runs) one_case = one_case && r["case"] == runs[0]["case"];
@@ -648,26 +657,34 @@ json prepareRunSet(const std::vector<std::string>& run_dirs, const std::string& 
   return {{"kind", "runs"}, {"name", name}, {"description", description}, {"runs", runs}};
 }
 
-bool isSweepFolder(const std::string& dir) {
-  return fs::is_regular_file(fs::path(dir) / "results.csv") && fs::is_regular_file(fs::path(dir) / "sweep.json") &&
-         !fs::is_regular_file(fs::path(dir) / "timeseries.csv");
-}
-
-json prepareSweepFigures(const std::string& dir, const std::string& name, const Scenario& sc) {
-  const fs::path results = fs::path(dir) / "results.csv";
-  std::string header;
+namespace {
+/// The header line of dir/results.csv. Throws PlotInputError.
+std::string resultsHeader(const std::string& dir) {
   try {
-    const std::string text = io::readRegularFile(results.string());
-    header = text.substr(0, text.find('\n'));
+    const std::string text = io::readRegularFile((fs::path(dir) / "results.csv").string());
+    return text.substr(0, text.find('\n'));
   } catch (const io::InputError& e) {
     throw PlotInputError(e.what());
   }
-  auto has = [&](const std::string& c) {
-    std::stringstream ss(header);
-    for (std::string cell; std::getline(ss, cell, ',');)
-      if (cell == c || cell == "\"" + c + "\"") return true;
-    return false;
-  };
+}
+bool headerHas(const std::string& header, const std::string& c) {
+  std::stringstream ss(header);
+  for (std::string cell; std::getline(ss, cell, ',');)
+    if (cell == c || cell == "\"" + c + "\"") return true;
+  return false;
+}
+}  // namespace
+
+bool isGuidewaySpeedSweep(const std::string& dir) {
+  if (!isSweepDir(dir)) return false;
+  const std::string header = resultsHeader(dir);
+  return headerHas(header, "daf") && headerHas(header, "track.speed");
+}
+
+json prepareSpeedSweepFigures(const std::string& dir, const std::string& name, const Scenario& sc) {
+  const fs::path results = fs::path(dir) / "results.csv";
+  const std::string header = resultsHeader(dir);
+  auto has = [&](const std::string& c) { return headerHas(header, c); };
   if (!has("daf"))
     throw PlotInputError(dir + ": results.csv has no guideway columns (daf, max_midspan_mm): not a sweep on "
                          "the elastic guideway (docs/guideway.md)");
@@ -682,7 +699,7 @@ json prepareSweepFigures(const std::string& dir, const std::string& name, const 
                        {"label", k == 1 ? "v/d = f_1" : "v/d = f_1/" + std::to_string(k)},
                        {"color", "#2ca02c"}});
   markers.push_back({{"speed_kmh", 3.6 * p * f1}, {"label", "v/p = f_1"}, {"color", "#9467bd"}});
-  return {{"kind", "sweep"}, {"name", name}, {"results", results.string()}, {"speed_column", "track.speed"},
+  return {{"kind", "speed_sweep"}, {"name", name}, {"results", results.string()}, {"speed_column", "track.speed"},
           {"group_columns", [&] {
              json g = json::array();
              for (const char* c : {"controller.type", "guideway.type"})
@@ -1008,6 +1025,85 @@ std::vector<Figure> renderFigures(const Renderer& r, const std::vector<json>& jo
     out.push_back({f.value("file", ""), f.value("set", ""), f.value("kind", ""), f.value("title", ""),
                    f.value("caption", "")});
   return out;
+}
+
+bool isSweepDir(const std::string& dir) {
+  return fs::is_regular_file(fs::path(dir) / "sweep.json") && fs::is_regular_file(fs::path(dir) / "results.csv");
+}
+
+json prepareSweepFigures(const std::string& sweep_dir, const std::string& metric, const std::string& x,
+                         const std::string& series) {
+  try {
+    // results.csv checked against the size and digest its sweep.json records (as summarize).
+    const sweep::Table t = sweep::readResultsDir(sweep_dir);
+    std::string name = folderName(sweep_dir);
+    try {
+      name = json::parse(io::readRegularFile((fs::path(sweep_dir) / "sweep.json").string())).value("name", name);
+    } catch (const std::exception& e) {
+      throw PlotInputError(sweep_dir + "/sweep.json: " + e.what());
+    }
+    // The varied keys: the columns between index, id, status, error and the first metric.
+    std::vector<std::string> axes;
+    const auto& metrics = sweep::metricColumns();
+    for (std::size_t c = 4; c < t.header.size(); ++c) {
+      if (std::find(metrics.begin(), metrics.end(), t.header[c]) != metrics.end()) break;
+      axes.push_back(t.header[c]);
+    }
+    if (axes.empty() && x.empty()) throw PlotInputError(sweep_dir + ": the sweep varies no key: nothing to plot against");
+    const std::string xk = x.empty() ? axes.front() : t.header[sweep::resultColumn(t, x, "--x")];
+    std::string sk = series;
+    if (sk.empty()) {
+      for (const auto& a : axes)
+        if (a != xk) {
+          sk = a;
+          break;
+        }
+    } else if (sk == "-") {
+      sk.clear();
+    } else {
+      sk = t.header[sweep::resultColumn(t, sk, "--series")];
+    }
+    const std::string mk = t.header[sweep::resultColumn(t, metric, "--metric")];
+    const sweep::Pivot p = sweep::pivot(t, sk.empty() ? xk : sk, sk.empty() ? std::string() : xk, mk);
+    // Lines: one per series value (the pivot's rows), x along the columns; without a series,
+    // the pivot is over x alone (its rows) with one column.
+    json lines = json::array();
+    bool averaged = false;
+    auto add_line = [&](const json& value, const std::vector<std::string>& xs,
+                        const std::vector<std::optional<double>>& ys, const std::vector<std::optional<double>>& sd,
+                        const std::vector<std::int64_t>& n) {
+      json l = {{"value", value}, {"x", json::array()}, {"y", json::array()}, {"std", json::array()}, {"n", json::array()}};
+      for (std::size_t i = 0; i < xs.size(); ++i) {
+        if (!ys[i]) continue;
+        l["x"].push_back(sweep::cellValue(xs[i]));
+        l["y"].push_back(*ys[i]);
+        l["std"].push_back(*sd[i]);
+        l["n"].push_back(n[i]);
+        averaged = averaged || n[i] > 1;
+      }
+      lines.push_back(l);
+    };
+    if (sk.empty()) {
+      std::vector<std::optional<double>> ys, sd;
+      std::vector<std::int64_t> n;
+      for (std::size_t i = 0; i < p.rows.size(); ++i) ys.push_back(p.mean[i][0]), sd.push_back(p.sd[i][0]), n.push_back(p.n[i][0]);
+      add_line(nullptr, p.rows, ys, sd, n);
+    } else {
+      for (std::size_t i = 0; i < p.rows.size(); ++i) add_line(sweep::cellValue(p.rows[i]), p.cols, p.mean[i], p.sd[i], p.n[i]);
+    }
+    json job = {{"kind", "sweep"}, {"name", name}, {"metric", mk}, {"x", xk},
+                {"series", sk.empty() ? json(nullptr) : json(sk)}, {"lines", lines}, {"averaged", averaged},
+                {"description", std::to_string(t.rows.size()) + " runs of the sweep in " + sweep_dir +
+                                    (averaged ? "; each point the mean over the runs that share its values" : "")},
+                {"heatmap", nullptr}};
+    if (!sk.empty()) {
+      const json pj = sweep::pivotJson(p);
+      job["heatmap"] = {{"row_key", sk}, {"col_key", xk}, {"rows", pj["rows"]}, {"cols", pj["cols"]}, {"cells", pj["mean"]}};
+    }
+    return job;
+  } catch (const sweep::SweepError& e) {
+    throw PlotInputError(sweep_dir + ": " + e.what());
+  }
 }
 
 }  // namespace maglev::report

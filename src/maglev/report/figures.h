@@ -73,14 +73,15 @@ inline constexpr double kSpectrumLongUpTo = 100.0;
 nlohmann::json prepareRunSet(const std::vector<std::string>& run_dirs, const std::string& name,
                              const std::string& data_dir);
 
-/// True for a `maglev sweep` output folder (results.csv and sweep.json, no timeseries.csv).
-bool isSweepFolder(const std::string& dir);
+/// True for a sweep folder whose results.csv has the elastic guideway's columns (daf, ...) and a
+/// track.speed axis: `maglev plot` draws prepareSpeedSweepFigures' figure for it as well.
+bool isGuidewaySpeedSweep(const std::string& dir);
 
 /// The job of a guideway speed sweep's figure (DAF, largest midspan deflection, gap error and W
 /// against speed, per controller) from its results.csv; `sc` gives the vehicle and girder
 /// (the marked resonance speeds). Throws PlotInputError for a sweep without the guideway's
 /// columns or without a track.speed axis.
-nlohmann::json prepareSweepFigures(const std::string& dir, const std::string& name, const Scenario& sc);
+nlohmann::json prepareSpeedSweepFigures(const std::string& dir, const std::string& name, const Scenario& sc);
 
 /// Prepares the model figures from the force, eddy and irregularity parameters of `sc`:
 /// force against current at several gaps for each force model, the eddy factor against speed,
@@ -103,6 +104,18 @@ struct RenderOptions {
   /// Called after each figure: (done, total, file name). May be empty.
   std::function<void(int, int, const std::string&)> progress;
 };
+
+/// Whether `dir` is a sweep output folder (sweep.json and results.csv, docs/sweeps.md).
+bool isSweepDir(const std::string& dir);
+
+/// The job of a sweep's figures (`maglev plot SWEEP_DIR`): `metric` (a results.csv column)
+/// against the key `x` (default: the first varied key), one line per value of `series`
+/// (default: the second varied key, if any; "-" for none), and, with two keys, a heat map of
+/// the metric over them; every point the mean over the runs that share its values
+/// (sweep::pivot). Throws PlotInputError for an unknown column (with a suggestion) or a sweep
+/// without varied keys.
+nlohmann::json prepareSweepFigures(const std::string& sweep_dir, const std::string& metric,
+                                   const std::string& x, const std::string& series);
 
 /// Renders `jobs` (from prepareRunSet / prepareModelFigures) with the script, writes
 /// out_dir/manifest.json (the script's, with per-figure pixel statistics) and returns the

@@ -268,8 +268,8 @@ struct ChainData {
   std::array<double, kUnits> commanded{};
   std::array<double, kUnits> command_voltage{};  ///< a voltage-driven unit's output before the chopper
   std::array<control::Measurement, kUnits> meas{};  ///< what the controllers saw last
-  /// Somebody reads the accelerometer (a user law, the observer, the real sensors' columns):
-  /// with the ideal actuator it costs one more plant evaluation per control sample.
+  /// Somebody reads the accelerometer (a user law, the observer, an accel_meas column): with the
+  /// ideal actuator it costs one more plant evaluation per control sample.
   bool need_accel = true;
   /// An exception thrown inside the loop, for the caller to rethrow (simulateChain).
   std::exception_ptr error;
@@ -315,16 +315,7 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
   odeint::runge_kutta4<State, double, State, double, odeint::array_algebra> stepper;
   const Plant& plant = chain.plant();
 
-  const double dt = sc.sim.dt;
-  const std::int64_t n_steps = std::llround(sc.sim.duration / dt);
-  const std::int64_t ctrl_stride = std::max<std::int64_t>(1, std::llround(sc.sim.control_period / dt));
-  const std::int64_t row_stride = std::max<std::int64_t>(1, std::llround(sc.output.every / dt));
-  const double from = sc.sim.metrics_from - 0.5 * dt;
-  const double target = sc.sim.target_gap;
-  const double current_max = sc.controller.current_max;
-  const std::int64_t window_rows = (n_steps - std::llround(sc.sim.metrics_from / dt)) / row_stride + 2;
-  for (auto& v : acc.body) v.reserve(static_cast<std::size_t>(std::max<std::int64_t>(window_rows, 0)));
-  acc.magnet_rows.reserve(static_cast<std::size_t>(std::max<std::int64_t>(window_rows, 0)));
+  const auto [dt, n_steps, ctrl_stride, row_stride, from, target, current_max] = detail::loopTiming(sc, acc);
   const bool is_state = chain.currentIsState();
   // The accelerometer with the ideal actuator reads the derivative with the currents held over
   // the previous step: one more plant evaluation per sample, done only when it is read.
@@ -442,21 +433,8 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
       energy_started = true;
     }
 
-    const bool any_on = detail::eventOn<Plant::kCoils, kUnits>(
-        ws.contact.data(), ws.deep_saturation.data(), ws.out_of_fit.data(),
-        data.commanded.data(), current_max);
-    if (any_on || events.openEpisodes() > 0) {
-      for (int c = 0; c < Plant::kCoils; ++c) {
-        events.mark(EventKind::skid_contact, c, ws.contact[c] == plant::Contact::skid, t);
-        events.mark(EventKind::rail_contact, c, ws.contact[c] == plant::Contact::rail, t);
-        events.mark(EventKind::deep_saturation, c, ws.deep_saturation[c], t);
-        events.mark(EventKind::out_of_fit, c, ws.out_of_fit[c], t);
-      }
-      for (int u = 0; u < kUnits; ++u) {
-        events.mark(EventKind::current_upper_limit, u, data.commanded[u] >= current_max, t);
-        events.mark(EventKind::current_lower_limit, u, data.commanded[u] <= 0.0, t);
-      }
-    }
+    // The current-limit events read the controllers' commands.
+    detail::markStepEvents<Plant>(events, ws, data.commanded.data(), current_max, t);
 
     const bool in_window = t >= from;
     const bool row_due = n % row_stride == 0;
@@ -497,15 +475,7 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
           cacc.at_volt_limit[u] += data.voltage_limit[u];
         }
       }
-      acc.magnet_accel.add(ms.magnet_accel - ms.magnet_accel_geo);
-      acc.magnet_accel_raw.add(ms.magnet_accel);
-      if (row_due) {
-        for (int i = 0; i < 3; ++i) {
-          acc.body[i].push_back(ms.body_accel[i] - ms.body_accel_geo[i]);
-          if (plant.hasCurve()) acc.body_raw[i].push_back(ms.body_accel[i]);
-        }
-        acc.magnet_rows.push_back(ms.magnet_accel - ms.magnet_accel_geo);
-      }
+      detail::accumulateAccelerations(acc, ms, row_due, plant.hasCurve());
     }
     if (row_due) {
       if (!row(t, xp, dxp, actual, ws, ms, data)) {
