@@ -362,6 +362,10 @@ TEST(AnalysisChain, RefusesWhatItDoesNotCover) {
   Scenario b = withChain(base, "true");
   b.sensor.gap_bias = 1e-4;
   EXPECT_NE(refusal(b).find("key 'sensor.gap_bias'"), std::string::npos) << refusal(b);
+  Scenario g = base;
+  g.guideway.type = "spans";
+  EXPECT_NE(refusal(g).find("key 'guideway.type': 'spans'"), std::string::npos) << refusal(g);
+  EXPECT_NE(refusal(g).find("maglev standstill"), std::string::npos) << refusal(g);
 }
 
 // The single point with the coil, real sensors (low-pass, 2-sample delay) and each rate

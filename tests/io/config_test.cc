@@ -67,10 +67,11 @@ TEST(Registry, EveryFieldOnceWithDocUnitAndRange) {
   RegistryChecker checker;
   visitScenario(s, checker);
   EXPECT_TRUE(checker.problems.empty()) << ::testing::PrintToString(checker.problems);
-  // 139 fields in scenario.h (issue 16 added track.irregularity.max_terms, issue 20 output.format,
-  // issue 17 the actuator, sensor and load tables): a new field needs a line in params.h (and
-  // this count bumped). (The [[fault]] list's entries are visited by visitFault: faultKeys().)
-  EXPECT_EQ(checker.keys.size(), 139u);
+  // 148 fields in scenario.h (139 on main: issue 16 added track.irregularity.max_terms, issue 20
+  // output.format, issue 17 the actuator, sensor and load tables; + the 9 guideway keys of issue
+  // 19: guideway.* and track.start_position): a new field needs a line in params.h (and this count
+  // bumped). (The [[fault]] list's entries are visited by visitFault: faultKeys().)
+  EXPECT_EQ(checker.keys.size(), 148u);
   EXPECT_EQ(std::set<std::string>(checker.keys.begin(), checker.keys.end()).size(),
             checker.keys.size());
   EXPECT_EQ(checker.keys, allKeys());

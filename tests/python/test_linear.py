@@ -79,3 +79,8 @@ def test_the_chain_is_linearised_as_the_cli_and_what_is_not_covered_is_refused(c
         maglev.linearize(path, set=["actuator.type=voltage"])
     proc = cli("linearize", path, "--out", tmp_path / "v", "--set", "actuator.type=voltage", check=False)
     assert proc.returncode == 2 and "key 'actuator.type'" in proc.stderr and not (tmp_path / "v").exists()
+    # The elastic guideway: its girder modes are `maglev standstill`'s (docs/guideway.md).
+    with pytest.raises(ValueError, match="key 'guideway.type'"):
+        maglev.linearize(path, set=["guideway.type=spans"])
+    proc = cli("design", path, "--out", tmp_path / "g", "--set", "guideway.type=spans", check=False)
+    assert proc.returncode == 2 and "key 'guideway.type'" in proc.stderr and not (tmp_path / "g").exists()

@@ -124,8 +124,11 @@ void checkCoverage(const Scenario& sc) {
   if (l.roll_moment.type != "none")
     refuse("load.roll_moment.type", "a load time function ('" + l.roll_moment.type + "')");
   if (l.feedforward_payload) refuse("load.feedforward_payload", "the payload-told feedforward");
-  // Issue 19 (not on this branch yet): an elastic guideway (guideway.type = "spans") is to be
-  // refused here, naming guideway.type, until its modal states are linearised.
+  // The elastic guideway's modal states are not in the linear model (its standstill closed loop
+  // is linearised by `maglev standstill`, guideway/standstill.h; docs/guideway.md).
+  if (sc.guideway.type != "rigid")
+    refuse("guideway.type", "'" + sc.guideway.type +
+                                "' (the girder modes are analysed by `maglev standstill`, not yet by linearize/design)");
 }
 
 namespace {

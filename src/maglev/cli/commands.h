@@ -79,6 +79,8 @@ void addPlotCommand(CLI::App& app, CommandRegistry& reg);
 void addAnalysisCommands(CLI::App& app, CommandRegistry& reg);
 /// tune: controller tuning with NLopt (cmd_tune.cc).
 void addTuneCommand(CLI::App& app, CommandRegistry& reg);
+/// standstill: the elastic guideway's standstill self-excitation study (cmd_standstill.cc).
+void addStandstillCommand(CLI::App& app, CommandRegistry& reg);
 /// comfort: ISO 2631 / EN 12299 figures of a CSV column (cmd_comfort.cc).
 void addComfortCommand(CLI::App& app, CommandRegistry& reg);
 /// export: a run's time series as .mat, HDF5 or CSV (cmd_export.cc).

@@ -63,6 +63,7 @@ int main(int argc, char** argv) {
   addComfortCommand(app, reg);
   addExportCommand(app, reg);
   addRobustnessCommand(app, reg);
+  addStandstillCommand(app, reg);
 
   // Handlers first: a signal while the arguments are parsed is then already handled.
   installSignalHandlers();

@@ -83,7 +83,7 @@ int cmdPlot(const PlotArgs& a) {
     }
   }
   Scenario model_sc;
-  if (a.force_map) {
+  if (a.force_map || (!sweeps.empty() && !a.scenario.empty())) {
     try {
       std::string file = a.scenario;
       if (file.empty()) file = findPaperScenarios("") + "/straight_random_robustpi.toml";
@@ -108,7 +108,10 @@ int cmdPlot(const PlotArgs& a) {
     for (const auto& sw : sweeps) {
       auto job = report::prepareSweepFigures(sw, a.metric, a.x, a.series);
       if (!a.name.empty()) job["name"] = a.name;
+      const std::string sweep_name = job["name"].get<std::string>();
       jobs.push_back(std::move(job));
+      // A speed sweep on the elastic guideway (docs/guideway.md) also gets its DAF figure.
+      if (report::isGuidewaySpeedSweep(sw)) jobs.push_back(report::prepareSpeedSweepFigures(sw, sweep_name, model_sc));
     }
     if (a.force_map) jobs.push_back(report::prepareModelFigures(model_sc, data));
     report::StatusLine status(!a.quiet);
@@ -146,12 +149,12 @@ int cmdPlot(const PlotArgs& a) {
 void addPlotCommand(CLI::App& app, CommandRegistry& reg) {
   auto a = std::make_shared<PlotArgs>();
   auto* c = app.add_subcommand("plot", "Figures of run folders (overlaid, e.g. PIDSAT beside RobustPI) and of the model; needs Python 3 with matplotlib");
-  c->add_option("run_dirs", a->runs, "Run folders (each with metrics.json and its timeseries.csv or timeseries.h5), drawn together; or sweep folders (sweep.json, results.csv): a metric against a key and a heat map; or design folders (maglev design --out): poles, Bode and margins");
+  c->add_option("run_dirs", a->runs, "Run folders (each with metrics.json and its timeseries.csv or timeseries.h5), drawn together; or sweep folders (sweep.json, results.csv): a metric against a key and a heat map, and for a speed sweep on the elastic guideway its DAF against speed; or design folders (maglev design --out): poles, Bode and margins");
   c->add_option("--out", a->out, "Output folder (default: figures/ beside the first run folder; out/figures with --force-map alone)");
   c->add_option("--format", a->format, "png (default), svg or pdf")->check(CLI::IsMember({"png", "svg", "pdf"}));
   c->add_option("--name", a->name, "File name prefix of the run figures (default: the run folder's name without _pidsat/_robustpi)");
   c->add_flag("--force-map", a->force_map, "Also draw the model figures: force against current, eddy factor against speed, random profile and PSD");
-  c->add_option("--scenario", a->scenario, "Scenario whose parameters the model figures use (default: scenarios/paper/straight_random_robustpi.toml)");
+  c->add_option("--scenario", a->scenario, "Scenario whose parameters the model figures (and a sweep figure's marked resonance speeds) use (default: scenarios/paper/straight_random_robustpi.toml; the defaults for a sweep)");
   c->add_option("--set", a->sets, "Override a key of that scenario (repeatable)")->allow_extra_args(false)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   c->add_option("--metric", a->metric, "Sweep folders: the results.csv column to draw (default e_rms_front_mm)");
   c->add_option("--x", a->x, "Sweep folders: the key along the x axis (default: the first varied key)");

@@ -222,6 +222,8 @@ std::vector<std::string> headerOf(const SweepSpec& spec) {
   std::vector<std::string> h = {"index", "id", "status", "error"};
   for (const auto& a : spec.axes) h.push_back(a.key);
   for (const auto& m : metricColumns()) h.push_back(m);
+  if (spec.guideway)
+    for (const auto& m : guidewayMetricColumns()) h.push_back(m);
   return h;
 }
 
@@ -239,12 +241,12 @@ json comfort(const json& m, const char* point, const char* key) {
   return (*c)[point].value(key, none);
 }
 
-std::vector<std::string> metricCells(const json& report) {
+std::vector<std::string> metricCells(const json& report, bool guideway) {
   const auto& m = report.at("metrics");
   auto get = [&](const json& j) { return j.is_number() ? num(j.get<double>()) : std::string(); };
   const auto& fu = m.at("units").at(m.at("front_unit").get<std::string>());
   const json& ctrl = m.at("controller");
-  return {get(m.value("W", json())),
+  std::vector<std::string> cells = {get(m.value("W", json())),
           get(m.value("W_front_end", json())),
           get(m.value("W_rear_end", json())),
           get(m.at("a_m_rms")),
@@ -270,6 +272,11 @@ std::vector<std::string> metricCells(const json& report) {
           get(comfort(m, "center", "n_z")),
           get(comfort(m, "front_end", "n_z")),
           get(comfort(m, "rear_end", "n_z"))};
+  if (guideway) {
+    const json gw = m.value("guideway", json::object());
+    for (const auto& k : guidewayMetricColumns()) cells.push_back(get(gw.value(k, json())));
+  }
+  return cells;
 }
 
 }  // namespace
@@ -281,6 +288,12 @@ const std::vector<std::string>& metricColumns() {
       "peak_current_front", "rms_current_front", "time_at_limit_front", "beta1",
       "a_wk", "a_wb", "mtvv_wk", "mtvv_wb", "vdv_wk", "vdv_wb", "crest_wk", "n_z",
       "n_z_front_end", "n_z_rear_end"};
+  return cols;
+}
+
+const std::vector<std::string>& guidewayMetricColumns() {
+  static const std::vector<std::string> cols = {"daf", "max_midspan_mm", "static_midspan_mm",
+                                                "peak_midspan_accel"};
   return cols;
 }
 
@@ -388,11 +401,15 @@ SweepSpec loadSweep(const std::string& path) {
   for (const auto& a : spec.axes)
     if (a.key == "scenario")
       for (const auto& v : a.values) addBase(unquote(v), "vary.scenario");
+  // On the elastic guideway if a base is, or a guideway key varies (below): results.csv then
+  // has the guideway's columns.
+  for (const auto& b : spec.bases) spec.guideway = spec.guideway || usesSpans(b.scenario);
   // Type- and range-check every value of every axis on the base scenario now, not at run time
   // (the first bad value is named with its key).
   const Scenario& base = spec.bases.front().scenario;
   for (const auto& a : spec.axes) {
     if (a.key == "scenario") continue;
+    if (a.key.rfind("guideway.", 0) == 0) spec.guideway = true;
     for (const auto& v : a.values) {
       Scenario probe = base;
       try {
@@ -643,7 +660,8 @@ SweepResult runSweep(const SweepSpec& spec, const SweepOptions& opt) {
       const RunSpec& r = *todo[i];
       std::vector<std::string> cells = {std::to_string(r.index), r.id, "", ""};
       for (const auto& p : r.params) cells.push_back(unquote(p.second));
-      std::vector<std::string> metrics(metricColumns().size());
+      std::vector<std::string> metrics(metricColumns().size() +
+                                       (spec.guideway ? guidewayMetricColumns().size() : 0));
       try {
         const Scenario sc = scenarioOf(spec, r);
         sim::RunOptions ro;
@@ -658,7 +676,7 @@ SweepResult runSweep(const SweepSpec& spec, const SweepOptions& opt) {
         cells[2] = out.status == sim::RunStatus::diverged ? "diverged"
                    : out.report.at("failure").get<bool>() ? "failed"
                                                           : "ok";
-        metrics = metricCells(out.report);
+        metrics = metricCells(out.report, spec.guideway);
       } catch (const sim::SetupInterrupted&) {
         return;  // stopped before its first step: not recorded
       } catch (const std::invalid_argument& e) {
@@ -994,7 +1012,9 @@ json summarize(const Table& results, const std::vector<std::string>& by) {
     std::map<std::string, int> status;
     for (const auto* r : rows) ++status[(*r)[status_col]];
     g["status"] = status;
-    for (const auto& mname : metricColumns()) {
+    std::vector<std::string> names = metricColumns();
+    for (const auto& gc : guidewayMetricColumns()) names.push_back(gc);
+    for (const auto& mname : names) {
       const int c = static_cast<int>(std::find(results.header.begin(), results.header.end(), mname) -
                                      results.header.begin());
       if (c >= static_cast<int>(results.header.size())) continue;

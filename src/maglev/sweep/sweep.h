@@ -53,6 +53,9 @@ struct SweepSpec {
   std::vector<Axis> axes;           ///< in file order
   std::vector<std::string> sets;    ///< fixed overrides applied to every run ("KEY=VALUE")
   bool keep_runs = false;           ///< write a per-run folder (timeseries.csv, metrics.json)
+  /// Some run is on the elastic guideway (the base or a varied scenario has guideway.type =
+  /// "spans", or a guideway key is varied): results.csv gets guidewayMetricColumns() too.
+  bool guideway = false;
   std::vector<BaseScenario> bases;  ///< `base` and the `scenario` axis' files, read by loadSweep
   std::vector<RunSpec> runs;        ///< every run (expandRuns), filled by loadSweep
 };
@@ -96,6 +99,9 @@ std::pair<int, int> parseShard(const std::string& text);
 
 /// The metrics columns of results.csv, in order.
 const std::vector<std::string>& metricColumns();
+/// The elastic guideway's columns after them in a sweep with `guideway` (docs/sweeps.md):
+/// metrics.json's guideway.daf, max_midspan_mm, static_midspan_mm, peak_midspan_accel.
+const std::vector<std::string>& guidewayMetricColumns();
 
 struct SweepOptions {
   std::string out_dir;

@@ -139,6 +139,7 @@ Track::Track(const TrackParams& p, double s_min, double s_max, std::size_t whole
              const std::atomic<bool>* stop)
     : speed_(p.speed),
       start_time_(p.start_time),
+      start_position_(p.start_position),
       amplitude_(p.irregularity.amplitude),
       wavenumber_(2.0 * std::numbers::pi / p.irregularity.wavelength),
       onset_(p.irregularity.onset_length),
