@@ -71,6 +71,31 @@ TEST(ResultFormats, Hdf5RunHoldsTheCsvBitsWithUnits) {
   EXPECT_EQ(b["scenario"]["output"]["format"], "hdf5");
 }
 
+/// Every column a run can write has a unit for the HDF5 attribute: the plant's, RobustPI's, the
+/// levitation chain's (coil actuator, real sensors) and the elastic guideway's, on the single point
+/// (bare names) and the vehicle (unit-suffixed names). Only the header matters, so the runs are short.
+TEST(ResultFormats, EveryColumnOfEveryModelHasAUnit) {
+  TempDir dir;
+  const std::vector<std::string> cases = {"single_point_robustpi_sine.toml", "paper/straight_sine_robustpi.toml"};
+  for (const auto& name : cases) {
+    const std::string file = std::string(MAGLEV_SOURCE_DIR) + "/scenarios/" + name;
+    auto sc = maglev::loadScenario(file, {"sim.duration=0.02", "sim.metrics_from=0", "output.columns=all",
+                                          "actuator.type=coil", "sensor.type=real", "sensor.rate=observer",
+                                          "guideway.type=spans", "guideway.first_pier=-60"});
+    maglev::sim::RunOptions o;
+    o.out_dir = (dir.path() / fs::path(name).stem()).string();
+    maglev::sim::runScenario(sc, o);
+    const auto csv = maglev::io::readCsv(o.out_dir + "/timeseries.csv");
+    ASSERT_GT(csv.header.size(), 20u) << name;
+    for (const auto& c : {"voltage", "accel_meas", "girder_deflection"}) {
+      bool seen = false;
+      for (const auto& h : csv.header) seen = seen || h.rfind(c, 0) == 0;
+      EXPECT_TRUE(seen) << name << " has no " << c << " column";
+    }
+    for (const auto& h : csv.header) EXPECT_FALSE(maglev::io::columnUnit(h).empty()) << name << ": no unit for " << h;
+  }
+}
+
 TEST(ResultFormats, SameRunSameHdf5Bytes) {
   TwoRuns a, b;
   EXPECT_EQ(maglev::test::slurp(a.h5_dir + "/timeseries.h5"), maglev::test::slurp(b.h5_dir + "/timeseries.h5"));

@@ -11,7 +11,7 @@ bool startsWith(std::string_view s, std::string_view p) { return s.substr(0, p.s
 
 std::string columnUnit(std::string_view c) {
   // Exact names first, then prefixes, longest (most specific) first: gap_rate before gap.
-  static constexpr std::array<std::pair<std::string_view, std::string_view>, 16> exact = {{
+  static constexpr std::array<std::pair<std::string_view, std::string_view>, 18> exact = {{
       {"t", "s"},
       {"gap", "m"},
       {"gap_rate", "m/s"},
@@ -25,6 +25,9 @@ std::string columnUnit(std::string_view c) {
       {"contact_force", "N"},
       {"external_force", "N"},
       {"b_hat", "-"},
+      // The levitation chain's (docs/formats.md 2.4a; gap_meas, current_cmd, ... match prefixes).
+      {"voltage", "V"},
+      {"accel_meas", "m/s^2"},
       // The elastic guideway's (docs/formats.md 2.4b).
       {"girder_deflection", "m"},
       {"girder_accel", "m/s^2"},
@@ -35,7 +38,9 @@ std::string columnUnit(std::string_view c) {
   // girder_slot<j>_span (an index) and girder_slot<j>_midspan (a deflection).
   if (startsWith(c, "girder_slot"))
     return c.size() >= 8 && c.substr(c.size() - 8) == "_midspan" ? "m" : "-";
-  static constexpr std::array<std::pair<std::string_view, std::string_view>, 17> prefix = {{
+  static constexpr std::array<std::pair<std::string_view, std::string_view>, 19> prefix = {{
+      {"voltage_", "V"},
+      {"accel_meas_", "m/s^2"},
       {"gap_rate_", "m/s"},
       {"gap_", "m"},
       {"current_", "A"},
