@@ -23,6 +23,12 @@ void* operator new(std::size_t n) {
   if (void* p = std::malloc(n ? n : 1)) return p;
   throw std::bad_alloc();
 }
+// The nothrow form too (std::stable_sort's temporary buffer uses it): otherwise its memory comes from
+// the default operator new and goes back through the free() below, which AddressSanitizer reports.
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return std::malloc(n ? n : 1);
+}
 // (GCC 12 sees these frees beside inlined library code that allocated with the default new and
 // warns; every allocation of the binary goes through the operator new above.)
 #pragma GCC diagnostic push

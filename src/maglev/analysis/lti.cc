@@ -99,7 +99,12 @@ Lti connect(const std::vector<const Lti*>& blocks, const std::vector<Wire>& wire
   const Eigen::MatrixXd loop = Eigen::MatrixXd::Identity(ny, ny) - d * k;
   Eigen::FullPivLU<Eigen::MatrixXd> lu(loop);
   if (!lu.isInvertible()) throw std::invalid_argument("connect: the interconnection has a singular algebraic loop");
-  const Eigen::MatrixXd yx = lu.solve(c), yv = lu.solve(d * e);
+  // (Eigen's solve binds a reference to the data of an empty right-hand side: skip it when there is
+  // nothing to solve for, e.g. a block without states or a loop without external inputs.)
+  const auto solve = [&lu, ny](const Eigen::MatrixXd& rhs) {
+    return rhs.size() == 0 ? Eigen::MatrixXd(ny, rhs.cols()) : Eigen::MatrixXd(lu.solve(rhs));
+  };
+  const Eigen::MatrixXd yx = solve(c), yv = solve(d * e);
   out.a = a + b * k * yx;
   out.b = b * k * yv + b * e;
   Eigen::MatrixXd sel = Eigen::MatrixXd::Zero(static_cast<int>(outputs.size()), ny);
