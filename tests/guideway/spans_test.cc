@@ -64,24 +64,26 @@ Scenario crossing(double v, int modes, double zeta, std::int64_t count) {
   return sc;
 }
 
-/// Integrates the guideway alone under the constant point force `p` (RK4, the chain's order at
-/// every step boundary: enter, derivative, record), calling `each(t, g, data)` at every step.
+/// Integrates the guideway alone under the constant point force `p` as the chain loop does
+/// (its step: enter, beginStep, the first stage, record, the three later RK4 stages' loads,
+/// endStep's exact modal transition), calling `each(t, g, data)` at every step.
 template <class Each>
 void integrate(const Spans& gw, double p, double dt, double t_end, Each&& each) {
-  namespace odeint = boost::numeric::odeint;
-  odeint::runge_kutta4<State, double, State, double, odeint::array_algebra> stepper;
   State g{}, dg{};
   Spans::Data d;
   const double load[guideway::kMaxPositions] = {p};
-  auto sys = [&](const State& x, State& dx, double t) { gw.derivativeFromLoads(t, x.data(), load, dx.data()); };
   const auto steps = static_cast<long>(std::llround(t_end / dt));
   for (long n = 0; n <= steps; ++n) {
     const double t = static_cast<double>(n) * dt;
     gw.enter(t, t + dt, g.data(), d);
-    gw.derivativeFromLoads(t, g.data(), load, dg.data());
+    gw.beginStep(t, g.data(), d);
+    gw.firstStageFromLoads(t, g.data(), load, dg.data(), d);
+    gw.firstLoadsFrom(load, 1, d);
     gw.record(t, g.data(), dg.data(), true, d);
     each(t, g, d);
-    if (n < steps) stepper.do_step(sys, g, dg, t, dt);
+    if (n == steps) break;
+    for (const double ts : {t + 0.5 * dt, t + 0.5 * dt, t + dt}) gw.stageLoadsFrom(ts, load, 1, d);
+    gw.endStep(dt, g.data(), d);
   }
 }
 
@@ -204,7 +206,7 @@ TEST(Spans, CrawlingForceFollowsTheStaticInfluenceLine) {
 TEST(Spans, WorkOfAMovingForceIsTheModalEnergyItPutsIn) {
   // Undamped girder: the work of the force, integral of P w_t(x_P(t), t) dt (the local rate, not
   // the convective one; trapezoidal rule on the samples), equals the modal energy after it
-  // left the span; the RK4-integrated work state agrees too.
+  // left the span; the work integral of the step (sum G dq) agrees too.
   const double v = 30.0, p = 2.0e5, dt = 1e-4;
   const Scenario sc = crossing(v, 5, 0.0, 1);
   const Spans gw(sc, PointLoad{p});

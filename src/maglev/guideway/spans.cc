@@ -82,12 +82,31 @@ Spans::Spans(const Scenario& sc)
     stiffness2_[n] = model_.omega[n] * model_.omega[n];
   }
   free_stride_ = std::max(1, static_cast<int>(std::lround(1.0e-3 / sc.sim.dt)));
-  const double h = free_stride_ * sc.sim.dt, zeta = model_.damping_ratio;
+  std::array<double, kMaxModes> a00, a01, a10, a11;
+  transitionOver(free_stride_ * sc.sim.dt, a00.data(), a01.data(), a10.data(), a11.data());
+  for (int n = 0; n < kMaxModes; ++n) transition_[n] = {a00[n], a01[n], a10[n], a11[n]};
+  step_dt_ = sc.sim.dt;
+  transitionOver(step_dt_, step_a00_.data(), step_a01_.data(), step_a10_.data(), step_a11_.data());
+  const double kl = std::numbers::pi / model_.length;
+  for (int n = 0; n < kMaxModes; ++n) {
+    inv_stiffness2_[n] = 1.0 / stiffness2_[n];
+    const double c = speed_ * kl * static_cast<double>(n + 1);
+    convective2_[n] = c * c;
+  }
+}
+
+void Spans::transitionOver(double h, double* a00, double* a01, double* a10, double* a11) const {
+  // The damped oscillator q'' + 2 zeta omega q' + omega^2 q = 0 over h (zeta < 1: the checks
+  // keep guideway.damping_ratio below 1).
+  const double zeta = model_.damping_ratio;
   for (int n = 0; n < kMaxModes; ++n) {
     const double om = model_.omega[n], wd = om * std::sqrt(std::max(0.0, 1.0 - zeta * zeta));
     const double e = std::exp(-zeta * om * h);
     const double c = std::cos(wd * h), sn = wd * h > 1e-9 ? std::sin(wd * h) / wd : h;
-    transition_[n] = {e * (c + zeta * om * sn), e * sn, -e * om * om * sn, e * (c - zeta * om * sn)};
+    a00[n] = e * (c + zeta * om * sn);
+    a01[n] = e * sn;
+    a10[n] = -e * om * om * sn;
+    a11[n] = e * (c - zeta * om * sn);
   }
 }
 
@@ -103,6 +122,7 @@ void Spans::setCoils(const double* offsets, const double* loads, int n) {
                                 " distinct track positions; at most " +
                                 std::to_string(kMaxPositions) + " are supported");
   positions_ = m;
+  coils_ = n;
   const double k = std::numbers::pi / model_.length;
   for (int p = 0; p < m; ++p) {
     offset_[p] = uniq[p];
@@ -350,6 +370,110 @@ MAGLEV_TARGET_CLONES void Spans::derivativeFromLoads(double t, const double* g, 
   }
   dg[kWork] = sumModes(power);
   dg[kDissipated] = model_.modalMass() * sumModes(diss);
+}
+
+// ---- the chain loop's step ------------------------------------------------------------------
+
+MAGLEV_TARGET_CLONES void Spans::beginStep(double t, const double* g, Data& d) const {
+  SpanStep& st = d.step;
+  st.t = t;
+  st.stage = 0;
+  const SpanSample& s = sample(t);
+  st.sample = &s;
+  Block w[kBlocks], wd[kBlocks];
+  deflectionSums<false>(s, g, g + kModal, model_.modes, w, wd, nullptr);
+  alignas(64) double wa[kMaxPositions], wda[kMaxPositions];
+  std::memcpy(wa, w, sizeof wa);
+  std::memcpy(wda, wd, sizeof wda);
+  for (int c = 0; c < coils_; ++c) {
+    const int p = position_of_coil_[c];
+    st.w0[c] = wa[p], st.wd0[c] = wda[p];
+  }
+}
+
+MAGLEV_TARGET_CLONES void Spans::firstStageFromLoads(double t, const double* g, const double* load,
+                                                     double* dg, Data& d) const {
+  SpanStep& st = d.step;
+  derivativeFromLoads(t, g, load, dg);
+  // w'' = sum_n phi_n (q_n'' - (v n pi / L)^2 q_n) + 2 v phi_n' q_n': deflectionSums' rate sum
+  // (phi a + v phi' b) with a = q'' - (v n pi / L)^2 q and b = 2 q'.
+  alignas(64) double a[kModal], b[kModal];
+  const Modes cv = loadModes(convective2_.data());
+  for (int j = 0; j < kLoaded; ++j) {
+    const int i = index(j, 0);
+    storeModes(a + i, loadModes(dg + kModal + i) - cv * loadModes(g + i));
+    storeModes(b + i, 2.0 * loadModes(g + kModal + i));
+  }
+  Block unused[kBlocks], wdd[kBlocks];
+  deflectionSums<false>(*st.sample, b, a, model_.modes, unused, wdd, nullptr);
+  alignas(64) double wa[kMaxPositions];
+  std::memcpy(wa, wdd, sizeof wa);
+  for (int c = 0; c < coils_; ++c) st.wdd0[c] = wa[position_of_coil_[c]];
+  st.stage = 0;
+}
+
+MAGLEV_TARGET_CLONES void Spans::endStep(double dt, double* g, Data& d) const {
+  const SpanStep& st = d.step;
+  const SpanSample& s = *st.sample;
+  // The mean modal load of each loaded slot over the step [N]: sum over the slot's positions of
+  // phi_n(t) mean_p + v phi_n'(t) moment_p.
+  alignas(64) double gen[kModal] = {};
+  const int nm = model_.modes;
+  // Each position's load from its coils'.
+  alignas(64) double mean[kMaxPositions] = {}, moment[kMaxPositions] = {};
+  if (pairs_) {
+    for (int p = 0; p < positions_; ++p) {
+      const int a = coils_at_[p][0], b = coils_at_[p][1];
+      mean[p] = st.load_mean[a] + st.load_mean[b];
+      moment[p] = st.load_moment[a] + st.load_moment[b];
+    }
+  } else {
+    for (int c = 0; c < coils_; ++c) {
+      mean[position_of_coil_[c]] += st.load_mean[c];
+      moment[position_of_coil_[c]] += st.load_moment[c];
+    }
+  }
+  for (int k = 0; k < s.segments; ++k) {
+    const double* mk = s.seg_mask[static_cast<std::size_t>(k)].data();
+    Block lm[kBlocks], lt[kBlocks];
+    for (int i = 0; i < kBlocks; ++i) {
+      const Block m = loadBlock(mk + 8 * i);
+      lm[i] = m * loadBlock(mean + 8 * i);
+      lt[i] = m * loadBlock(moment + 8 * i);
+    }
+    double* gk = gen + index(s.seg_slot[k], 0);
+    for (int n = 0; n < nm; ++n) {
+      Block acc = {};
+      for (int i = 0; i < kBlocks; ++i)
+        acc += loadBlock(s.phi[n].data() + 8 * i) * lm[i] + loadBlock(s.vdphi[n].data() + 8 * i) * lt[i];
+      gk[n] = sumModes(acc);
+    }
+  }
+  // The exact transition under the constant load: about the static deflection f / omega^2.
+  Modes a00, a01, a10, a11;
+  if (dt == step_dt_) {
+    a00 = loadModes(step_a00_.data()), a01 = loadModes(step_a01_.data());
+    a10 = loadModes(step_a10_.data()), a11 = loadModes(step_a11_.data());
+  } else {
+    alignas(64) double t00[kMaxModes], t01[kMaxModes], t10[kMaxModes], t11[kMaxModes];
+    transitionOver(dt, t00, t01, t10, t11);
+    a00 = loadModes(t00), a01 = loadModes(t01), a10 = loadModes(t10), a11 = loadModes(t11);
+  }
+  const double lf = model_.loadFactor();
+  const Modes ik2 = loadModes(inv_stiffness2_.data()), c2 = loadModes(damping2_.data());
+  Modes work = {}, diss = {};
+  for (int j = 0; j < kLoaded; ++j) {
+    const int b = index(j, 0);
+    const Modes q = loadModes(g + b), v = loadModes(g + kModal + b), f = loadModes(gen + b);
+    const Modes qs = (lf * f) * ik2, y = q - qs;
+    const Modes q1 = (a00 * y + a01 * v) + qs, v1 = a10 * y + a11 * v;
+    storeModes(g + b, q1);
+    storeModes(g + kModal + b, v1);
+    work += f * (q1 - q);
+    diss += c2 * (v * v + v1 * v1);
+  }
+  g[kWork] += sumModes(work);
+  g[kDissipated] += 0.5 * dt * model_.modalMass() * sumModes(diss);
 }
 
 double Spans::midspan(const double* v) const {

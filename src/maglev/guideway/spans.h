@@ -121,6 +121,36 @@ struct FreeSpan {
   int age = 0;                              ///< steps since the last propagation
 };
 
+/// What the guideway needs at one time, independent of the state: for every coil position its
+/// span's first state index (slot * kMaxModes; 0 off the row), the mode shapes
+/// sin(n pi xi / L) by mode and by position, and v times their slopes, all zero off the row;
+/// and the runs of consecutive positions on one span (positions are ordered front first), with
+/// a 0/1 mask of each run's positions.
+struct SpanSample {
+  double t = std::numeric_limits<double>::quiet_NaN();
+  int segments = 0;
+  std::array<int, kLoaded + 1> seg_begin{}, seg_end{}, seg_slot{};
+  alignas(64) std::array<int, kMaxPositions> base{};
+  /// Per run of positions (segment) 1 at its positions, 0 elsewhere (and at unused positions).
+  alignas(64) std::array<std::array<double, kMaxPositions>, kLoaded> seg_mask{};
+  alignas(64) std::array<std::array<double, kMaxPositions>, kMaxModes> phi{};    ///< [n][p]
+  alignas(64) std::array<std::array<double, kMaxPositions>, kMaxModes> vdphi{};  ///< [n][p]
+  alignas(64) std::array<std::array<double, kMaxModes>, kMaxPositions> phi_p{};  ///< [p][n]
+};
+
+/// The current step of the chain loop's partitioned integration (Spans::beginStep .. endStep;
+/// docs/guideway.md "Integration"): the step's start time and mode-shape sample, the deflection
+/// under every coil there with its first two total time derivatives (the predictor the RK4
+/// stages read) [m, m/s, m/s^2], and each coil's RK4-weighted girder load over the stages,
+/// sum b_k P_k [N] and sum b_k tau_k P_k [N s] (tau_k the stage's time from the start).
+struct SpanStep {
+  double t = 0.0;
+  const SpanSample* sample = nullptr;
+  int stage = 0;
+  alignas(64) std::array<double, kMaxCoils> w0{}, wd0{}, wdd0{};
+  alignas(64) std::array<double, kMaxCoils> load_mean{}, load_moment{};
+};
+
 /// The guideway's run-time data (STYLE: model vs data): which span is in which loaded slot,
 /// the free spans, each span's record, and the last step boundary's outputs.
 struct SpansData {
@@ -137,23 +167,7 @@ struct SpansData {
   std::array<std::int64_t, kSlots> slot_span{};  ///< loaded slots, then free spans (-1: none)
   std::array<double, kSlots> slot_midspan{};     ///< their midspan deflections [m]
   std::array<double, kStatesOfSpans> final_state{};  ///< the guideway's slice at the end
-};
-
-/// What the guideway needs at one time, independent of the state: for every coil position its
-/// span's first state index (slot * kMaxModes; 0 off the row), the mode shapes
-/// sin(n pi xi / L) by mode and by position, and v times their slopes, all zero off the row;
-/// and the runs of consecutive positions on one span (positions are ordered front first), with
-/// a 0/1 mask of each run's positions.
-struct SpanSample {
-  double t = std::numeric_limits<double>::quiet_NaN();
-  int segments = 0;
-  std::array<int, kLoaded + 1> seg_begin{}, seg_end{}, seg_slot{};
-  alignas(64) std::array<int, kMaxPositions> base{};
-  /// Per run of positions (segment) 1 at its positions, 0 elsewhere (and at unused positions).
-  alignas(64) std::array<std::array<double, kMaxPositions>, kLoaded> seg_mask{};
-  alignas(64) std::array<std::array<double, kMaxPositions>, kMaxModes> phi{};    ///< [n][p]
-  alignas(64) std::array<std::array<double, kMaxPositions>, kMaxModes> vdphi{};  ///< [n][p]
-  alignas(64) std::array<std::array<double, kMaxModes>, kMaxPositions> phi_p{};  ///< [p][n]
+  SpanStep step;  ///< the step being integrated
 };
 
 /// The elastic guideway component of the chain loop (see the file comment).
@@ -225,19 +239,115 @@ class Spans {
   /// dynamics): each position's girder load P = levitation force - contact force on the magnet.
   template <class Workspace>
   void derivative(double t, const double* g, const Workspace& ws, double* dg) const {
-    std::array<double, kMaxPositions> load;
+    alignas(64) std::array<double, kMaxPositions> load;
+    loadsOf(ws, load.data());
+    derivativeFromLoads(t, g, load.data(), dg);
+  }
+
+  /// Each position's girder load P = levitation force - contact force on the magnet [N, down],
+  /// from the forces in `ws`; 0 at the unused positions.
+  template <class Workspace>
+  void loadsOf(const Workspace& ws, double* load) const {
+    std::fill(load, load + kMaxPositions, 0.0);
     if (pairs_) {  // two coils at every position (the plants of this project): a gather
       for (int p = 0; p < positions_; ++p) {
         const int a = coils_at_[p][0], b = coils_at_[p][1];
         load[p] = (ws.force[a] - ws.contact_force[a]) + (ws.force[b] - ws.contact_force[b]);
       }
     } else {
-      load.fill(0.0);
       constexpr int n = static_cast<int>(std::tuple_size_v<decltype(ws.force)>);
       for (int c = 0; c < n; ++c) load[position_of_coil_[c]] += ws.force[c] - ws.contact_force[c];
     }
-    derivativeFromLoads(t, g, load.data(), dg);
   }
+
+  // ---- The chain loop's step (docs/guideway.md "Integration") ----------------------------
+  // The plant and the actuator are integrated by RK4; the girder's modal equations, linear,
+  // by their exact transition over the step under the RK4-weighted mean of the stages' loads
+  // (each stage's load projected on the mode shapes at its own time, to first order in the
+  // stage's time: phi(t + tau) = phi(t) + tau v phi'). Inside the step the stages read the
+  // deflection under the coils from its value and first two time derivatives at the step's
+  // start, w(t + tau) = w + tau w' + tau^2 w'' / 2 (w' = w_t + v w_x, w'' from the modal
+  // accelerations at the start). Order in a step from t: enter(t, t + dt) -> beginStep(t) ->
+  // the first stage (deflectStage(t), then firstStage from its forces) -> record -> the three
+  // RK4 stages (deflectStage(ts), then stageLoads) -> endStep(dt).
+
+  /// Starts the step from t: the mode shapes at t and the deflection with its rate under
+  /// every coil position.
+  void beginStep(double t, const double* g, Data& d) const;
+
+  /// As deflect(), at a stage time ts of the current step, from the step's predictor (at the
+  /// step's start exactly its w and w').
+  template <class Workspace>
+  void deflectStage(double ts, const Data& d, Workspace& ws) const {
+    const SpanStep& st = d.step;
+    const double tau = ts - st.t;
+    constexpr int n = static_cast<int>(std::tuple_size_v<decltype(ws.gap)>);
+    static_assert(n <= kMaxCoils);
+    if (tau == 0.0) {
+      for (int c = 0; c < n; ++c) {
+        ws.gap[c] -= st.w0[c];
+        ws.gap_rate[c] -= st.wd0[c];
+        ws.rail[c] += st.w0[c];
+      }
+      return;
+    }
+    const double half = 0.5 * tau;
+    for (int c = 0; c < n; ++c) {
+      const double w = st.w0[c] + tau * (st.wd0[c] + half * st.wdd0[c]);
+      ws.gap[c] -= w;
+      ws.gap_rate[c] -= st.wd0[c] + tau * st.wdd0[c];
+      ws.rail[c] += w;
+    }
+  }
+
+  /// The step's first stage (at its start t, forces in `ws`): the modal derivative `dg` there
+  /// (as derivative()), the deflection's second time derivative for the predictor, and the
+  /// first stage's share of the step's load.
+  template <class Workspace>
+  void firstStage(double t, const double* g, const Workspace& ws, double* dg, Data& d) const {
+    alignas(64) std::array<double, kMaxPositions> load;
+    loadsOf(ws, load.data());
+    firstStageFromLoads(t, g, load.data(), dg, d);
+    constexpr int n = static_cast<int>(std::tuple_size_v<decltype(ws.force)>);
+    SpanStep& st = d.step;
+    for (int c = 0; c < n; ++c) {
+      st.load_mean[c] = (1.0 / 6.0) * (ws.force[c] - ws.contact_force[c]);
+      st.load_moment[c] = 0.0;
+    }
+  }
+  /// The same from each position's load: the modal derivative and the predictor's w''; the
+  /// load accumulators are left to the caller (firstStage: by coil).
+  void firstStageFromLoads(double t, const double* g, const double* load, double* dg, Data& d) const;
+
+  /// One of the three later RK4 stages of the step (at ts, forces in `ws`), in their order.
+  template <class Workspace>
+  void stageLoads(double ts, const Workspace& ws, Data& d) const {
+    constexpr int n = static_cast<int>(std::tuple_size_v<decltype(ws.force)>);
+    SpanStep& st = d.step;
+    const int k = ++st.stage;  // RK4's weights: 1/6, 1/3, 1/3, 1/6
+    const double b = k < 3 ? 1.0 / 3.0 : 1.0 / 6.0, bt = b * (ts - st.t);
+    for (int c = 0; c < n; ++c) {
+      const double p = ws.force[c] - ws.contact_force[c];
+      st.load_mean[c] += b * p;
+      st.load_moment[c] += bt * p;
+    }
+  }
+  /// The same for a component test: the load of every coil is `load[c]` (N, down); the first
+  /// stage's share by coil, as firstStage sets it.
+  void firstLoadsFrom(const double* load, int coils, Data& d) const {
+    for (int c = 0; c < coils; ++c) d.step.load_mean[c] = (1.0 / 6.0) * load[c], d.step.load_moment[c] = 0.0;
+  }
+  void stageLoadsFrom(double ts, const double* load, int coils, Data& d) const {
+    SpanStep& st = d.step;
+    const int k = ++st.stage;
+    const double b = k < 3 ? 1.0 / 3.0 : 1.0 / 6.0, bt = b * (ts - st.t);
+    for (int c = 0; c < coils; ++c) st.load_mean[c] += b * load[c], st.load_moment[c] += bt * load[c];
+  }
+
+  /// Ends the step: every loaded slot's modes advanced over dt by their exact transition under
+  /// the step's mean modal load; the work of that load (sum G dq, exact for a load constant over
+  /// the step) and the damping's dissipation (trapezoidal rule) added to the two integrals.
+  void endStep(double dt, double* g, Data& d) const;
 
   /// The same from the girder load at each position (`load[p]`, N, down).
   void derivativeFromLoads(double t, const double* g, const double* load, double* dg) const;
@@ -282,6 +392,7 @@ class Spans {
   SpanModel model_;
   double speed_, x0_, t0_;
   int positions_ = 0;
+  int coils_ = 0;
   std::array<double, kMaxPositions> offset_{};
   /// sin(n pi offset_p / L), cos(...) by mode n (0-based: n + 1) and position p.
   alignas(64) std::array<std::array<double, kMaxPositions>, kMaxModes> sin_nb_{}, cos_nb_{};
@@ -293,6 +404,13 @@ class Spans {
   std::array<double, kMaxModes> damping2_{}, stiffness2_{};  ///< 2 zeta omega_n, omega_n^2
   int free_stride_ = 1;
   std::array<std::array<double, 4>, kMaxModes> transition_{};
+  // The loaded spans' exact transition over one step dt, by entry of the 2x2 matrix, one lane
+  // per mode; 1 / omega_n^2; (v n pi / L)^2 (the convective part of w'').
+  alignas(64) std::array<double, kMaxModes> step_a00_{}, step_a01_{}, step_a10_{}, step_a11_{};
+  alignas(64) std::array<double, kMaxModes> inv_stiffness2_{}, convective2_{};
+  double step_dt_ = 0.0;  ///< the step those are for (sim.dt)
+  /// The exact transition of every mode over h, entries [q, q'] <- [a00 a01; a10 a11] [q, q'].
+  void transitionOver(double h, double* a00, double* a01, double* a10, double* a11) const;
   // The two most recent samples, keyed by the exact time (as plant::TrackCache); so a Spans
   // object is not to be shared between threads (each run builds its own).
   mutable std::array<SpanSample, 2> cache_{};

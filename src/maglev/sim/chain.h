@@ -4,19 +4,25 @@
 /// when some Part II key differs from its default (usesChain) or when user control laws run;
 /// otherwise the loop of sim/simulation.h runs unchanged, so the off mode costs nothing.
 ///
-/// Composed continuous state, one std::array integrated by the same RK4:
+/// Composed continuous state (the continuous model Chain::derivative and the linear analysis use):
 ///   [ plant states | actuator states (unit currents I_u, then 3 energy integrals) | guideway ]
 /// The guideway slice is empty with the rigid guideway (RigidGuideway); the elastic guideway
-/// (guideway::Spans, SPEC 12; docs/guideway.md) holds its spans' modal coordinates there.
+/// (guideway::Spans, SPEC 12; docs/guideway.md) holds its spans' modal coordinates there. The
+/// loop integrates the plant and actuator slices by RK4 and lets the guideway advance its own,
+/// linear, slice over each step (Spans: the exact modal transition under the RK4-weighted
+/// stage loads; the stages read the deflection from its step-start predictor); with the rigid
+/// guideway that is RK4 on the whole state, as before.
 ///
 /// Order inside one step (t_n = n dt):
-///   guideway step boundary (the spans the coils reach by t_n+1 enter its slots) -> kinematics
+///   guideway step boundary (the spans the coils reach by t_n+1 enter its slots; its step
+///   begins) -> kinematics
 ///   from the track sample (gaps, rates), then the guideway's deflection under every coil
 ///   (gap -= w, rate -= dw/dt) -> dynamics with the actual currents (ideal: the held command;
 ///   coil: the current states) -> at a control sample: sensors (gap, rate, acceleration at t_n
 ///   with the currents held over the previous step, current) -> controllers -> current loop ->
 ///   chopper voltage held over the control period -> the actuator's dI/dt from the circuit
-///   equation -> the guideway's modal derivative from the coil and contact forces.
+///   equation -> the guideway's modal derivative from the coil and contact forces -> records
+///   -> RK4 over the step (each stage's forces to the guideway) -> the guideway's step ends.
 
 #include <algorithm>
 #include <array>
@@ -52,7 +58,10 @@ namespace maglev::sim {
 /// the rail under every coil after the plant's kinematics (gap -= w, rate -= dw/dt), the modal
 /// derivative from the coil and contact forces in the workspace, and its step-boundary work
 /// (enter: spans the coils reach enter the state; record: outputs and per-span records;
-/// finish).
+/// finish). In the loop its slice is not part of the RK4 state: beginStep .. endStep advance it
+/// over each step (guideway::Spans: the modal equations' exact transition under the stages'
+/// loads), deflectStage gives the deflection at an RK4 stage, firstStage and stageLoads take
+/// the stages' forces.
 struct RigidGuideway {
   static constexpr int kStates = 0;
   struct Data {};
@@ -64,6 +73,14 @@ struct RigidGuideway {
   template <class Workspace>
   void derivative(double /*t*/, const double* /*q*/, const Workspace& /*ws*/, double* /*dq*/) const {}
   void enter(double /*t*/, double /*t_next*/, double* /*q*/, Data& /*d*/) const {}
+  void beginStep(double /*t*/, const double* /*q*/, Data& /*d*/) const {}
+  template <class Workspace>
+  void deflectStage(double /*ts*/, const Data& /*d*/, Workspace& /*ws*/) const {}
+  template <class Workspace>
+  void firstStage(double /*t*/, const double* /*q*/, const Workspace& /*ws*/, double* /*dq*/, Data& /*d*/) const {}
+  template <class Workspace>
+  void stageLoads(double /*ts*/, const Workspace& /*ws*/, Data& /*d*/) const {}
+  void endStep(double /*dt*/, double* /*q*/, Data& /*d*/) const {}
   void record(double /*t*/, const double* /*q*/, const double* /*dq*/, bool /*in_window*/, Data& /*d*/) const {}
   void finish(const double* /*q*/, Data& /*d*/) const {}
 };
@@ -83,6 +100,10 @@ struct ChainLayout {
   static constexpr int kGuideway = Guideway::kStates;
   static constexpr int kStates = kGuidewayAt + kGuideway;
   using State = std::array<double, kStates>;
+  /// What the loop's RK4 integrates (the plant's and the actuator's slices; with the rigid
+  /// guideway the whole State), and the guideway's slice, which the guideway advances itself.
+  using Core = std::array<double, kGuidewayAt>;
+  using GuidewaySlice = std::array<double, kGuideway>;
 };
 
 /// The chain's model: every Part II component's parameters after defaults and design, constant
@@ -145,7 +166,9 @@ class Chain {
 
   /// The unit currents the magnets carry in state `x` under `held`: the held command (ideal)
   /// or the current states, floored at 0 (the diodes; an RK4 stage may overshoot below).
-  void actualCurrents(const State& x, const Held& held, Currents& cur) const {
+  void actualCurrents(const State& x, const Held& held, Currents& cur) const { actualCurrents(x.data(), held, cur); }
+  /// The same from a state laid out as State from `x` on (the guideway's slice not read).
+  void actualCurrents(const double* x, const Held& held, Currents& cur) const {
     if (!currentIsState()) {
       cur = held.current;
       return;
@@ -184,15 +207,26 @@ class Chain {
   /// loads (payload, external forces) applied to the body's accelerations.
   void plantDynamics(double t, const State& x, const Currents& cur, Workspace& ws, State& dx,
                      bool flags) const {
-    plant_.dynamicsAt(t, x.data() + Layout::kPlantAt, cur, ws, dx.data() + Layout::kPlantAt, flags);
-    if (loads_.active()) loads_.apply(t, dx.data() + Layout::kPlantAt);
+    plantDynamics(t, x.data(), cur, ws, dx.data(), flags);
+  }
+  void plantDynamics(double t, const double* x, const Currents& cur, Workspace& ws, double* dx,
+                     bool flags) const {
+    plant_.dynamicsAt(t, x + Layout::kPlantAt, cur, ws, dx + Layout::kPlantAt, flags);
+    if (loads_.active()) loads_.apply(t, dx + Layout::kPlantAt);
+  }
+  /// The plant's kinematics alone (no guideway deflection).
+  void plantKinematics(const double* x, const Sample& track, Workspace& ws) const {
+    plant_.kinematicsAt(x + Layout::kPlantAt, track, ws);
   }
 
   /// The actuator part: each unit's dI/dt from the circuit equation (a frozen unit: 0, held by
   /// the voltage R I minus the motion EMF), and the energy integrals' rates. Zero for ideal.
   /// `cur` are the actual currents (actualCurrents) of the state being differentiated.
   void actuatorDerivative(const Currents& cur, const Held& held, const Workspace& ws, State& dx) const {
-    double* d = dx.data() + Layout::kActuatorAt;
+    actuatorDerivative(cur, held, ws, dx.data());
+  }
+  void actuatorDerivative(const Currents& cur, const Held& held, const Workspace& ws, double* dx) const {
+    double* d = dx + Layout::kActuatorAt;
     if (!currentIsState()) {
       std::fill(d, d + Layout::kActuator, 0.0);
       return;
@@ -206,18 +240,18 @@ class Chain {
   }
 
   /// After each RK4 step: the diodes keep every current state >= 0.
-  void project(State& x) const {
+  void project(State& x) const { project(x.data()); }
+  void project(double* x) const {
     if (!currentIsState()) return;
-    // Through a pointer: GCC 12 folds the identical bodies of the rigid and elastic chains and
-    // then warns (-Warray-bounds) about the larger state's type on the smaller one.
-    double* cur = x.data() + Layout::kActuatorAt;
+    double* cur = x + Layout::kActuatorAt;
     for (int u = 0; u < kUnits; ++u) {
       if (cur[u] < 0.0) cur[u] = 0.0;
     }
   }
 
   /// The unit's magnetic energy summed over the units [J] (the energy balance).
-  double magneticEnergy(const State& x, const Workspace& ws) const {
+  double magneticEnergy(const State& x, const Workspace& ws) const { return magneticEnergy(x.data(), ws); }
+  double magneticEnergy(const double* x, const Workspace& ws) const {
     double w = 0.0;
     for (int u = 0; u < kUnits; ++u) {
       const double xi = x[Layout::kActuatorAt + u];
@@ -308,12 +342,17 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
   using C = Chain<Plant, Guideway>;
   using Layout = typename C::Layout;
   using State = typename C::State;
+  using Core = typename Layout::Core;
+  using GuidewaySlice = typename Layout::GuidewaySlice;
   using PlantState = typename Plant::State;
   using Currents = typename Plant::Currents;
   constexpr int kUnits = Plant::kUnits;
+  constexpr int kCore = Layout::kGuidewayAt, kGuideway = Layout::kGuideway;
   namespace odeint = boost::numeric::odeint;
-  odeint::runge_kutta4<State, double, State, double, odeint::array_algebra> stepper;
+  odeint::runge_kutta4<Core, double, Core, double, odeint::array_algebra> stepper;
   const Plant& plant = chain.plant();
+  const Guideway& gw = chain.guideway();
+  auto& gd = data.guideway;
 
   const auto [dt, n_steps, ctrl_stride, row_stride, from, target, current_max] = detail::loopTiming(sc, acc);
   const bool is_state = chain.currentIsState();
@@ -321,8 +360,17 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
   // the previous step: one more plant evaluation per sample, done only when it is read.
   const bool need_accel = data.need_accel;
 
-  State x = chain.initialState();
-  State dx{};
+  // The state: RK4's part x (plant, actuator) and the guideway's slice xg (its step: the
+  // guideway's beginStep .. endStep); dx and dg their derivatives at the step's start.
+  Core x{};
+  GuidewaySlice xg{};
+  {
+    const State x0 = chain.initialState();
+    std::copy(x0.begin(), x0.begin() + kCore, x.begin());
+    std::copy(x0.begin() + kCore, x0.end(), xg.begin());
+  }
+  Core dx{};
+  GuidewaySlice dg{};
   PlantState xp{}, dxp{};
   Currents actual{};
   typename Plant::Workspace ws, stage_ws;
@@ -333,8 +381,25 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
   LoopInfo info;
   plant::TrackCache<typename Plant::Sample> track;
   auto& held = data.held;
-  auto system = [&](const State& xs, State& dxs, double ts) {
-    chain.derivative(ts, xs, held, track.at(plant, ts), stage_ws, dxs, false);
+  // Kinematics at ts inside the current step: the plant's, then the guideway's deflection.
+  auto kinematics = [&](const double* xs, const typename Plant::Sample& smp, typename Plant::Workspace& w,
+                        double ts) {
+    chain.plantKinematics(xs, smp, w);
+    gw.deflectStage(ts, gd, w);
+  };
+  // The plant and actuator derivative at ts (Chain::derivative's order) with the guideway's
+  // deflection from its step; the forces are left in `w`.
+  auto core = [&](double ts, const double* xs, const typename Plant::Sample& smp, typename Plant::Workspace& w,
+                  double* dxs, bool flags) {
+    Currents cur;
+    chain.actualCurrents(xs, held, cur);
+    kinematics(xs, smp, w, ts);
+    chain.plantDynamics(ts, xs, cur, w, dxs, flags);
+    chain.actuatorDerivative(cur, held, w, dxs);
+  };
+  auto system = [&](const Core& xs, Core& dxs, double ts) {
+    core(ts, xs.data(), track.at(plant, ts), stage_ws, dxs.data(), false);
+    gw.stageLoads(ts, stage_ws, gd);
   };
   bool energy_started = false;
 
@@ -346,20 +411,22 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
   for (std::int64_t n = 0;; ++n) {
     const double t = static_cast<double>(n) * dt;
     info.t_end = t;
-    bool diverged = detail::beyond<Layout::kStates>(x.data(), kDivergenceBound);
+    bool diverged = detail::beyond<kCore>(x.data(), kDivergenceBound) ||
+                    detail::beyond<kGuideway>(xg.data(), kDivergenceBound);
     if (!diverged) {
-      chain.guideway().enter(t, t + dt, x.data() + Layout::kGuidewayAt, data.guideway);
+      gw.enter(t, t + dt, xg.data(), gd);
+      gw.beginStep(t, xg.data(), gd);
       const auto& smp = track.at(plant, t);
       if (n % ctrl_stride == 0) {
         // Sense at t_n: the derivative with what was held over the previous step gives the
         // accelerations (with coil the plant part does not depend on the coming voltage).
-        chain.actualCurrents(x, held, actual);
+        chain.actualCurrents(x.data(), held, actual);
         if (need_accel || is_state) {
-          chain.kinematics(x, smp, ws);
-          chain.plantDynamics(t, x, actual, ws, dx, is_state);
+          kinematics(x.data(), smp, ws, t);
+          chain.plantDynamics(t, x.data(), actual, ws, dx.data(), is_state);
           plant.unitAccelerations(dx.data() + Layout::kPlantAt, accel.data());
         } else {
-          chain.kinematics(x, smp, ws);
+          kinematics(x.data(), smp, ws, t);
         }
         plant.senseFrom(t, ws, truth);
         for (int u = 0; u < kUnits; ++u) true_gap[u] = truth[u].gap, true_rate[u] = truth[u].gap_rate;
@@ -385,8 +452,8 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
             if (data.has_faults && af.amplifier_off[u]) held.current[u] = 0.0;
             else if (!(data.has_faults && af.current_stuck[u])) held.current[u] = data.commanded[u];
           }
-          chain.actualCurrents(x, held, actual);
-          chain.plantDynamics(t, x, actual, ws, dx, true);
+          chain.actualCurrents(x.data(), held, actual);
+          chain.plantDynamics(t, x.data(), actual, ws, dx.data(), true);
         } else {
           const auto& circuit = chain.circuit();
           for (int u = 0; u < kUnits; ++u) meas_current[u] = data.meas[u].current;
@@ -415,13 +482,15 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
             }
           }
         }
-        chain.actuatorDerivative(actual, held, ws, dx);
-        chain.guidewayDerivative(t, x, ws, dx);
+        chain.actuatorDerivative(actual, held, ws, dx.data());
+        gw.firstStage(t, xg.data(), ws, dg.data(), gd);
       } else {
-        chain.derivative(t, x, held, smp, ws, dx, true);
-        chain.actualCurrents(x, held, actual);
+        core(t, x.data(), smp, ws, dx.data(), true);
+        gw.firstStage(t, xg.data(), ws, dg.data(), gd);
+        chain.actualCurrents(x.data(), held, actual);
       }
-      diverged = detail::beyond<Layout::kStates>(dx.data(), kDivergenceBound) ||
+      diverged = detail::beyond<kCore>(dx.data(), kDivergenceBound) ||
+                 detail::beyond<kGuideway>(dg.data(), kDivergenceBound) ||
                  detail::beyond<kUnits>(data.commanded.data(), kDivergenceBound) ||
                  detail::beyond<kUnits>(held.voltage.data(), kDivergenceBound);
     }
@@ -432,7 +501,7 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
       break;
     }
     if (!energy_started) {
-      cacc.w_start = chain.magneticEnergy(x, ws);
+      cacc.w_start = chain.magneticEnergy(x.data(), ws);
       energy_started = true;
     }
 
@@ -441,8 +510,7 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
 
     const bool in_window = t >= from;
     const bool row_due = n % row_stride == 0;
-    chain.guideway().record(t, x.data() + Layout::kGuidewayAt, dx.data() + Layout::kGuidewayAt,
-                            in_window, data.guideway);
+    gw.record(t, xg.data(), dg.data(), in_window, gd);
     // The plant's slices as its own state type, for its metric and output functions.
     if (row_due)
       std::copy(x.begin() + Layout::kPlantAt, x.begin() + Layout::kPlantAt + Layout::kPlant, xp.begin());
@@ -498,7 +566,8 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
       }
     }
     stepper.do_step(system, x, dx, t, dt);
-    chain.project(x);
+    gw.endStep(dt, xg.data(), gd);
+    chain.project(x.data());
   }
   } catch (...) {
     data.error = std::current_exception();
@@ -507,9 +576,9 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
   cacc.e_in = x[Layout::kEnergyAt];
   cacc.e_resistive = x[Layout::kEnergyAt + 1];
   cacc.e_mech = x[Layout::kEnergyAt + 2];
-  cacc.w_end = chain.magneticEnergy(x, ws);
+  cacc.w_end = chain.magneticEnergy(x.data(), ws);
   cacc.window_distance = plant.track().speed() * (acc.t_last - acc.t_first);
-  chain.guideway().finish(x.data() + Layout::kGuidewayAt, data.guideway);
+  gw.finish(xg.data(), gd);
   events.finish(info.t_end);
   return info;
 }
