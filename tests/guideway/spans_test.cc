@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -27,6 +28,13 @@ namespace {
 
 using guideway::Spans;
 using State = std::array<double, Spans::kStates>;
+
+/// A measured figure for RecordProperty, to four significant digits.
+std::string sig(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g", v);
+  return b;
+}
 
 std::string source(const std::string& rel) { return std::string(MAGLEV_SOURCE_DIR) + "/" + rel; }
 
@@ -113,7 +121,7 @@ TEST(Spans, ModalFrequenciesAreTheClosedForm) {
   for (int n = 1; n <= guideway::kMaxModes; ++n) {
     const double k = n * std::numbers::pi / 25.0;
     EXPECT_NEAR(m.omega[n - 1], k * k * std::sqrt(2.5e10 / 5000.0), 1e-12 * m.omega[n - 1]) << n;
-    if (n == 1) RecordProperty("relative_difference_mode1", std::to_string(m.omega[0] / (k * k * std::sqrt(2.5e10 / 5000.0)) - 1.0));
+    if (n == 1) RecordProperty("relative_difference_mode1", sig(m.omega[0] / (k * k * std::sqrt(2.5e10 / 5000.0)) - 1.0));
   }
   EXPECT_NEAR(m.frequencyHz(1), 5.6199, 1e-4);
   p.span_length = 32.0, p.mass_per_length = 7000.0, p.bending_stiffness = 4e10;
@@ -151,7 +159,7 @@ TEST(Spans, ConstantForceCrossingASpanMatchesTheModalSeries) {
   EXPECT_GT(checked, 5000);
   EXPECT_GT(peak, 1.05 * p * guideway::midspanInfluence(m.length, m.bending_stiffness, 12.5));
   EXPECT_LT(worst / peak, 1e-3) << "largest difference " << worst << " m of " << peak << " m";
-  RecordProperty("relative_difference", std::to_string(worst / peak));
+  RecordProperty("relative_difference", sig(worst / peak));
 }
 
 // The accessors the linear analysis names the guideway's states by (spans.h): q and q' of
@@ -200,7 +208,7 @@ TEST(Spans, CrawlingForceFollowsTheStaticInfluenceLine) {
     worst = std::max(worst, std::abs(gw.midspan(g.data()) - p * guideway::midspanInfluence(m.length, m.bending_stiffness, a)));
   });
   EXPECT_LT(worst / peak, 1.5e-3) << worst;
-  RecordProperty("relative_difference", std::to_string(worst / peak));
+  RecordProperty("relative_difference", sig(worst / peak));
 }
 
 TEST(Spans, WorkOfAMovingForceIsTheModalEnergyItPutsIn) {
@@ -225,8 +233,8 @@ TEST(Spans, WorkOfAMovingForceIsTheModalEnergyItPutsIn) {
   ASSERT_GT(energy, 1.0);
   EXPECT_NEAR(work / energy, 1.0, 1e-5) << work << " J against " << energy << " J";
   EXPECT_NEAR(work_state / energy, 1.0, 1e-7);
-  RecordProperty("trapezoid_relative", std::to_string(work / energy - 1.0));
-  RecordProperty("state_relative", std::to_string(work_state / energy - 1.0));
+  RecordProperty("trapezoid_relative", sig(work / energy - 1.0));
+  RecordProperty("state_relative", sig(work_state / energy - 1.0));
 }
 
 TEST(Spans, SpansLeftBehindVibrateFreely) {
@@ -266,7 +274,7 @@ TEST(Spans, SpansLeftBehindVibrateFreely) {
   });
   EXPECT_GT(seen_free, 100);
   EXPECT_LT(worst, 1e-6 * peak) << worst << " of " << peak;
-  RecordProperty("relative_difference", std::to_string(worst / peak));
+  RecordProperty("relative_difference", sig(worst / peak));
 }
 
 /// The vehicle parked with its centre at midspan of span 0 (25 m from 0), levitated by PIDSAT
@@ -298,8 +306,8 @@ TEST(Spans, ParkedVehicleDeflectsTheSpanAsTheBeamFormulaSays) {
     }
   const double w = column(r, "girder_deflection").back();
   EXPECT_NEAR(w / beam, 1.0, 1e-3) << w << " m against " << beam << " m";
-  RecordProperty("midspan_mm", std::to_string(w * 1e3));
-  RecordProperty("relative_difference", std::to_string(w / beam - 1.0));
+  RecordProperty("midspan_mm", sig(w * 1e3));
+  RecordProperty("relative_difference", sig(w / beam - 1.0));
   EXPECT_NEAR(beam, 2.93e-3, 0.05e-3);
   // And near the DAF's static reference (the nominal loads, each coil (m_c + 10 m_m) g / 40).
   EXPECT_NEAR(w / (names["static_midspan_mm"].get<double>() * 1e-3), 1.0, 5e-3);
@@ -327,7 +335,7 @@ TEST(Spans, GapRateIncludesTheConvectiveTerm) {
   }
   ASSERT_GT(largest, 1e-3);
   EXPECT_LT(worst, 2e-3 * largest) << worst << " of " << largest;
-  RecordProperty("relative_difference", std::to_string(worst / largest));
+  RecordProperty("relative_difference", sig(worst / largest));
 }
 
 TEST(Spans, VeryStiffGirderGivesTheRigidGuidewaysGaps) {
@@ -354,7 +362,7 @@ TEST(Spans, VeryStiffGirderGivesTheRigidGuidewaysGaps) {
   EXPECT_EQ(compared, 60);  // 20 unit gaps, 40 coil gaps
   EXPECT_LT(worst, 1e-6);
   EXPECT_GT(worst, 1e-8);  // the girder is there
-  RecordProperty("largest_gap_difference_um", std::to_string(worst * 1e6));
+  RecordProperty("largest_gap_difference_um", sig(worst * 1e6));
 }
 
 TEST(Spans, RunEnergyBalanceCloses) {
@@ -371,7 +379,7 @@ TEST(Spans, RunEnergyBalanceCloses) {
   EXPECT_EQ(e["dissipated_J"].get<double>(), 0.0);
   EXPECT_GT(e["released_J"].get<double>(), 0.0);
   EXPECT_LT(std::abs(e["balance_residual_J"].get<double>()) / work, 1e-6) << e.dump();
-  RecordProperty("relative_residual", std::to_string(e["balance_residual_J"].get<double>() / work));
+  RecordProperty("relative_residual", sig(e["balance_residual_J"].get<double>() / work));
 }
 
 TEST(Spans, RigidByDefaultAndSpansOnlyWhenAsked) {

@@ -22,7 +22,10 @@
 /// such spans, each dropped once its amplitude bound is under 1 % of its largest deflection, or
 /// the oldest when a new one needs the place. The plants never see the guideway: the loop
 /// subtracts its deflection from each coil's gap after the plant's kinematics and hands it the
-/// coil forces after the dynamics.
+/// coil forces after the dynamics. The slice is part of the continuous model (derivative(), what
+/// the linear analysis linearises), but the loop does not give it to RK4: the modal equations,
+/// linear, are advanced once per step by their exact transition under the stages' loads
+/// (beginStep .. endStep below; docs/guideway.md "Integration").
 
 #include <algorithm>
 #include <array>

@@ -692,8 +692,10 @@ std::optional<Violation> guidewayViolation(const Scenario& s) {
                  std::to_string(kLoaded) + "; use spans longer than " +
                  formatReal(2.0 * half / (kLoaded - 1)) + " m"};
   }
-  // The highest mode against the step: omega_N dt <= 0.5 (RK4 then adds < 1e-4 of artificial
-  // damping per step to it).
+  // The highest mode against the step: omega_N dt <= 0.5. The modes themselves are advanced
+  // exactly (Spans::endStep), but inside a step the plant reads the deflection from its
+  // second-order Taylor predictor, whose error grows as (omega dt)^3 / 6 (2 % of that mode's
+  // motion at 0.5).
   const double n = static_cast<double>(g.modes), k = n * 3.14159265358979323846 / g.span_length;
   const double omega = k * k * std::sqrt(g.bending_stiffness / g.mass_per_length);
   if (omega * s.sim.dt > 0.5) {
