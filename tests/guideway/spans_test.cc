@@ -60,8 +60,9 @@ struct PointLoad {
 };
 
 /// A scenario whose reference point moves at `v` from the first pier at t = 0.
-Scenario crossing(double v, int modes, double zeta, std::int64_t count) {
+Scenario crossing(double v, int modes, double zeta, std::int64_t count, double dt = 1e-4) {
   Scenario sc;
+  sc.sim.dt = dt;
   sc.guideway.type = "spans";
   sc.guideway.modes = modes;
   sc.guideway.damping_ratio = zeta;
@@ -85,13 +86,12 @@ void integrate(const Spans& gw, double p, double dt, double t_end, Each&& each) 
     const double t = static_cast<double>(n) * dt;
     gw.enter(t, t + dt, g.data(), d);
     gw.beginStep(t, g.data(), d);
-    gw.firstStageFromLoads(t, g.data(), load, dg.data(), d);
-    gw.firstLoadsFrom(load, 1, d);
+    gw.firstStageFrom(t, g.data(), load, dg.data(), d);
     gw.record(t, g.data(), dg.data(), true, d);
-    each(t, g, d);
+    each(t, gw.current(g.data(), d), d);
     if (n == steps) break;
-    for (const double ts : {t + 0.5 * dt, t + 0.5 * dt, t + dt}) gw.stageLoadsFrom(ts, load, 1, d);
-    gw.endStep(dt, g.data(), d);
+    for (const double ts : {t + 0.5 * dt, t + 0.5 * dt, t + dt}) gw.stageLoadsFrom(ts, load, d);
+    gw.endStep(t, dt, n + 1 == steps, g.data(), d);
   }
 }
 
@@ -147,10 +147,10 @@ TEST(Spans, ConstantForceCrossingASpanMatchesTheModalSeries) {
   const double t1 = m.length / v;
   double worst = 0.0, peak = 0.0;
   int checked = 0;
-  integrate(gw, p, dt, 2.0 * t1, [&](double t, const State& g, const Spans::Data& d) {
+  integrate(gw, p, dt, 2.0 * t1, [&](double t, const double* g, const Spans::Data& d) {
     const int k = t < t1 ? 0 : 1;
     ASSERT_EQ(d.live[k].index, k);
-    const double sim = gw.midspan(g.data() + Spans::index(k, 0));
+    const double sim = gw.midspan(g + Spans::index(k, 0));
     const double ref = analyticMidspan(m, p, v, t - k * t1);
     worst = std::max(worst, std::abs(sim - ref));
     peak = std::max(peak, std::abs(ref));
@@ -192,49 +192,78 @@ TEST(Spans, StateAccessorsNameTheModalStates) {
   EXPECT_EQ(Spans::spanInSlot(d, Spans::slotOf(0)), 0);  // left behind, still in the state
 }
 
+// The girder step (docs/guideway.md "Integration"): 1 ms, shortened so that the highest mode
+// turns by at most 1 rad in it; a coil reaching a pier ends it early (the crossing test above
+// runs through such ends), so do the run's last step and a span's entry.
+TEST(Spans, GirderStepIsAMillisecondUnlessAModeIsFast) {
+  EXPECT_EQ(Spans(crossing(10.0, 5, 0.02, 0), PointLoad{}).girderStride(), 10);  // omega_5 h = 0.88
+  EXPECT_EQ(Spans(crossing(10.0, 8, 0.02, 0), PointLoad{}).girderStride(), 4);   // omega_8 = 2260 rad/s
+  EXPECT_EQ(Spans(crossing(10.0, 5, 0.02, 0, 1e-3), PointLoad{}).girderStride(), 1);
+  Scenario stiff = crossing(10.0, 1, 0.02, 0);
+  stiff.guideway.bending_stiffness = 4e14;  // 711 Hz
+  EXPECT_EQ(Spans(stiff, PointLoad{}).girderStride(), 2);
+}
+
 TEST(Spans, CrawlingForceFollowsTheStaticInfluenceLine) {
   // At 0.5 m/s (W_1 / omega_1 = 1.8e-3) the midspan deflection is the static influence line
   // P a (3 L^2 - 4 a^2) / (48 EI) of the force's position a, to the 5 modes' truncation (7e-4
   // for a force at midspan) and the small dynamic part.
   const double v = 0.5, p = 1.0e5, dt = 1e-3;
-  const Scenario sc = crossing(v, 5, 0.02, 1);
+  const Scenario sc = crossing(v, 5, 0.02, 1, dt);
   const Spans gw(sc, PointLoad{p});
   const auto& m = gw.model();
   const double peak = p * guideway::midspanInfluence(m.length, m.bending_stiffness, 12.5);
   double worst = 0.0;
-  integrate(gw, p, dt, m.length / v, [&](double t, const State& g, const Spans::Data&) {
+  integrate(gw, p, dt, m.length / v, [&](double t, const double* g, const Spans::Data&) {
     const double a = v * t;
     if (a < 1.0 || a > m.length - 1.0) return;
-    worst = std::max(worst, std::abs(gw.midspan(g.data()) - p * guideway::midspanInfluence(m.length, m.bending_stiffness, a)));
+    worst = std::max(worst, std::abs(gw.midspan(g) - p * guideway::midspanInfluence(m.length, m.bending_stiffness, a)));
   });
   EXPECT_LT(worst / peak, 1.5e-3) << worst;
   RecordProperty("relative_difference", sig(worst / peak));
 }
 
 TEST(Spans, WorkOfAMovingForceIsTheModalEnergyItPutsIn) {
-  // Undamped girder: the work of the force, integral of P w_t(x_P(t), t) dt (the local rate, not
-  // the convective one; trapezoidal rule on the samples), equals the modal energy after it
-  // left the span; the work integral of the step (sum G dq) agrees too.
+  // Undamped girder, 200 kN crossing one span at 30 m/s: the work integral the girder steps
+  // keep (sum of the exact work of their straight-line loads) equals the modal energy the force
+  // leaves behind, and both equal the closed form's: each mode free of the force at t1 = L / v
+  // with q = a (sin W t - (W / omega) sin omega t), q' = a W (cos W t - cos omega t),
+  // a = 2 P / (mu L (omega^2 - W^2)), W = n pi v / L. Also the trapezoidal rule of the force's
+  // power P w_t(x_P(t), t) over the steps' samples (the states between girder-step boundaries
+  // are the records' prediction from the step's start) against that energy.
   const double v = 30.0, p = 2.0e5, dt = 1e-4;
   const Scenario sc = crossing(v, 5, 0.0, 1);
   const Spans gw(sc, PointLoad{p});
+  const auto& m = gw.model();
   double work = 0.0, prev = 0.0, energy = 0.0, work_state = 0.0;
   bool first = true;
-  integrate(gw, p, dt, 1.2 * gw.model().length / v, [&](double t, const State& g, const Spans::Data&) {
+  integrate(gw, p, dt, 1.2 * m.length / v, [&](double t, const double* g, const Spans::Data&) {
     double w[guideway::kMaxPositions], wd[guideway::kMaxPositions], wt[guideway::kMaxPositions];
-    gw.deflectionAt(t, g.data(), w, wd, wt);
+    gw.deflectionAt(t, g, w, wd, wt);
     const double power = p * wt[0];
     if (!first) work += 0.5 * (prev + power) * dt;
     first = false;
     prev = power;
-    energy = gw.modalEnergy(g.data());
+    energy = gw.modalEnergy(g);
     work_state = g[Spans::kWork];
   });
-  ASSERT_GT(energy, 1.0);
-  EXPECT_NEAR(work / energy, 1.0, 1e-5) << work << " J against " << energy << " J";
-  EXPECT_NEAR(work_state / energy, 1.0, 1e-7);
-  RecordProperty("trapezoid_relative", sig(work / energy - 1.0));
+  double closed = 0.0;
+  const double t1 = m.length / v;
+  for (int n = 1; n <= 5; ++n) {
+    const double om = std::pow(n * std::numbers::pi / 25.0, 2) * std::sqrt(2.5e10 / 5000.0);
+    const double big = n * std::numbers::pi * v / 25.0, a = 2.0 * p / (5000.0 * 25.0 * (om * om - big * big));
+    const double q = a * (std::sin(big * t1) - big / om * std::sin(om * t1));
+    const double qd = a * big * (std::cos(big * t1) - std::cos(om * t1));
+    closed += 0.25 * 5000.0 * 25.0 * (qd * qd + om * om * q * q);
+  }
+  ASSERT_GT(closed, 1.0);
+  EXPECT_NEAR(work_state / energy, 1.0, 1e-9);
+  EXPECT_NEAR(energy / closed, 1.0, 1e-4) << energy << " J against " << closed << " J";
+  EXPECT_NEAR(work / closed, 1.0, 1e-2) << work << " J against " << closed << " J";
+  RecordProperty("closed_form_J", sig(closed));
+  RecordProperty("energy_relative", sig(energy / closed - 1.0));
   RecordProperty("state_relative", sig(work_state / energy - 1.0));
+  RecordProperty("trapezoid_relative", sig(work / closed - 1.0));
 }
 
 TEST(Spans, SpansLeftBehindVibrateFreely) {
@@ -259,7 +288,7 @@ TEST(Spans, SpansLeftBehindVibrateFreely) {
   double worst = 0.0, peak = 0.0, t_prev = 0.0;
   int seen_free = 0;
   std::vector<double> ref;  // span 0's midspan deflection at every step
-  integrate(gw, p, dt, 6.0 * m.length / v, [&](double t, const State&, const Spans::Data& d) {
+  integrate(gw, p, dt, 6.0 * m.length / v, [&](double t, const double*, const Spans::Data& d) {
     if (t > 0.0) rk.do_step(sys, q, t_prev, t - t_prev);
     t_prev = t;
     ref.push_back(q[0] - q[2] + q[4]);

@@ -46,25 +46,49 @@ double midspanInfluenceModal(const SpanModel& m, double a) {
 
 double staticMidspan(const SpanModel& m, const double* offsets, const double* loads, int n,
                      double* beam) {
-  // The reference point at span position u: the coils at u + offset_i. A scan of 2000 steps
-  // over the span (the exact midspan included; a symmetric load peaks there).
-  auto at = [&](double u, bool exact) {
+  // The reference point at span position u: the coils at a_i = u + offset_i, those on the span
+  // (0 < a_i < L) each adding load_i midspanInfluenceModal(a_i), its sines by angle addition
+  // from sin, cos(n pi u / L) and the coils' constant sin, cos(n pi offset_i / L). A scan of
+  // 2000 steps over the span (the exact midspan included; a symmetric load peaks there).
+  const int nm = m.modes;
+  const double k = std::numbers::pi / m.length;
+  std::vector<double> so(static_cast<std::size_t>(n * nm)), co(so.size());
+  std::array<double, kMaxModes> coef{};
+  for (int j = 0; j < nm; j += 2) {
+    const double mid = (j / 2) % 2 == 0 ? 1.0 : -1.0;  // sin(n pi / 2), n = j + 1 odd
+    coef[j] = m.loadFactor() * mid / (m.omega[j] * m.omega[j]);
+  }
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < nm; j += 2) {
+      so[static_cast<std::size_t>(i * nm + j)] = std::sin((j + 1) * k * offsets[i]);
+      co[static_cast<std::size_t>(i * nm + j)] = std::cos((j + 1) * k * offsets[i]);
+    }
+  auto modal = [&](double u) {
+    std::array<double, kMaxModes> su{}, cu{};
+    for (int j = 0; j < nm; j += 2) su[j] = std::sin((j + 1) * k * u), cu[j] = std::cos((j + 1) * k * u);
     double w = 0.0;
     for (int i = 0; i < n; ++i) {
       const double a = u + offsets[i];
-      w += loads[i] * (exact ? midspanInfluence(m.length, m.bending_stiffness, a)
-                             : midspanInfluenceModal(m, a));
+      if (a <= 0.0 || a >= m.length) continue;
+      double wi = 0.0;
+      for (int j = 0; j < nm; j += 2)
+        wi += coef[j] * (su[j] * co[static_cast<std::size_t>(i * nm + j)] + cu[j] * so[static_cast<std::size_t>(i * nm + j)]);
+      w += loads[i] * wi;
     }
     return w;
   };
   constexpr int kSteps = 2000;
-  double best = at(0.5 * m.length, false), best_u = 0.5 * m.length;
-  for (int k = 0; k <= kSteps; ++k) {
-    const double u = m.length * static_cast<double>(k) / kSteps;
-    const double w = at(u, false);
+  double best = modal(0.5 * m.length), best_u = 0.5 * m.length;
+  for (int s = 0; s <= kSteps; ++s) {
+    const double u = m.length * static_cast<double>(s) / kSteps;
+    const double w = modal(u);
     if (w > best) best = w, best_u = u;
   }
-  if (beam) *beam = at(best_u, true);
+  if (beam) {
+    double wb = 0.0;
+    for (int i = 0; i < n; ++i) wb += loads[i] * midspanInfluence(m.length, m.bending_stiffness, best_u + offsets[i]);
+    *beam = wb;
+  }
   return best;
 }
 
@@ -86,12 +110,26 @@ Spans::Spans(const Scenario& sc)
   transitionOver(free_stride_ * sc.sim.dt, a00.data(), a01.data(), a10.data(), a11.data());
   for (int n = 0; n < kMaxModes; ++n) transition_[n] = {a00[n], a01[n], a10[n], a11[n]};
   step_dt_ = sc.sim.dt;
-  transitionOver(step_dt_, step_a00_.data(), step_a01_.data(), step_a10_.data(), step_a11_.data());
+  // The girder step: 1 ms, shorter when the highest mode would turn by more than 1 rad in it
+  // (the stages' cubic Taylor predictor then errs by (omega h)^4 / 24 < 4 % of that mode's free
+  // vibration within a girder step; the default girder's 5th mode, 140.5 Hz: 0.88 rad, 2.5 %).
+  {
+    const double om_n = model_.omega[static_cast<std::size_t>(model_.modes - 1)];
+    const int by_mode = static_cast<int>(std::floor(1.0 / (om_n * sc.sim.dt)));
+    girder_stride_ = std::clamp(by_mode, 1, free_stride_);
+  }
+  transitionOver(girder_stride_ * sc.sim.dt, step_a00_.data(), step_a01_.data(), step_a10_.data(), step_a11_.data());
+  sub_transition_.resize(static_cast<std::size_t>(girder_stride_) + 1);
+  for (int k = 0; k <= girder_stride_; ++k) {
+    auto& e = sub_transition_[static_cast<std::size_t>(k)];
+    transitionOver(k * sc.sim.dt, e[0].data(), e[1].data(), e[2].data(), e[3].data());
+  }
   const double kl = std::numbers::pi / model_.length;
   for (int n = 0; n < kMaxModes; ++n) {
     inv_stiffness2_[n] = 1.0 / stiffness2_[n];
     const double c = speed_ * kl * static_cast<double>(n + 1);
     convective2_[n] = c * c;
+    mid_weight_[n] = n >= model_.modes || n % 2 == 1 ? 0.0 : ((n / 2) % 2 == 0 ? 1.0 : -1.0);
   }
 }
 
@@ -338,9 +376,8 @@ MAGLEV_TARGET_CLONES void Spans::deflectionAt(double t, const double* g, double*
   }
 }
 
-MAGLEV_TARGET_CLONES void Spans::derivativeFromLoads(double t, const double* g, const double* load,
-                                                     double* dg) const {
-  const SpanSample& s = sample(t);
+MAGLEV_TARGET_CLONES void Spans::derivativeWith(const SpanSample& s, const double* g, const double* load,
+                                                double* dg) const {
   // Generalised forces sum_i P_i sin(n pi xi_i / L) of each loaded slot [N], one lane per
   // mode; two partial sums (even and odd positions) per lane, added at the end.
   alignas(64) double gen[kModal] = {};
@@ -376,10 +413,53 @@ MAGLEV_TARGET_CLONES void Spans::derivativeFromLoads(double t, const double* g, 
 
 MAGLEV_TARGET_CLONES void Spans::beginStep(double t, const double* g, Data& d) const {
   SpanStep& st = d.step;
-  st.t = t;
   st.stage = 0;
-  const SpanSample& s = sample(t);
-  st.sample = &s;
+  if (st.sub > 0) {
+    // Inside a girder step: the modal state at t by the exact transition from t0 under the
+    // start's load with the assumed rate, f0 + f' tau (the records' view; the coils read their
+    // Taylor predictor), q'' from the modal equations with that load.
+    // (record needs only the midspan values; current() computes the whole state on demand.)
+    st.now_valid = false;
+    st.t_now = t;
+    predict(t, g, d, nullptr);
+    return;
+  }
+  st.t = t;
+  st.stage_tau = std::numeric_limits<double>::quiet_NaN();
+  fill(t, st.sample);
+  const SpanSample& s = st.sample;
+  {
+    std::array<int, kLoaded> b{}, e{};
+    for (int k = 0; k < s.segments; ++k) b[s.seg_slot[k]] = s.seg_begin[k], e[s.seg_slot[k]] = s.seg_end[k];
+    // A slot no coil is on any more has no load, so no load rate; one whose coils changed keeps
+    // its slope (the bulk of its load moves on; a coil reaching or leaving a pier adds or
+    // removes a ramp that starts at zero).
+    for (int j = 0; j < kLoaded; ++j) {
+      if (e[j] == b[j] && st.range_end[j] != st.range_begin[j])
+        std::fill(st.slope.begin() + index(j, 0), st.slope.begin() + index(j, 0) + kMaxModes, 0.0);
+      st.range_begin[j] = b[j], st.range_end[j] = e[j];
+    }
+  }
+  // The next pier any coil position reaches (moving forward; never at standstill).
+  st.t_cross = std::numeric_limits<double>::infinity();
+  if (speed_ > 0.0) {
+    const double x = position(t);
+    double gap = std::numeric_limits<double>::infinity();
+    for (int p = 0; p < positions_; ++p) {
+      const double sp = x + offset_[p];
+      const double u = (sp - model_.first_pier) * model_.inv_length;
+      double next;
+      if (u < 0.0) {
+        next = model_.first_pier;  // before the row: its first pier
+      } else {
+        const auto k = static_cast<std::int64_t>(u);
+        if (model_.count > 0 && k >= model_.count) continue;  // past the row's end
+        next = model_.spanStart(k + 1);
+      }
+      gap = std::min(gap, next - sp);
+    }
+    st.t_cross = t + gap / speed_;
+  }
   Block w[kBlocks], wd[kBlocks];
   deflectionSums<false>(s, g, g + kModal, model_.modes, w, wd, nullptr);
   alignas(64) double wa[kMaxPositions], wda[kMaxPositions];
@@ -391,89 +471,203 @@ MAGLEV_TARGET_CLONES void Spans::beginStep(double t, const double* g, Data& d) c
   }
 }
 
-MAGLEV_TARGET_CLONES void Spans::firstStageFromLoads(double t, const double* g, const double* load,
-                                                     double* dg, Data& d) const {
+MAGLEV_TARGET_CLONES void Spans::predict(double t, const double* g, Data& d, double* out) const {
   SpanStep& st = d.step;
-  derivativeFromLoads(t, g, load, dg);
+  const double tau = t - st.t;
+  const auto& e = sub_transition_[static_cast<std::size_t>(std::min(st.sub, girder_stride_))];
+  const Modes a00 = loadModes(e[0].data()), a01 = loadModes(e[1].data());
+  const Modes a10 = loadModes(e[2].data()), a11 = loadModes(e[3].data());
+  const Modes c2 = loadModes(damping2_.data()), k2 = loadModes(stiffness2_.data());
+  const Modes ik2 = loadModes(inv_stiffness2_.data()), mid = loadModes(mid_weight_.data());
+  for (int j = 0; j < kLoaded; ++j) {
+    if (!out && d.live[j].index < 0) {  // an empty slot (record reads no value of it)
+      st.mid_w[static_cast<std::size_t>(j)] = st.mid_a[static_cast<std::size_t>(j)] = 0.0;
+      continue;
+    }
+    const int b = index(j, 0);
+    const Modes q0 = loadModes(g + b), v0 = loadModes(g + kModal + b);
+    const Modes f0 = loadModes(st.force0.data() + b), f1 = loadModes(st.slope.data() + b);
+    const Modes rate_p = f1 * ik2, qp0 = f0 * ik2 - c2 * (rate_p * ik2);
+    const Modes y = q0 - qp0, yd = v0 - rate_p;
+    const Modes q = (a00 * y + a01 * yd) + (qp0 + tau * rate_p), v = (a10 * y + a11 * yd) + rate_p;
+    const Modes acc = (f0 + tau * f1) - c2 * v - k2 * q;
+    st.mid_w[static_cast<std::size_t>(j)] = sumModes(mid * q);
+    st.mid_a[static_cast<std::size_t>(j)] = sumModes(mid * acc);
+    if (out) {  // the slice [q | q'] and its rate [q' | q'']
+      storeModes(out + b, q);
+      storeModes(out + kModal + b, v);
+      storeModes(out + kStates + b, v);
+      storeModes(out + kStates + kModal + b, acc);
+    }
+  }
+  if (out) {
+    out[kWork] = g[kWork], out[kDissipated] = g[kDissipated];
+    out[kStates + kWork] = out[kStates + kDissipated] = 0.0;
+  }
+}
+
+const double* Spans::current(const double* g, Data& d) const {
+  SpanStep& st = d.step;
+  if (st.sub == 0) return g;
+  if (!st.now_valid) {
+    predict(st.t_now, g, d, st.now.data());
+    st.now_valid = true;
+  }
+  return st.now.data();
+}
+
+MAGLEV_TARGET_CLONES void Spans::firstStageFrom(double t, const double* g, const double* load, double* dg,
+                                                Data& d) const {
+  (void)t;  // the girder step's start when sub == 0 (st.t); the loop step's start otherwise
+  SpanStep& st = d.step;
+  for (int c = 0; c < coils_; ++c) st.stage_load[0][c] = load[c];
+  if (st.sub > 0) return;
+  // The girder step's start: the modal derivative from each position's load.
+  alignas(64) double pos[kMaxPositions] = {};
+  if (pairs_) {
+    for (int p = 0; p < positions_; ++p) pos[p] = load[coils_at_[p][0]] + load[coils_at_[p][1]];
+  } else {
+    for (int c = 0; c < coils_; ++c) pos[position_of_coil_[c]] += load[c];
+  }
+  derivativeWith(st.sample, g, pos, dg);
   // w'' = sum_n phi_n (q_n'' - (v n pi / L)^2 q_n) + 2 v phi_n' q_n': deflectionSums' rate sum
   // (phi a + v phi' b) with a = q'' - (v n pi / L)^2 q and b = 2 q'.
   alignas(64) double a[kModal], b[kModal];
   const Modes cv = loadModes(convective2_.data());
+  const Modes c2 = loadModes(damping2_.data()), k2 = loadModes(stiffness2_.data());
   for (int j = 0; j < kLoaded; ++j) {
     const int i = index(j, 0);
-    storeModes(a + i, loadModes(dg + kModal + i) - cv * loadModes(g + i));
-    storeModes(b + i, 2.0 * loadModes(g + kModal + i));
+    const Modes q = loadModes(g + i), v = loadModes(g + kModal + i), acc = loadModes(dg + kModal + i);
+    storeModes(a + i, acc - cv * q);
+    storeModes(b + i, 2.0 * v);
+    storeModes(st.acc0.data() + i, acc);
+    storeModes(st.force0.data() + i, acc + c2 * v + k2 * q);
   }
-  Block unused[kBlocks], wdd[kBlocks];
-  deflectionSums<false>(*st.sample, b, a, model_.modes, unused, wdd, nullptr);
-  alignas(64) double wa[kMaxPositions];
+  Block unused[kBlocks], wdd[kBlocks], wddd[kBlocks];
+  deflectionSums<false>(st.sample, b, a, model_.modes, unused, wdd, nullptr);
+  // w''' = sum_n phi_n (q_n''' - 3 (v k_n)^2 q_n') + v phi_n' (3 q_n'' - (v k_n)^2 q_n), with
+  // q''' = -2 zeta omega q'' - omega^2 q' (the load's own rate left out).
+  for (int j = 0; j < kLoaded; ++j) {
+    const int i = index(j, 0);
+    const Modes q = loadModes(g + i), v = loadModes(g + kModal + i), acc = loadModes(dg + kModal + i);
+    const Modes jerk = loadModes(st.slope.data() + i) - c2 * acc - k2 * v;
+    storeModes(a + i, jerk - 3.0 * (cv * v));
+    storeModes(b + i, 3.0 * acc - cv * q);
+  }
+  deflectionSums<false>(st.sample, b, a, model_.modes, unused, wddd, nullptr);
+  alignas(64) double wa[kMaxPositions], wb[kMaxPositions];
   std::memcpy(wa, wdd, sizeof wa);
-  for (int c = 0; c < coils_; ++c) st.wdd0[c] = wa[position_of_coil_[c]];
-  st.stage = 0;
+  std::memcpy(wb, wddd, sizeof wb);
+  for (int c = 0; c < coils_; ++c) {
+    st.wdd0[c] = wa[position_of_coil_[c]];
+    st.wddd0[c] = wb[position_of_coil_[c]];
+    st.impulse[c] = st.moment[c] = st.moment2[c] = st.moment3[c] = 0.0;
+  }
 }
 
-MAGLEV_TARGET_CLONES void Spans::endStep(double dt, double* g, Data& d) const {
-  const SpanStep& st = d.step;
-  const SpanSample& s = *st.sample;
-  // The mean modal load of each loaded slot over the step [N]: sum over the slot's positions of
-  // phi_n(t) mean_p + v phi_n'(t) moment_p.
-  alignas(64) double gen[kModal] = {};
+MAGLEV_TARGET_CLONES void Spans::endGirderStep(double t, double dt, bool last, double* g, Data& d) const {
+  SpanStep& st = d.step;
+  if (dt != step_dt_) throw std::logic_error("guideway::Spans::endStep: dt is not sim.dt");
+  if (st.sub < girder_stride_ && !last && t + 2.5 * dt < st.t_cross) return;
+  const SpanSample& s = st.sample;
+  const int sub = st.sub;
+  st.sub = 0;
+  const double h = static_cast<double>(sub) * dt, inv_h = 1.0 / h;
+  // The modal load G(t0 + tau) of each loaded slot over the girder step as a straight line
+  // G0 + G1 tau, from its mean (1/h) int G and first moment (1/h) int tau G [N, N s], those
+  // from each position's load moments and the mode shapes at t0 to second order in tau,
+  // phi(t0 + tau) = phi + tau v phi' - tau^2 (v k_n)^2 phi / 2 (k_n = n pi / L):
+  // int phi(t0 + tau) P = phi (int P - (v k)^2 / 2 int tau^2 P) + v phi' int tau P,
+  // int tau phi P = phi (int tau P - (v k)^2 / 2 int tau^3 P) + v phi' int tau^2 P.
+  alignas(64) double gm[kModal] = {}, g1[kModal] = {};
   const int nm = model_.modes;
-  // Each position's load from its coils'.
-  alignas(64) double mean[kMaxPositions] = {}, moment[kMaxPositions] = {};
+  alignas(64) double m0[kMaxPositions] = {}, m1[kMaxPositions] = {}, m2[kMaxPositions] = {},
+                     m3[kMaxPositions] = {};
   if (pairs_) {
     for (int p = 0; p < positions_; ++p) {
       const int a = coils_at_[p][0], b = coils_at_[p][1];
-      mean[p] = st.load_mean[a] + st.load_mean[b];
-      moment[p] = st.load_moment[a] + st.load_moment[b];
+      m0[p] = (st.impulse[a] + st.impulse[b]) * inv_h;
+      m1[p] = (st.moment[a] + st.moment[b]) * inv_h;
+      m2[p] = (st.moment2[a] + st.moment2[b]) * inv_h;
+      m3[p] = (st.moment3[a] + st.moment3[b]) * inv_h;
     }
   } else {
     for (int c = 0; c < coils_; ++c) {
-      mean[position_of_coil_[c]] += st.load_mean[c];
-      moment[position_of_coil_[c]] += st.load_moment[c];
+      m0[position_of_coil_[c]] += st.impulse[c] * inv_h;
+      m1[position_of_coil_[c]] += st.moment[c] * inv_h;
+      m2[position_of_coil_[c]] += st.moment2[c] * inv_h;
+      m3[position_of_coil_[c]] += st.moment3[c] * inv_h;
     }
   }
   for (int k = 0; k < s.segments; ++k) {
     const double* mk = s.seg_mask[static_cast<std::size_t>(k)].data();
-    Block lm[kBlocks], lt[kBlocks];
+    Block l0[kBlocks], l1[kBlocks], l2[kBlocks], l3[kBlocks];
     for (int i = 0; i < kBlocks; ++i) {
       const Block m = loadBlock(mk + 8 * i);
-      lm[i] = m * loadBlock(mean + 8 * i);
-      lt[i] = m * loadBlock(moment + 8 * i);
+      l0[i] = m * loadBlock(m0 + 8 * i);
+      l1[i] = m * loadBlock(m1 + 8 * i);
+      l2[i] = m * loadBlock(m2 + 8 * i);
+      l3[i] = m * loadBlock(m3 + 8 * i);
     }
-    double* gk = gen + index(s.seg_slot[k], 0);
+    const int base = index(s.seg_slot[k], 0);
     for (int n = 0; n < nm; ++n) {
-      Block acc = {};
-      for (int i = 0; i < kBlocks; ++i)
-        acc += loadBlock(s.phi[n].data() + 8 * i) * lm[i] + loadBlock(s.vdphi[n].data() + 8 * i) * lt[i];
-      gk[n] = sumModes(acc);
+      Block mean = {}, first = {};
+      const double half_cv = 0.5 * convective2_[n];
+      for (int i = 0; i < kBlocks; ++i) {
+        const Block ph = loadBlock(s.phi[n].data() + 8 * i), vd = loadBlock(s.vdphi[n].data() + 8 * i);
+        mean += ph * (l0[i] - half_cv * l2[i]) + vd * l1[i];
+        first += ph * (l1[i] - half_cv * l3[i]) + vd * l2[i];
+      }
+      // mean = G0 + G1 h / 2, first = G0 h / 2 + G1 h^2 / 3.
+      const double gmean = sumModes(mean), gfirst = sumModes(first);
+      gm[base + n] = gmean;
+      g1[base + n] = 12.0 * (gfirst - 0.5 * h * gmean) * inv_h * inv_h;
     }
   }
-  // The exact transition under the constant load: about the static deflection f / omega^2.
+  // The exact solution under f = f0 + f1 tau (f = G / modal mass): the particular solution
+  // q_p = (f0 + f1 tau) / omega^2 - 2 zeta f1 / omega^3 (q_p' = f1 / omega^2), the rest by the
+  // transition. Work int G q' dtau = G0 dq + G1 (h q(h) - int q), with int q of the homogeneous
+  // part -(dy' + 2 zeta omega dy) / omega^2 and of q_p in closed form.
   Modes a00, a01, a10, a11;
-  if (dt == step_dt_) {
+  if (sub == girder_stride_) {
     a00 = loadModes(step_a00_.data()), a01 = loadModes(step_a01_.data());
     a10 = loadModes(step_a10_.data()), a11 = loadModes(step_a11_.data());
-  } else {
-    alignas(64) double t00[kMaxModes], t01[kMaxModes], t10[kMaxModes], t11[kMaxModes];
-    transitionOver(dt, t00, t01, t10, t11);
-    a00 = loadModes(t00), a01 = loadModes(t01), a10 = loadModes(t10), a11 = loadModes(t11);
+  } else {  // a girder step cut short (a coil reaching a pier, the run's end): sub < stride
+    const auto& e = sub_transition_[static_cast<std::size_t>(sub)];
+    a00 = loadModes(e[0].data()), a01 = loadModes(e[1].data());
+    a10 = loadModes(e[2].data()), a11 = loadModes(e[3].data());
   }
   const double lf = model_.loadFactor();
-  const Modes ik2 = loadModes(inv_stiffness2_.data()), c2 = loadModes(damping2_.data());
-  Modes work = {}, diss = {};
+  const Modes ik2 = loadModes(inv_stiffness2_.data()), k2 = loadModes(stiffness2_.data());
+  const Modes c2 = loadModes(damping2_.data());
+  Modes work = {}, energy = {};
   for (int j = 0; j < kLoaded; ++j) {
     const int b = index(j, 0);
-    const Modes q = loadModes(g + b), v = loadModes(g + kModal + b), f = loadModes(gen + b);
-    const Modes qs = (lf * f) * ik2, y = q - qs;
-    const Modes q1 = (a00 * y + a01 * v) + qs, v1 = a10 * y + a11 * v;
+    const Modes q = loadModes(g + b), v = loadModes(g + kModal + b);
+    const Modes G1 = loadModes(g1 + b), G0 = loadModes(gm + b) - (0.5 * h) * G1;
+    const Modes f0 = lf * G0, f1 = lf * G1;
+    const Modes rate_p = f1 * ik2;                     // q_p'
+    const Modes qp0 = f0 * ik2 - c2 * (rate_p * ik2);  // q_p(0) = f0 / w^2 - 2 zeta w f1 / w^4
+    const Modes qph = qp0 + h * rate_p;                // q_p(h)
+    const Modes y = q - qp0, yd = v - rate_p;
+    const Modes y1 = a00 * y + a01 * yd, yd1 = a10 * y + a11 * yd;
+    const Modes q1 = y1 + qph, v1 = yd1 + rate_p;
     storeModes(g + b, q1);
     storeModes(g + kModal + b, v1);
-    work += f * (q1 - q);
-    diss += c2 * (v * v + v1 * v1);
+    // The next girder step's assumed load rate: this step's fitted slope. (Extrapolating it
+    // with the change since the previous step's halved the error of a smooth moving force's
+    // records but doubled the gap-rate jumps of the levitated vehicle, whose loads are not
+    // smooth on the scale of 1 ms.)
+    storeModes(st.slope.data() + b, f1);
+    const Modes int_q = -((yd1 - yd) + c2 * (y1 - y)) * ik2 + h * (qp0 + (0.5 * h) * rate_p);
+    work += G0 * (q1 - q) + G1 * (h * q1 - int_q);
+    energy += (v1 * v1 + k2 * (q1 * q1)) - (v * v + k2 * (q * q));
   }
-  g[kWork] += sumModes(work);
-  g[kDissipated] += 0.5 * dt * model_.modalMass() * sumModes(diss);
+  const double w = sumModes(work);
+  g[kWork] += w;
+  // What the work put in and the modal energy did not keep went into the damping (exact for
+  // the girder step's straight-line load); 0 without damping.
+  if (model_.damping_ratio > 0.0) g[kDissipated] += w - 0.5 * model_.modalMass() * sumModes(energy);
 }
 
 double Spans::midspan(const double* v) const {
@@ -535,14 +729,13 @@ void Spans::release(int j, double t, double* g, Data& d) const {
   r = SpanRecord{};
   std::fill(q, q + kMaxModes, 0.0);
   std::fill(qd, qd + kMaxModes, 0.0);
+  std::fill(d.step.slope.begin() + index(j, 0), d.step.slope.begin() + index(j, 0) + kMaxModes, 0.0);
 }
 
-void Spans::enter(double t, double t_next, double* g, Data& d) const {
+std::int64_t Spans::enteringHi(double t, double t_next, std::int64_t& lo) const {
   // The coils' front and rear (positions are ordered front first) at both ends of the step.
-  const double front = position(t_next) + offset_[0];
-  const std::int64_t hi_front = model_.spanAt(front);
-  if (hi_front >= 0 && hi_front <= d.entered_hi) return;  // the usual case: nothing new
-  std::int64_t lo = std::numeric_limits<std::int64_t>::max(), hi = -1;
+  lo = std::numeric_limits<std::int64_t>::max();
+  std::int64_t hi = -1;
   for (const double tt : {t, t_next})
     for (const int p : {0, positions_ - 1}) {
       const std::int64_t k = model_.spanAt(position(tt) + offset_[p]);
@@ -557,7 +750,23 @@ void Spans::enter(double t, double t_next, double* g, Data& d) const {
       if (k >= 0) lo = std::min(lo, k), hi = std::max(hi, k);
     }
   }
+  return hi;
+}
+
+bool Spans::entryDue(double t, double t_next, const Data& d) const {
+  const std::int64_t hi_front = model_.spanAt(position(t_next) + offset_[0]);
+  if (hi_front >= 0 && hi_front <= d.entered_hi) return false;  // the usual case: nothing new
+  std::int64_t lo = 0;
+  const std::int64_t hi = enteringHi(t, t_next, lo);
+  return hi >= 0 && hi > d.entered_hi;
+}
+
+void Spans::enter(double t, double t_next, double* g, Data& d) const {
+  if (!entryDue(t, t_next, d)) return;
+  std::int64_t lo = 0;
+  const std::int64_t hi = enteringHi(t, t_next, lo);
   if (hi < 0 || hi <= d.entered_hi) return;
+  if (d.step.sub != 0) throw std::logic_error("guideway::Spans::enter inside a girder step");
   if (d.entered_hi == std::numeric_limits<std::int64_t>::min()) d.entered_hi = lo - 1;
   for (std::int64_t k = std::max(lo, d.entered_hi + 1); k <= hi; ++k) {
     const int j = slotOf(k);
@@ -567,16 +776,26 @@ void Spans::enter(double t, double t_next, double* g, Data& d) const {
   d.entered_hi = hi;
 }
 
+MAGLEV_TARGET_CLONES std::array<double, kLoaded> Spans::midspans(const double* v) const {
+  const Modes m = loadModes(mid_weight_.data());
+  std::array<double, kLoaded> out;
+  for (int j = 0; j < kLoaded; ++j) out[j] = sumModes(m * loadModes(v + index(j, 0)));
+  return out;
+}
+
 void Spans::record(double t, const double* g, const double* dg, bool in_window, Data& d) const {
+  // Inside a girder step the predicted midspan values beginStep left.
+  const bool inside = d.step.sub > 0;
+  const auto wm = inside ? d.step.mid_w : midspans(g), am = inside ? d.step.mid_a : midspans(dg + kModal);
   for (int j = 0; j < kLoaded; ++j) {
     SpanRecord& r = d.live[j];
-    const double w = r.index >= 0 ? midspan(g + index(j, 0)) : 0.0;
+    const double w = r.index >= 0 ? wm[j] : 0.0;
     d.slot_span[j] = r.index;
     d.slot_midspan[j] = w;
     if (r.index < 0 || !in_window) continue;
     r.in_window = true;
     if (std::abs(w) > r.max_midspan) r.max_midspan = std::abs(w), r.time_of_max = t;
-    const double a = std::abs(midspan(dg + kModal + index(j, 0)));
+    const double a = std::abs(am[j]);
     if (a > r.peak_accel) r.peak_accel = a;
   }
   // The free spans, every free_stride_ steps of their own.
@@ -616,14 +835,15 @@ void Spans::record(double t, const double* g, const double* dg, bool in_window, 
   const int j = d.centre_span >= 0 ? slotOf(d.centre_span) : 0;
   if (d.centre_span >= 0 && d.live[j].index == d.centre_span) {
     d.centre_midspan = d.slot_midspan[j];
-    d.centre_accel = midspan(dg + kModal + index(j, 0));
+    d.centre_accel = am[j];
   } else {
     d.centre_span = -1;
     d.centre_midspan = d.centre_accel = 0.0;
   }
 }
 
-void Spans::finish(const double* g, Data& d) const {
+void Spans::finish(const double* g_step, Data& d) const {
+  const double* g = current(g_step, d);
   std::copy(g, g + kStates, d.final_state.begin());
   for (int j = 0; j < kLoaded; ++j) {
     SpanRecord& r = d.live[j];

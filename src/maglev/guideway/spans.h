@@ -24,8 +24,8 @@
 /// subtracts its deflection from each coil's gap after the plant's kinematics and hands it the
 /// coil forces after the dynamics. The slice is part of the continuous model (derivative(), what
 /// the linear analysis linearises), but the loop does not give it to RK4: the modal equations,
-/// linear, are advanced once per step by their exact transition under the stages' loads
-/// (beginStep .. endStep below; docs/guideway.md "Integration").
+/// linear, are advanced by their exact solution over girder steps of 1 ms under the stages'
+/// loads (beginStep .. endStep below; docs/guideway.md "Integration").
 
 #include <algorithm>
 #include <array>
@@ -141,17 +141,43 @@ struct SpanSample {
   alignas(64) std::array<std::array<double, kMaxModes>, kMaxPositions> phi_p{};  ///< [p][n]
 };
 
-/// The current step of the chain loop's partitioned integration (Spans::beginStep .. endStep;
-/// docs/guideway.md "Integration"): the step's start time and mode-shape sample, the deflection
-/// under every coil there with its first two total time derivatives (the predictor the RK4
-/// stages read) [m, m/s, m/s^2], and each coil's RK4-weighted girder load over the stages,
-/// sum b_k P_k [N] and sum b_k tau_k P_k [N s] (tau_k the stage's time from the start).
+/// The current girder step of the chain loop's partitioned integration (Spans::beginStep ..
+/// endStep; docs/guideway.md "Integration"): its start t0 and mode-shape sample there, the
+/// deflection under every coil at t0 with its first three total time derivatives (the
+/// predictor the RK4 stages read), and each coil's girder-load moments so far.
 struct SpanStep {
-  double t = 0.0;
-  const SpanSample* sample = nullptr;
-  int stage = 0;
-  alignas(64) std::array<double, kMaxCoils> w0{}, wd0{}, wdd0{};
-  alignas(64) std::array<double, kMaxCoils> load_mean{}, load_moment{};
+  double t = 0.0;                      ///< the girder step's start t0 [s]
+  /// The first time after t0 a coil position reaches a pier (the row's ends included) [s]: a
+  /// girder step ends before it, so that each coil stays on one span through it.
+  double t_cross = 0.0;
+  SpanSample sample;                   ///< the mode shapes at t0
+  int sub = 0;                         ///< loop steps done inside the girder step
+  int stage = 0;                       ///< RK4 stage inside the loop step
+  /// w and its first three total time derivatives at t0, by coil [m, m/s, m/s^2, m/s^3].
+  alignas(64) std::array<double, kMaxCoils> w0{}, wd0{}, wdd0{}, wddd0{};
+  /// The predictor's w and w' at the last stage time evaluated (t0 + stage_tau), by coil.
+  double stage_tau = std::numeric_limits<double>::quiet_NaN();
+  alignas(64) std::array<double, kMaxCoils> stage_w{}, stage_wd{};
+  /// By coil over the girder step so far: the integrals of (t - t0)^k P dt, k = 0..3 [N s^(k+1)].
+  alignas(64) std::array<double, kMaxCoils> impulse{}, moment{}, moment2{}, moment3{};
+  /// The current loop step's stage loads by coil: the first stage's, the two middle ones' sum,
+  /// the last one's [N].
+  alignas(64) std::array<std::array<double, kMaxCoils>, 3> stage_load{};
+  /// At t0: q'' [m/s^2] and the modal load term f = 2 G / (mu L) [m/s^2] of every loaded mode.
+  alignas(64) std::array<double, kMaxModes * kLoaded> acc0{}, force0{};
+  /// The modal load's rate f' [m/s^3] the predictors assume: the straight-line fit's slope of
+  /// the previous girder step (0 for a slot just entered).
+  alignas(64) std::array<double, kMaxModes * kLoaded> slope{};
+  /// Each loaded slot's first and one-past-last coil position at the last girder step's start
+  /// (a change resets the slot's slope: a coil reached or left the span).
+  std::array<int, kLoaded> range_begin{}, range_end{};
+  /// Inside a girder step: the predicted midspan deflection and acceleration of each loaded
+  /// slot at the current loop step (t_now), and on demand (Spans::current) the predicted slice
+  /// there followed by its derivative (q', q'').
+  double t_now = 0.0;
+  std::array<double, kLoaded> mid_w{}, mid_a{};
+  bool now_valid = false;
+  alignas(64) std::array<double, 2 * kStatesOfSpans> now{};
 };
 
 /// The guideway's run-time data (STYLE: model vs data): which span is in which loaded slot,
@@ -264,25 +290,35 @@ class Spans {
   }
 
   // ---- The chain loop's step (docs/guideway.md "Integration") ----------------------------
-  // The plant and the actuator are integrated by RK4; the girder's modal equations, linear,
-  // by their exact transition over the step under the RK4-weighted mean of the stages' loads
-  // (each stage's load projected on the mode shapes at its own time, to first order in the
-  // stage's time: phi(t + tau) = phi(t) + tau v phi'). Inside the step the stages read the
-  // deflection under the coils from its value and first two time derivatives at the step's
-  // start, w(t + tau) = w + tau w' + tau^2 w'' / 2 (w' = w_t + v w_x, w'' from the modal
-  // accelerations at the start). Order in a step from t: enter(t, t + dt) -> beginStep(t) ->
-  // the first stage (deflectStage(t), then firstStage from its forces) -> record -> the three
-  // RK4 stages (deflectStage(ts), then stageLoads) -> endStep(dt).
+  // The plant and the actuator are integrated by RK4 at every loop step dt; the girder's modal
+  // equations, linear, by their exact solution over a *girder step* of up to girderStride()
+  // loop steps (1 ms) under a load that varies linearly in time, fitted to the girder step's
+  // loads: each RK4 stage's coil loads, weighted as Simpson's rule over the loop step, give
+  // the moments int tau^k P dtau (k = 0..3), and those with the mode shapes at the start to
+  // second order in tau (phi(t0 + tau) = phi + tau v phi' - tau^2 (v k_n)^2 phi / 2) the mean
+  // and first moment of each modal load. A girder step ends early before any coil reaches a
+  // pier (so each coil stays on one span through it; entries happen at its start) and at the
+  // run's last step. Inside it the stages read the deflection under each coil from its value
+  // and first three total time derivatives at the start t0 (w'' from the modal accelerations,
+  // w''' with the modal load's rate from the previous girder step's fit), and the records read
+  // the modal state from the exact solution under the start's load and that rate. Order in a
+  // loop step from t: enter(t, t + dt) -> beginStep(t) -> the first stage (deflectStage(t),
+  // firstStage from its forces) -> record -> the three RK4 stages (deflectStage(ts),
+  // stageLoads) -> endStep.
 
-  /// Starts the step from t: the mode shapes at t and the deflection with its rate under
-  /// every coil position.
+  /// Loop steps per girder step: 1 ms (at least one step), fewer when the highest mode turns
+  /// by more than 1 rad in that time.
+  int girderStride() const { return girder_stride_; }
+
+  /// Starts loop step t: at a girder step's start the mode shapes at t and the deflection with
+  /// its rate under every coil; inside one the predicted modal state at t (for record).
   void beginStep(double t, const double* g, Data& d) const;
 
-  /// As deflect(), at a stage time ts of the current step, from the step's predictor (at the
-  /// step's start exactly its w and w').
+  /// As deflect(), at a stage time ts of the current girder step, from its predictor (at its
+  /// start exactly w and w').
   template <class Workspace>
-  void deflectStage(double ts, const Data& d, Workspace& ws) const {
-    const SpanStep& st = d.step;
+  void deflectStage(double ts, Data& d, Workspace& ws) const {
+    SpanStep& st = d.step;
     const double tau = ts - st.t;
     constexpr int n = static_cast<int>(std::tuple_size_v<decltype(ws.gap)>);
     static_assert(n <= kMaxCoils);
@@ -294,66 +330,101 @@ class Spans {
       }
       return;
     }
-    const double half = 0.5 * tau;
+    if (tau != st.stage_tau) {  // a new stage time (RK4's middle stages share one)
+      // Horner: w = w0 + tau (w' + tau/2 (w'' + tau/3 w''')), its rate alike.
+      const double t2 = 0.5 * tau, t3 = tau / 3.0;
+      for (int c = 0; c < n; ++c) {
+        st.stage_w[c] = st.w0[c] + tau * (st.wd0[c] + t2 * (st.wdd0[c] + t3 * st.wddd0[c]));
+        st.stage_wd[c] = st.wd0[c] + tau * (st.wdd0[c] + t2 * st.wddd0[c]);
+      }
+      st.stage_tau = tau;
+    }
     for (int c = 0; c < n; ++c) {
-      const double w = st.w0[c] + tau * (st.wd0[c] + half * st.wdd0[c]);
-      ws.gap[c] -= w;
-      ws.gap_rate[c] -= st.wd0[c] + tau * st.wdd0[c];
-      ws.rail[c] += w;
+      ws.gap[c] -= st.stage_w[c];
+      ws.gap_rate[c] -= st.stage_wd[c];
+      ws.rail[c] += st.stage_w[c];
     }
   }
 
-  /// The step's first stage (at its start t, forces in `ws`): the modal derivative `dg` there
-  /// (as derivative()), the deflection's second time derivative for the predictor, and the
-  /// first stage's share of the step's load.
+  /// The loop step's first stage (at its start t, forces in `ws`): the modal derivative `dg`
+  /// at t (at a girder step's start as derivative(), with the predictor's w''; inside one the
+  /// predicted one) and the stage's share of the girder step's load.
   template <class Workspace>
   void firstStage(double t, const double* g, const Workspace& ws, double* dg, Data& d) const {
-    alignas(64) std::array<double, kMaxPositions> load;
-    loadsOf(ws, load.data());
-    firstStageFromLoads(t, g, load.data(), dg, d);
     constexpr int n = static_cast<int>(std::tuple_size_v<decltype(ws.force)>);
     SpanStep& st = d.step;
-    for (int c = 0; c < n; ++c) {
-      st.load_mean[c] = (1.0 / 6.0) * (ws.force[c] - ws.contact_force[c]);
-      st.load_moment[c] = 0.0;
+    if (st.sub > 0) {  // inside a girder step: the load only (endStep folds it in)
+      for (int c = 0; c < n; ++c) st.stage_load[0][c] = ws.force[c] - ws.contact_force[c];
+      return;
     }
+    alignas(64) std::array<double, kMaxCoils> load;
+    for (int c = 0; c < n; ++c) load[c] = ws.force[c] - ws.contact_force[c];
+    firstStageFrom(t, g, load.data(), dg, d);
   }
-  /// The same from each position's load: the modal derivative and the predictor's w''; the
-  /// load accumulators are left to the caller (firstStage: by coil).
-  void firstStageFromLoads(double t, const double* g, const double* load, double* dg, Data& d) const;
+  /// The same from every coil's girder load `load[c]` (N, down; coils as the plant's).
+  void firstStageFrom(double t, const double* g, const double* load, double* dg, Data& d) const;
 
-  /// One of the three later RK4 stages of the step (at ts, forces in `ws`), in their order.
+  /// One of the three later RK4 stages of the loop step (at ts, forces in `ws`), in order.
   template <class Workspace>
   void stageLoads(double ts, const Workspace& ws, Data& d) const {
     constexpr int n = static_cast<int>(std::tuple_size_v<decltype(ws.force)>);
-    SpanStep& st = d.step;
-    const int k = ++st.stage;  // RK4's weights: 1/6, 1/3, 1/3, 1/6
-    const double b = k < 3 ? 1.0 / 3.0 : 1.0 / 6.0, bt = b * (ts - st.t);
-    for (int c = 0; c < n; ++c) {
-      const double p = ws.force[c] - ws.contact_force[c];
-      st.load_mean[c] += b * p;
-      st.load_moment[c] += bt * p;
-    }
-  }
-  /// The same for a component test: the load of every coil is `load[c]` (N, down); the first
-  /// stage's share by coil, as firstStage sets it.
-  void firstLoadsFrom(const double* load, int coils, Data& d) const {
-    for (int c = 0; c < coils; ++c) d.step.load_mean[c] = (1.0 / 6.0) * load[c], d.step.load_moment[c] = 0.0;
-  }
-  void stageLoadsFrom(double ts, const double* load, int coils, Data& d) const {
+    (void)ts;  // the stages' times are t + dt/2, t + dt/2, t + dt (endStep's fold)
     SpanStep& st = d.step;
     const int k = ++st.stage;
-    const double b = k < 3 ? 1.0 / 3.0 : 1.0 / 6.0, bt = b * (ts - st.t);
-    for (int c = 0; c < coils; ++c) st.load_mean[c] += b * load[c], st.load_moment[c] += bt * load[c];
+    auto& to = st.stage_load[k < 3 ? 1 : 2];
+    if (k == 2)
+      for (int c = 0; c < n; ++c) to[c] += ws.force[c] - ws.contact_force[c];
+    else
+      for (int c = 0; c < n; ++c) to[c] = ws.force[c] - ws.contact_force[c];
+  }
+  /// The same from every coil's girder load `load[c]`.
+  void stageLoadsFrom(double ts, const double* load, Data& d) const {
+    (void)ts;
+    SpanStep& st = d.step;
+    const int k = ++st.stage;
+    auto& to = st.stage_load[k < 3 ? 1 : 2];
+    for (int c = 0; c < coils_; ++c) to[c] = (k == 2 ? to[c] : 0.0) + load[c];
   }
 
-  /// Ends the step: every loaded slot's modes advanced over dt by their exact transition under
-  /// the step's mean modal load; the work of that load (sum G dq, exact for a load constant over
-  /// the step) and the damping's dissipation (trapezoidal rule) added to the two integrals.
-  void endStep(double dt, double* g, Data& d) const;
+  /// Ends the loop step from t (its end t + dt; `last`: the run's last step): its stage loads
+  /// folded into the moments; at a girder step's end every loaded slot's modes advanced by
+  /// their exact solution under the fitted straight-line modal load, the work of that load
+  /// (closed form) and the damping's dissipation (the work the modal energy did not keep,
+  /// exact for the same load) added to the two integrals. `dt` must be the scenario's sim.dt.
+  void endStep(double t, double dt, bool last, double* g, Data& d) const {
+    {
+      // Fold the loop step's stage loads into the girder step's moments: Simpson's weights
+      // dt/6, dt/3 (the two middle stages' sum), dt/6 at tau_s, tau_s + dt/2, tau_s + dt.
+      SpanStep& st = d.step;
+      const double ta = t - st.t, tb = ta + 0.5 * dt, tc = ta + dt;
+      const double wa = dt / 6.0, wb = dt / 3.0, wc = dt / 6.0;
+      const double a1 = wa * ta, b1 = wb * tb, c1 = wc * tc, a2 = a1 * ta, b2 = b1 * tb, c2 = c1 * tc;
+      const double a3 = a2 * ta, b3 = b2 * tb, c3 = c2 * tc;
+      const auto& pa = st.stage_load[0];
+      const auto& pb = st.stage_load[1];
+      const auto& pc = st.stage_load[2];
+      for (int c = 0; c < kMaxCoils; ++c) {
+        st.impulse[c] += wa * pa[c] + wb * pb[c] + wc * pc[c];
+        st.moment[c] += a1 * pa[c] + b1 * pb[c] + c1 * pc[c];
+        st.moment2[c] += a2 * pa[c] + b2 * pb[c] + c2 * pc[c];
+        st.moment3[c] += a3 * pa[c] + b3 * pb[c] + c3 * pc[c];
+      }
+    }
+    // The girder step goes on while no coil reaches a pier before the next loop step's end
+    // (so no span enters either) and it is not the run's last step.
+    if (++d.step.sub < girder_stride_ && !last && t + 2.5 * dt < d.step.t_cross && dt == step_dt_) return;
+    endGirderStep(t, dt, last, g, d);
+  }
+  /// The modal state at the current loop step (at a girder step's start `g` itself, inside one
+  /// the predicted state) [the guideway slice's layout].
+  const double* current(const double* g, Data& d) const;
+  /// True at a girder step's start: the slice and its derivative (firstStage's dg) are new.
+  bool sliceChanged(const Data& d) const { return d.step.sub == 0; }
 
   /// The same from the girder load at each position (`load[p]`, N, down).
-  void derivativeFromLoads(double t, const double* g, const double* load, double* dg) const;
+  void derivativeFromLoads(double t, const double* g, const double* load, double* dg) const {
+    derivativeWith(sample(t), g, load, dg);
+  }
   /// Deflection w, its total rate dw/dt = w_t + v w_x and (when `wt` is not null) its local
   /// rate w_t at every coil position at time t [m, m/s].
   void deflectionAt(double t, const double* g, double* w, double* wd, double* wt) const;
@@ -406,12 +477,28 @@ class Spans {
   // The free spans' exact transition over free_stride_ steps, per mode: [q, q'] <- A [q, q'].
   std::array<double, kMaxModes> damping2_{}, stiffness2_{};  ///< 2 zeta omega_n, omega_n^2
   int free_stride_ = 1;
+  int girder_stride_ = 1;  ///< loop steps per girder step (girderStride())
+  /// The transition over k loop steps, k = 0..girder_stride_ (the records' state inside a girder
+  /// step), [k][entry a00, a01, a10, a11][mode].
+  std::vector<std::array<std::array<double, kMaxModes>, 4>> sub_transition_;
   std::array<std::array<double, 4>, kMaxModes> transition_{};
-  // The loaded spans' exact transition over one step dt, by entry of the 2x2 matrix, one lane
-  // per mode; 1 / omega_n^2; (v n pi / L)^2 (the convective part of w'').
+  // The loaded spans' exact transition over a whole girder step (girder_stride_ loop steps), by
+  // entry of the 2x2 matrix, one lane per mode; 1 / omega_n^2; (v n pi / L)^2 (the convective part of w'').
   alignas(64) std::array<double, kMaxModes> step_a00_{}, step_a01_{}, step_a10_{}, step_a11_{};
   alignas(64) std::array<double, kMaxModes> inv_stiffness2_{}, convective2_{};
-  double step_dt_ = 0.0;  ///< the step those are for (sim.dt)
+  alignas(64) std::array<double, kMaxModes> mid_weight_{};  ///< sin(n pi / 2) for n <= N, else 0
+  double step_dt_ = 0.0;  ///< the loop step (sim.dt)
+  /// The highest span that would enter at a step boundary from t to t_next (enter()'s test).
+  std::int64_t enteringHi(double t, double t_next, std::int64_t& lo) const;
+  void derivativeWith(const SpanSample& s, const double* g, const double* load, double* dg) const;
+  /// The predicted state at t inside the girder step: the midspan values into `st`, and the
+  /// slice and its derivative into `out` (2 kStates numbers) unless null.
+  void predict(double t, const double* g, Data& d, double* out) const;
+  void endGirderStep(double t, double dt, bool last, double* g, Data& d) const;
+  /// The midspan values of the 4 loaded slots' modal vectors at v + index(j, 0).
+  std::array<double, kLoaded> midspans(const double* v) const;
+  /// True when some span enters at the step boundary from t to t_next.
+  bool entryDue(double t, double t_next, const Data& d) const;
   /// The exact transition of every mode over h, entries [q, q'] <- [a00 a01; a10 a11] [q, q'].
   void transitionOver(double h, double* a00, double* a01, double* a10, double* a11) const;
   // The two most recent samples, keyed by the exact time (as plant::TrackCache); so a Spans

@@ -80,7 +80,8 @@ struct RigidGuideway {
   void firstStage(double /*t*/, const double* /*q*/, const Workspace& /*ws*/, double* /*dq*/, Data& /*d*/) const {}
   template <class Workspace>
   void stageLoads(double /*ts*/, const Workspace& /*ws*/, Data& /*d*/) const {}
-  void endStep(double /*dt*/, double* /*q*/, Data& /*d*/) const {}
+  void endStep(double /*t*/, double /*dt*/, bool /*last*/, double* /*q*/, Data& /*d*/) const {}
+  bool sliceChanged(const Data& /*d*/) const { return false; }
   void record(double /*t*/, const double* /*q*/, const double* /*dq*/, bool /*in_window*/, Data& /*d*/) const {}
   void finish(const double* /*q*/, Data& /*d*/) const {}
 };
@@ -411,8 +412,10 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
   for (std::int64_t n = 0;; ++n) {
     const double t = static_cast<double>(n) * dt;
     info.t_end = t;
+    // The guideway's slice and its derivative change only at its own steps' boundaries.
+    const bool gw_changed = gw.sliceChanged(gd);
     bool diverged = detail::beyond<kCore>(x.data(), kDivergenceBound) ||
-                    detail::beyond<kGuideway>(xg.data(), kDivergenceBound);
+                    (gw_changed && detail::beyond<kGuideway>(xg.data(), kDivergenceBound));
     if (!diverged) {
       gw.enter(t, t + dt, xg.data(), gd);
       gw.beginStep(t, xg.data(), gd);
@@ -490,7 +493,7 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
         chain.actualCurrents(x.data(), held, actual);
       }
       diverged = detail::beyond<kCore>(dx.data(), kDivergenceBound) ||
-                 detail::beyond<kGuideway>(dg.data(), kDivergenceBound) ||
+                 (gw_changed && detail::beyond<kGuideway>(dg.data(), kDivergenceBound)) ||
                  detail::beyond<kUnits>(data.commanded.data(), kDivergenceBound) ||
                  detail::beyond<kUnits>(held.voltage.data(), kDivergenceBound);
     }
@@ -566,7 +569,7 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
       }
     }
     stepper.do_step(system, x, dx, t, dt);
-    gw.endStep(dt, xg.data(), gd);
+    gw.endStep(t, dt, n + 1 >= n_steps, xg.data(), gd);
     chain.project(x.data());
   }
   } catch (...) {
