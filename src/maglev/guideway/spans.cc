@@ -523,12 +523,8 @@ MAGLEV_TARGET_CLONES void Spans::firstStageFrom(double t, const double* g, const
   for (int c = 0; c < coils_; ++c) st.stage_load[0][c] = load[c];
   if (st.sub > 0) return;
   // The girder step's start: the modal derivative from each position's load.
-  alignas(64) double pos[kMaxPositions] = {};
-  if (pairs_) {
-    for (int p = 0; p < positions_; ++p) pos[p] = load[coils_at_[p][0]] + load[coils_at_[p][1]];
-  } else {
-    for (int c = 0; c < coils_; ++c) pos[position_of_coil_[c]] += load[c];
-  }
+  alignas(64) double pos[kMaxPositions];
+  toPositions(load, 1.0, pos);
   derivativeWith(st.sample, g, pos, dg);
   // w'' = sum_n phi_n (q_n'' - (v n pi / L)^2 q_n) + 2 v phi_n' q_n': deflectionSums' rate sum
   // (phi a + v phi' b) with a = q'' - (v n pi / L)^2 q and b = 2 q'.
@@ -540,7 +536,6 @@ MAGLEV_TARGET_CLONES void Spans::firstStageFrom(double t, const double* g, const
     const Modes q = loadModes(g + i), v = loadModes(g + kModal + i), acc = loadModes(dg + kModal + i);
     storeModes(a + i, acc - cv * q);
     storeModes(b + i, 2.0 * v);
-    storeModes(st.acc0.data() + i, acc);
     storeModes(st.force0.data() + i, acc + c2 * v + k2 * q);
   }
   Block unused[kBlocks], wdd[kBlocks], wddd[kBlocks];
@@ -581,24 +576,11 @@ MAGLEV_TARGET_CLONES void Spans::endGirderStep(double t, double dt, bool last, d
   // int tau phi P = phi (int tau P - (v k)^2 / 2 int tau^3 P) + v phi' int tau^2 P.
   alignas(64) double gm[kModal] = {}, g1[kModal] = {};
   const int nm = model_.modes;
-  alignas(64) double m0[kMaxPositions] = {}, m1[kMaxPositions] = {}, m2[kMaxPositions] = {},
-                     m3[kMaxPositions] = {};
-  if (pairs_) {
-    for (int p = 0; p < positions_; ++p) {
-      const int a = coils_at_[p][0], b = coils_at_[p][1];
-      m0[p] = (st.impulse[a] + st.impulse[b]) * inv_h;
-      m1[p] = (st.moment[a] + st.moment[b]) * inv_h;
-      m2[p] = (st.moment2[a] + st.moment2[b]) * inv_h;
-      m3[p] = (st.moment3[a] + st.moment3[b]) * inv_h;
-    }
-  } else {
-    for (int c = 0; c < coils_; ++c) {
-      m0[position_of_coil_[c]] += st.impulse[c] * inv_h;
-      m1[position_of_coil_[c]] += st.moment[c] * inv_h;
-      m2[position_of_coil_[c]] += st.moment2[c] * inv_h;
-      m3[position_of_coil_[c]] += st.moment3[c] * inv_h;
-    }
-  }
+  alignas(64) double m0[kMaxPositions], m1[kMaxPositions], m2[kMaxPositions], m3[kMaxPositions];
+  toPositions(st.impulse.data(), inv_h, m0);
+  toPositions(st.moment.data(), inv_h, m1);
+  toPositions(st.moment2.data(), inv_h, m2);
+  toPositions(st.moment3.data(), inv_h, m3);
   for (int k = 0; k < s.segments; ++k) {
     const double* mk = s.seg_mask[static_cast<std::size_t>(k)].data();
     Block l0[kBlocks], l1[kBlocks], l2[kBlocks], l3[kBlocks];

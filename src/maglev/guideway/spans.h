@@ -163,8 +163,8 @@ struct SpanStep {
   /// The current loop step's stage loads by coil: the first stage's, the two middle ones' sum,
   /// the last one's [N].
   alignas(64) std::array<std::array<double, kMaxCoils>, 3> stage_load{};
-  /// At t0: q'' [m/s^2] and the modal load term f = 2 G / (mu L) [m/s^2] of every loaded mode.
-  alignas(64) std::array<double, kMaxModes * kLoaded> acc0{}, force0{};
+  /// At t0: the modal load term f = 2 G / (mu L) [m/s^2] of every loaded mode.
+  alignas(64) std::array<double, kMaxModes * kLoaded> force0{};
   /// The modal load's rate f' [m/s^3] the predictors assume: the straight-line fit's slope of
   /// the previous girder step (0 for a slot just entered).
   alignas(64) std::array<double, kMaxModes * kLoaded> slope{};
@@ -257,11 +257,7 @@ class Spans {
     constexpr int n = static_cast<int>(std::tuple_size_v<decltype(ws.gap)>);
     std::array<double, n> wc, wdc;
     for (int c = 0; c < n; ++c) wc[c] = w[position_of_coil_[c]], wdc[c] = wd[position_of_coil_[c]];
-    for (int c = 0; c < n; ++c) {
-      ws.gap[c] -= wc[c];
-      ws.gap_rate[c] -= wdc[c];
-      ws.rail[c] += wc[c];
-    }
+    applyDeflection(wc.data(), wdc.data(), ws);
   }
 
   /// The guideway's slice of dx/dt at time t from the coil forces in `ws` (after the plant's
@@ -277,15 +273,30 @@ class Spans {
   /// from the forces in `ws`; 0 at the unused positions.
   template <class Workspace>
   void loadsOf(const Workspace& ws, double* load) const {
-    std::fill(load, load + kMaxPositions, 0.0);
-    if (pairs_) {  // two coils at every position (the plants of this project): a gather
-      for (int p = 0; p < positions_; ++p) {
-        const int a = coils_at_[p][0], b = coils_at_[p][1];
-        load[p] = (ws.force[a] - ws.contact_force[a]) + (ws.force[b] - ws.contact_force[b]);
-      }
+    constexpr int n = static_cast<int>(std::tuple_size_v<decltype(ws.force)>);
+    alignas(64) std::array<double, kMaxCoils> coil{};
+    for (int c = 0; c < n; ++c) coil[c] = ws.force[c] - ws.contact_force[c];
+    toPositions(coil.data(), 1.0, load);
+  }
+  /// Each position's sum of its coils' values `coil[c]`, times `scale` (0 at the unused
+  /// positions): with two coils at every position (the plants of this project) a gather.
+  void toPositions(const double* coil, double scale, double* pos) const {
+    std::fill(pos, pos + kMaxPositions, 0.0);
+    if (pairs_) {
+      for (int p = 0; p < positions_; ++p) pos[p] = (coil[coils_at_[p][0]] + coil[coils_at_[p][1]]) * scale;
     } else {
-      constexpr int n = static_cast<int>(std::tuple_size_v<decltype(ws.force)>);
-      for (int c = 0; c < n; ++c) load[position_of_coil_[c]] += ws.force[c] - ws.contact_force[c];
+      for (int c = 0; c < coils_; ++c) pos[position_of_coil_[c]] += coil[c] * scale;
+    }
+  }
+  /// Subtracts the deflection w and its rate wd (by coil) from the gaps in `ws` and adds w to
+  /// the rails.
+  template <class Workspace>
+  static void applyDeflection(const double* w, const double* wd, Workspace& ws) {
+    constexpr int n = static_cast<int>(std::tuple_size_v<decltype(ws.gap)>);
+    for (int c = 0; c < n; ++c) {
+      ws.gap[c] -= w[c];
+      ws.gap_rate[c] -= wd[c];
+      ws.rail[c] += w[c];
     }
   }
 
@@ -323,11 +334,7 @@ class Spans {
     constexpr int n = static_cast<int>(std::tuple_size_v<decltype(ws.gap)>);
     static_assert(n <= kMaxCoils);
     if (tau == 0.0) {
-      for (int c = 0; c < n; ++c) {
-        ws.gap[c] -= st.w0[c];
-        ws.gap_rate[c] -= st.wd0[c];
-        ws.rail[c] += st.w0[c];
-      }
+      applyDeflection(st.w0.data(), st.wd0.data(), ws);
       return;
     }
     if (tau != st.stage_tau) {  // a new stage time (RK4's middle stages share one)
@@ -339,11 +346,7 @@ class Spans {
       }
       st.stage_tau = tau;
     }
-    for (int c = 0; c < n; ++c) {
-      ws.gap[c] -= st.stage_w[c];
-      ws.gap_rate[c] -= st.stage_wd[c];
-      ws.rail[c] += st.stage_w[c];
-    }
+    applyDeflection(st.stage_w.data(), st.stage_wd.data(), ws);
   }
 
   /// The loop step's first stage (at its start t, forces in `ws`): the modal derivative `dg`
