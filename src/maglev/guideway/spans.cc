@@ -99,16 +99,11 @@ Spans::Spans(const Scenario& sc)
       speed_(sc.track.speed),
       x0_(sc.track.start_position),
       t0_(sc.track.start_time) {
-  // The free spans every millisecond (at least every step): the exact transition of a damped
-  // oscillator over h = stride dt, per mode.
   for (int n = 0; n < kMaxModes; ++n) {
     damping2_[n] = 2.0 * model_.damping_ratio * model_.omega[n];
     stiffness2_[n] = model_.omega[n] * model_.omega[n];
   }
-  free_stride_ = std::max(1, static_cast<int>(std::lround(1.0e-3 / sc.sim.dt)));
-  std::array<double, kMaxModes> a00, a01, a10, a11;
-  transitionOver(free_stride_ * sc.sim.dt, a00.data(), a01.data(), a10.data(), a11.data());
-  for (int n = 0; n < kMaxModes; ++n) transition_[n] = {a00[n], a01[n], a10[n], a11[n]};
+  const int ms_steps = std::max(1, static_cast<int>(std::lround(1.0e-3 / sc.sim.dt)));
   step_dt_ = sc.sim.dt;
   // The girder step: 1 ms, shorter when the highest mode would turn by more than 1 rad in it
   // (the stages' cubic Taylor predictor then errs by (omega h)^4 / 24 < 4 % of that mode's free
@@ -116,13 +111,27 @@ Spans::Spans(const Scenario& sc)
   {
     const double om_n = model_.omega[static_cast<std::size_t>(model_.modes - 1)];
     const int by_mode = static_cast<int>(std::floor(1.0 / (om_n * sc.sim.dt)));
-    girder_stride_ = std::clamp(by_mode, 1, free_stride_);
+    girder_stride_ = std::clamp(by_mode, 1, ms_steps);
   }
   transitionOver(girder_stride_ * sc.sim.dt, step_a00_.data(), step_a01_.data(), step_a10_.data(), step_a11_.data());
   sub_transition_.resize(static_cast<std::size_t>(girder_stride_) + 1);
   for (int k = 0; k <= girder_stride_; ++k) {
     auto& e = sub_transition_[static_cast<std::size_t>(k)];
     transitionOver(k * sc.sim.dt, e[0].data(), e[1].data(), e[2].data(), e[3].data());
+  }
+  sub_midspan_.resize(sub_transition_.size());
+  for (std::size_t k = 0; k < sub_transition_.size(); ++k) {
+    const auto& e = sub_transition_[k];
+    auto& m = sub_midspan_[k];
+    for (int n = 0; n < kMaxModes; ++n) {
+      const double c2 = damping2_[n], k2 = stiffness2_[n];
+      for (int j = 0; j < kLoaded; ++j) {
+        m[n][j] = e[0][n];
+        m[n][kLoaded + j] = -(c2 * e[2][n] + k2 * e[0][n]);
+        m[kMaxModes + n][j] = e[1][n];
+        m[kMaxModes + n][kLoaded + j] = -(c2 * e[3][n] + k2 * e[1][n]);
+      }
+    }
   }
   const double kl = std::numbers::pi / model_.length;
   for (int n = 0; n < kMaxModes; ++n) {
@@ -415,13 +424,23 @@ MAGLEV_TARGET_CLONES void Spans::beginStep(double t, const double* g, Data& d) c
   SpanStep& st = d.step;
   st.stage = 0;
   if (st.sub > 0) {
-    // Inside a girder step: the modal state at t by the exact transition from t0 under the
-    // start's load with the assumed rate, f0 + f' tau (the records' view; the coils read their
-    // Taylor predictor), q'' from the modal equations with that load.
-    // (record needs only the midspan values; current() computes the whole state on demand.)
+    // Inside a girder step: the midspan values of the modal state at t by the exact transition
+    // from t0 under the start's load with the assumed rate, f0 + f' tau (the records' view; the
+    // coils read their Taylor predictor): the particular solution's (linear in tau, no
+    // acceleration) plus the homogeneous part's, the 4 slots at once (lanes 0-3 the value,
+    // 4-7 the acceleration). current() computes the whole state on demand.
     st.now_valid = false;
     st.t_now = t;
-    predict(t, g, d, nullptr);
+    const double tau = t - st.t;
+    const auto& e = sub_midspan_[static_cast<std::size_t>(std::min(st.sub, girder_stride_))];
+    Modes sum = {};
+    for (int n = 0; n < model_.modes; ++n)
+      sum += loadModes(e[n].data()) * loadModes(st.mid_y[n].data()) +
+             loadModes(e[kMaxModes + n].data()) * loadModes(st.mid_yd[n].data());
+    for (int j = 0; j < kLoaded; ++j) {
+      st.mid_w[static_cast<std::size_t>(j)] = sum[j] + (st.mid_p[j] + tau * st.mid_pr[j]);
+      st.mid_a[static_cast<std::size_t>(j)] = sum[kLoaded + j];
+    }
     return;
   }
   st.t = t;
@@ -478,12 +497,8 @@ MAGLEV_TARGET_CLONES void Spans::predict(double t, const double* g, Data& d, dou
   const Modes a00 = loadModes(e[0].data()), a01 = loadModes(e[1].data());
   const Modes a10 = loadModes(e[2].data()), a11 = loadModes(e[3].data());
   const Modes c2 = loadModes(damping2_.data()), k2 = loadModes(stiffness2_.data());
-  const Modes ik2 = loadModes(inv_stiffness2_.data()), mid = loadModes(mid_weight_.data());
+  const Modes ik2 = loadModes(inv_stiffness2_.data());
   for (int j = 0; j < kLoaded; ++j) {
-    if (!out && d.live[j].index < 0) {  // an empty slot (record reads no value of it)
-      st.mid_w[static_cast<std::size_t>(j)] = st.mid_a[static_cast<std::size_t>(j)] = 0.0;
-      continue;
-    }
     const int b = index(j, 0);
     const Modes q0 = loadModes(g + b), v0 = loadModes(g + kModal + b);
     const Modes f0 = loadModes(st.force0.data() + b), f1 = loadModes(st.slope.data() + b);
@@ -491,18 +506,37 @@ MAGLEV_TARGET_CLONES void Spans::predict(double t, const double* g, Data& d, dou
     const Modes y = q0 - qp0, yd = v0 - rate_p;
     const Modes q = (a00 * y + a01 * yd) + (qp0 + tau * rate_p), v = (a10 * y + a11 * yd) + rate_p;
     const Modes acc = (f0 + tau * f1) - c2 * v - k2 * q;
-    st.mid_w[static_cast<std::size_t>(j)] = sumModes(mid * q);
-    st.mid_a[static_cast<std::size_t>(j)] = sumModes(mid * acc);
-    if (out) {  // the slice [q | q'] and its rate [q' | q'']
-      storeModes(out + b, q);
-      storeModes(out + kModal + b, v);
-      storeModes(out + kStates + b, v);
-      storeModes(out + kStates + kModal + b, acc);
-    }
+    // the slice [q | q'] and its rate [q' | q'']
+    storeModes(out + b, q);
+    storeModes(out + kModal + b, v);
+    storeModes(out + kStates + b, v);
+    storeModes(out + kStates + kModal + b, acc);
   }
-  if (out) {
-    out[kWork] = g[kWork], out[kDissipated] = g[kDissipated];
-    out[kStates + kWork] = out[kStates + kDissipated] = 0.0;
+  out[kWork] = g[kWork], out[kDissipated] = g[kDissipated];
+  out[kStates + kWork] = out[kStates + kDissipated] = 0.0;
+}
+
+MAGLEV_TARGET_CLONES void Spans::startMidspans(const double* g, Data& d) const {
+  SpanStep& st = d.step;
+  const Modes c2 = loadModes(damping2_.data()), ik2 = loadModes(inv_stiffness2_.data());
+  const Modes mid = loadModes(mid_weight_.data());
+  for (int j = 0; j < kLoaded; ++j) {
+    const int b = index(j, 0);
+    Modes y = {}, yd = {}, qp0 = {}, rate_p = {};
+    if (d.live[j].index >= 0) {  // an empty slot predicts 0 (record reads no value of it)
+      const Modes q0 = loadModes(g + b), v0 = loadModes(g + kModal + b);
+      const Modes f0 = loadModes(st.force0.data() + b), f1 = loadModes(st.slope.data() + b);
+      rate_p = f1 * ik2;
+      qp0 = f0 * ik2 - c2 * (rate_p * ik2);
+      y = mid * (q0 - qp0);
+      yd = mid * (v0 - rate_p);
+    }
+    for (int n = 0; n < kMaxModes; ++n) {
+      st.mid_y[n][j] = st.mid_y[n][kLoaded + j] = y[n];
+      st.mid_yd[n][j] = st.mid_yd[n][kLoaded + j] = yd[n];
+    }
+    st.mid_p[j] = sumModes(mid * qp0);
+    st.mid_pr[j] = sumModes(mid * rate_p);
   }
 }
 
@@ -558,6 +592,7 @@ MAGLEV_TARGET_CLONES void Spans::firstStageFrom(double t, const double* g, const
     st.wddd0[c] = wb[position_of_coil_[c]];
     st.impulse[c] = st.moment[c] = st.moment2[c] = st.moment3[c] = 0.0;
   }
+  startMidspans(g, d);
 }
 
 MAGLEV_TARGET_CLONES void Spans::endGirderStep(double t, double dt, bool last, double* g, Data& d) const {
@@ -706,7 +741,6 @@ void Spans::release(int j, double t, double* g, Data& d) const {
     std::copy(qd, qd + kMaxModes, f.qd.begin());
     f.t = t;
     f.midspan = midspan(q);
-    f.age = -1;  // record() at this same time counts it to 0
   }
   r = SpanRecord{};
   std::fill(q, q + kMaxModes, 0.0);
@@ -780,38 +814,42 @@ void Spans::record(double t, const double* g, const double* dg, bool in_window, 
     const double a = std::abs(am[j]);
     if (a > r.peak_accel) r.peak_accel = a;
   }
-  // The free spans, every free_stride_ steps of their own.
-  int kept = 0;
-  for (int i = 0; i < d.n_free; ++i) {
-    FreeSpan& f = d.free[i];
-    if (++f.age >= free_stride_) {
-      f.age = 0;
-      for (int n = 0; n < model_.modes; ++n) {
-        const auto& a = transition_[n];
-        const double q = f.q[n], qd = f.qd[n];
-        f.q[n] = a[0] * q + a[1] * qd;
-        f.qd[n] = a[2] * q + a[3] * qd;
+  // The free spans at every girder step's start (1 ms apart, or less): their exact transition
+  // over the steps since the last one (a span released now has none).
+  if (!inside) {
+    const Modes mid = loadModes(mid_weight_.data());
+    int kept = 0;
+    for (int i = 0; i < d.n_free; ++i) {
+      FreeSpan& f = d.free[i];
+      const int k = static_cast<int>(std::lround((t - f.t) / step_dt_));
+      if (k > 0) {
+        const auto& e = sub_transition_[static_cast<std::size_t>(std::min(k, girder_stride_))];
+        const Modes q = loadModes(f.q.data()), qd = loadModes(f.qd.data());
+        const Modes q1 = loadModes(e[0].data()) * q + loadModes(e[1].data()) * qd;
+        const Modes qd1 = loadModes(e[2].data()) * q + loadModes(e[3].data()) * qd;
+        storeModes(f.q.data(), q1);
+        storeModes(f.qd.data(), qd1);
+        f.t = t;
+        f.midspan = sumModes(mid * q1);
+        const double w = std::abs(f.midspan);
+        if (in_window) {
+          f.record.in_window = true;
+          if (w > f.record.max_midspan) f.record.max_midspan = w, f.record.time_of_max = t;
+        }
+        // Dropped once it can no longer reach 1 % of its largest deflection.
+        if (boundOf(f.q.data(), f.qd.data()) < 0.01 * f.record.max_midspan) {
+          drop(f, d);
+          continue;
+        }
       }
-      f.t = t;
-      f.midspan = midspan(f.q.data());
-      const double w = std::abs(f.midspan);
-      if (in_window) {
-        f.record.in_window = true;
-        if (w > f.record.max_midspan) f.record.max_midspan = w, f.record.time_of_max = t;
-      }
-      // Dropped once it can no longer reach 1 % of its largest deflection.
-      if (boundOf(f.q.data(), f.qd.data()) < 0.01 * f.record.max_midspan) {
-        drop(f, d);
-        continue;
-      }
+      if (kept != i) d.free[kept] = f;
+      ++kept;
     }
-    if (kept != i) d.free[kept] = f;
-    ++kept;
-  }
-  d.n_free = kept;
-  for (int i = 0; i < kFree; ++i) {
-    d.slot_span[kLoaded + i] = i < d.n_free ? d.free[i].record.index : -1;
-    d.slot_midspan[kLoaded + i] = i < d.n_free ? d.free[i].midspan : 0.0;
+    d.n_free = kept;
+    for (int i = 0; i < kFree; ++i) {
+      d.slot_span[kLoaded + i] = i < d.n_free ? d.free[i].record.index : -1;
+      d.slot_midspan[kLoaded + i] = i < d.n_free ? d.free[i].midspan : 0.0;
+    }
   }
   d.centre_span = model_.spanAt(position(t));
   const int j = d.centre_span >= 0 ? slotOf(d.centre_span) : 0;

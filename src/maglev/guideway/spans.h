@@ -121,7 +121,6 @@ struct FreeSpan {
   std::array<double, kMaxModes> q{}, qd{};  ///< modal coordinates [m] and rates [m/s]
   double t = 0.0;                           ///< the time they are at [s]
   double midspan = 0.0;                     ///< w(L/2) at that time [m]
-  int age = 0;                              ///< steps since the last propagation
 };
 
 /// What the guideway needs at one time, independent of the state: for every coil position its
@@ -176,6 +175,12 @@ struct SpanStep {
   /// there followed by its derivative (q', q'').
   double t_now = 0.0;
   std::array<double, kLoaded> mid_w{}, mid_a{};
+  /// The records' midspan prediction over the girder step, set at its start: by mode n, the 4
+  /// slots' midspan-weighted homogeneous parts y = q - q_p and y' = q' - q_p' at t0 (lanes 0-3,
+  /// repeated in lanes 4-7 for the acceleration); by slot, the particular solution's midspan
+  /// value at t0 and its rate (the midspan is sum_n sin(n pi / 2) q_n).
+  alignas(64) std::array<std::array<double, 2 * kLoaded>, kMaxModes> mid_y{}, mid_yd{};
+  std::array<double, kLoaded> mid_p{}, mid_pr{};
   bool now_valid = false;
   alignas(64) std::array<double, 2 * kStatesOfSpans> now{};
 };
@@ -446,8 +451,6 @@ class Spans {
   double modalEnergy(const double* g) const;
   /// Midspan value sum_n v_n sin(n pi / 2) of a span's modal vector `v` (q, q' or q'').
   double midspan(const double* v) const;
-  /// How many steps apart the free spans are propagated (1 ms, at least one step).
-  int freeStride() const { return free_stride_; }
 
  private:
   explicit Spans(const Scenario& sc);
@@ -477,14 +480,15 @@ class Spans {
   bool pairs_ = false;  ///< every position has exactly two coils, coils_at_[p]
   std::array<std::array<int, 2>, kMaxPositions> coils_at_{};
   double static_midspan_ = 0.0, static_midspan_beam_ = 0.0;
-  // The free spans' exact transition over free_stride_ steps, per mode: [q, q'] <- A [q, q'].
   std::array<double, kMaxModes> damping2_{}, stiffness2_{};  ///< 2 zeta omega_n, omega_n^2
-  int free_stride_ = 1;
   int girder_stride_ = 1;  ///< loop steps per girder step (girderStride())
   /// The transition over k loop steps, k = 0..girder_stride_ (the records' state inside a girder
   /// step), [k][entry a00, a01, a10, a11][mode].
   std::vector<std::array<std::array<double, kMaxModes>, 4>> sub_transition_;
-  std::array<std::array<double, 4>, kMaxModes> transition_{};
+  /// The same for the records' midspan prediction, [k][n] and [k][kMaxModes + n]: the weights of
+  /// y and y' in the homogeneous part's value (lanes 0-3: a00, a01) and acceleration (lanes 4-7:
+  /// -(2 zeta omega a10 + omega^2 a00), -(2 zeta omega a11 + omega^2 a01)) after k loop steps.
+  std::vector<std::array<std::array<double, 2 * kLoaded>, 2 * kMaxModes>> sub_midspan_;
   // The loaded spans' exact transition over a whole girder step (girder_stride_ loop steps), by
   // entry of the 2x2 matrix, one lane per mode; 1 / omega_n^2; (v n pi / L)^2 (the convective part of w'').
   alignas(64) std::array<double, kMaxModes> step_a00_{}, step_a01_{}, step_a10_{}, step_a11_{};
@@ -494,9 +498,12 @@ class Spans {
   /// The highest span that would enter at a step boundary from t to t_next (enter()'s test).
   std::int64_t enteringHi(double t, double t_next, std::int64_t& lo) const;
   void derivativeWith(const SpanSample& s, const double* g, const double* load, double* dg) const;
-  /// The predicted state at t inside the girder step: the midspan values into `st`, and the
-  /// slice and its derivative into `out` (2 kStates numbers) unless null.
+  /// The predicted state at t inside the girder step: the slice and its derivative into `out`
+  /// (2 kStates numbers).
   void predict(double t, const double* g, Data& d, double* out) const;
+  /// At a girder step's start (after the modal derivative): the records' midspan prediction's
+  /// initial values (SpanStep::mid_y ..).
+  void startMidspans(const double* g, Data& d) const;
   void endGirderStep(double t, double dt, bool last, double* g, Data& d) const;
   /// The midspan values of the 4 loaded slots' modal vectors at v + index(j, 0).
   std::array<double, kLoaded> midspans(const double* v) const;
