@@ -420,29 +420,8 @@ MAGLEV_TARGET_CLONES void Spans::derivativeWith(const SpanSample& s, const doubl
 
 // ---- the chain loop's step ------------------------------------------------------------------
 
-MAGLEV_TARGET_CLONES void Spans::beginStep(double t, const double* g, Data& d) const {
+MAGLEV_TARGET_CLONES void Spans::startGirderStep(double t, const double* g, Data& d) const {
   SpanStep& st = d.step;
-  st.stage = 0;
-  if (st.sub > 0) {
-    // Inside a girder step: the midspan values of the modal state at t by the exact transition
-    // from t0 under the start's load with the assumed rate, f0 + f' tau (the records' view; the
-    // coils read their Taylor predictor): the particular solution's (linear in tau, no
-    // acceleration) plus the homogeneous part's, the 4 slots at once (lanes 0-3 the value,
-    // 4-7 the acceleration). current() computes the whole state on demand.
-    st.now_valid = false;
-    st.t_now = t;
-    const double tau = t - st.t;
-    const auto& e = sub_midspan_[static_cast<std::size_t>(std::min(st.sub, girder_stride_))];
-    Modes sum = {};
-    for (int n = 0; n < model_.modes; ++n)
-      sum += loadModes(e[n].data()) * loadModes(st.mid_y[n].data()) +
-             loadModes(e[kMaxModes + n].data()) * loadModes(st.mid_yd[n].data());
-    for (int j = 0; j < kLoaded; ++j) {
-      st.mid_w[static_cast<std::size_t>(j)] = sum[j] + (st.mid_p[j] + tau * st.mid_pr[j]);
-      st.mid_a[static_cast<std::size_t>(j)] = sum[kLoaded + j];
-    }
-    return;
-  }
   st.t = t;
   st.stage_tau = std::numeric_limits<double>::quiet_NaN();
   fill(t, st.sample);
@@ -537,6 +516,23 @@ MAGLEV_TARGET_CLONES void Spans::startMidspans(const double* g, Data& d) const {
     }
     st.mid_p[j] = sumModes(mid * qp0);
     st.mid_pr[j] = sumModes(mid * rate_p);
+  }
+  const int rows = std::min(girder_stride_, SpanStep::kMidTable);
+  for (int k = 1; k < rows; ++k) midspansAfter(k, st, st.mid_table[static_cast<std::size_t>(k)].data());
+}
+
+MAGLEV_TARGET_CLONES void Spans::midspansAfter(int k, const SpanStep& st, double* row) const {
+  // The particular solution's midspan value (linear in tau, no acceleration) plus the
+  // homogeneous part's, the 4 slots at once (lanes 0-3 the value, 4-7 the acceleration).
+  const auto& e = sub_midspan_[static_cast<std::size_t>(std::min(k, girder_stride_))];
+  Modes sum = {};
+  for (int n = 0; n < model_.modes; ++n)
+    sum += loadModes(e[n].data()) * loadModes(st.mid_y[n].data()) +
+           loadModes(e[kMaxModes + n].data()) * loadModes(st.mid_yd[n].data());
+  const double tau = static_cast<double>(k) * step_dt_;
+  for (int j = 0; j < kLoaded; ++j) {
+    row[j] = sum[j] + (st.mid_p[j] + tau * st.mid_pr[j]);
+    row[kLoaded + j] = sum[kLoaded + j];
   }
 }
 
@@ -802,7 +798,16 @@ MAGLEV_TARGET_CLONES std::array<double, kLoaded> Spans::midspans(const double* v
 void Spans::record(double t, const double* g, const double* dg, bool in_window, Data& d) const {
   // Inside a girder step the predicted midspan values beginStep left.
   const bool inside = d.step.sub > 0;
-  const auto wm = inside ? d.step.mid_w : midspans(g), am = inside ? d.step.mid_a : midspans(dg + kModal);
+  std::array<double, kLoaded> wm, am;
+  if (inside) {
+    const SpanStep& st = d.step;
+    const double* row = st.sub < SpanStep::kMidTable ? st.mid_table[static_cast<std::size_t>(st.sub)].data()
+                                                     : st.mid_now.data();
+    for (int j = 0; j < kLoaded; ++j) wm[j] = row[j], am[j] = row[kLoaded + j];
+  } else {
+    wm = midspans(g);
+    am = midspans(dg + kModal);
+  }
   for (int j = 0; j < kLoaded; ++j) {
     SpanRecord& r = d.live[j];
     const double w = r.index >= 0 ? wm[j] : 0.0;

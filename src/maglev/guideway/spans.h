@@ -174,7 +174,13 @@ struct SpanStep {
   /// slot at the current loop step (t_now), and on demand (Spans::current) the predicted slice
   /// there followed by its derivative (q', q'').
   double t_now = 0.0;
-  std::array<double, kLoaded> mid_w{}, mid_a{};
+  /// The records' predicted midspan values after k loop steps of the girder step: lanes 0-3 the
+  /// deflection of each loaded slot [m], 4-7 its acceleration [m/s^2]; rows k < kMidTable are
+  /// filled at the girder step's start (startMidspans), later ones (a girder step of more
+  /// than kMidTable loop steps: sim.dt below 1/16 ms) in mid_now at each loop step.
+  static constexpr int kMidTable = 16;
+  alignas(64) std::array<std::array<double, 2 * kLoaded>, kMidTable> mid_table{};
+  alignas(64) std::array<double, 2 * kLoaded> mid_now{};
   /// The records' midspan prediction over the girder step, set at its start: by mode n, the 4
   /// slots' midspan-weighted homogeneous parts y = q - q_p and y' = q' - q_p' at t0 (lanes 0-3,
   /// repeated in lanes 4-7 for the acceleration); by slot, the particular solution's midspan
@@ -328,7 +334,21 @@ class Spans {
 
   /// Starts loop step t: at a girder step's start the mode shapes at t and the deflection with
   /// its rate under every coil; inside one the predicted modal state at t (for record).
-  void beginStep(double t, const double* g, Data& d) const;
+  void beginStep(double t, const double* g, Data& d) const {
+    SpanStep& st = d.step;
+    st.stage = 0;
+    if (st.sub == 0) {
+      startGirderStep(t, g, d);
+      return;
+    }
+    // Inside a girder step the records read the midspan values of the modal state at t by the
+    // exact transition from t0 under the start's load with its assumed rate, f0 + f' tau
+    // (startMidspans' table; the coils read their Taylor predictor); current() computes the
+    // whole state on demand.
+    st.now_valid = false;
+    st.t_now = t;
+    if (st.sub >= SpanStep::kMidTable) midspansAfter(st.sub, st, st.mid_now.data());
+  }
 
   /// As deflect(), at a stage time ts of the current girder step, from its predictor (at its
   /// start exactly w and w').
@@ -502,9 +522,14 @@ class Spans {
   /// (2 kStates numbers).
   void predict(double t, const double* g, Data& d, double* out) const;
   /// At a girder step's start (after the modal derivative): the records' midspan prediction's
-  /// initial values (SpanStep::mid_y ..).
+  /// initial values (SpanStep::mid_y ..) and its table (SpanStep::mid_table).
   void startMidspans(const double* g, Data& d) const;
+  /// The records' midspan prediction after k loop steps into `row` (SpanStep::mid_table's lanes).
+  void midspansAfter(int k, const SpanStep& st, double* row) const;
   void endGirderStep(double t, double dt, bool last, double* g, Data& d) const;
+  /// beginStep at a girder step's start: the mode shapes at t, the next pier crossing, the
+  /// deflection and its rate under every coil.
+  void startGirderStep(double t, const double* g, Data& d) const;
   /// The midspan values of the 4 loaded slots' modal vectors at v + index(j, 0).
   std::array<double, kLoaded> midspans(const double* v) const;
   /// True when some span enters at the step boundary from t to t_next.

@@ -137,6 +137,20 @@ class SensorBank {
   /// measurements out (t set by the caller). `faults` may be null (none).
   void sample(const double* gap, const double* rate, const double* accel, const double* current,
               const SensorFaults* faults, control::Measurement* out) {
+    if (!d_.real && d_.rate == RateKind::truth && !faults) {
+      // Ideal sensors without faults read the truth: sampleSensors' result, without its call
+      // and its passes over the units (the chain loop samples every control period).
+      for (int u = 0; u < NUnits; ++u) {
+        out[u].gap = gap[u];
+        out[u].gap_rate = rate[u];
+        out[u].accel = accel[u];
+        out[u].current = current[u];
+        s_.gap_prev[u] = gap[u];
+      }
+      s_.first = false;
+      ++s_.n;
+      return;
+    }
     sampleSensors(d_, s_, NUnits, gap, rate, accel, current, faults, out);
   }
 
