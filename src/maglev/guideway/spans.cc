@@ -423,7 +423,6 @@ MAGLEV_TARGET_CLONES void Spans::derivativeWith(const SpanSample& s, const doubl
 MAGLEV_TARGET_CLONES void Spans::startGirderStep(double t, const double* g, Data& d) const {
   SpanStep& st = d.step;
   st.t = t;
-  st.stage_tau = std::numeric_limits<double>::quiet_NaN();
   fill(t, st.sample);
   const SpanSample& s = st.sample;
   {
@@ -608,10 +607,24 @@ MAGLEV_TARGET_CLONES void Spans::endGirderStep(double t, double dt, bool last, d
   alignas(64) double gm[kModal] = {}, g1[kModal] = {};
   const int nm = model_.modes;
   alignas(64) double m0[kMaxPositions], m1[kMaxPositions], m2[kMaxPositions], m3[kMaxPositions];
-  toPositions(st.impulse.data(), inv_h, m0);
-  toPositions(st.moment.data(), inv_h, m1);
-  toPositions(st.moment2.data(), inv_h, m2);
-  toPositions(st.moment3.data(), inv_h, m3);
+  if (pairs_) {  // toPositions of the four moments in one pass (the same sums)
+    std::fill(m0 + positions_, m0 + kMaxPositions, 0.0);
+    std::fill(m1 + positions_, m1 + kMaxPositions, 0.0);
+    std::fill(m2 + positions_, m2 + kMaxPositions, 0.0);
+    std::fill(m3 + positions_, m3 + kMaxPositions, 0.0);
+    for (int p = 0; p < positions_; ++p) {
+      const int a = coils_at_[p][0], b = coils_at_[p][1];
+      m0[p] = (st.impulse[a] + st.impulse[b]) * inv_h;
+      m1[p] = (st.moment[a] + st.moment[b]) * inv_h;
+      m2[p] = (st.moment2[a] + st.moment2[b]) * inv_h;
+      m3[p] = (st.moment3[a] + st.moment3[b]) * inv_h;
+    }
+  } else {
+    toPositions(st.impulse.data(), inv_h, m0);
+    toPositions(st.moment.data(), inv_h, m1);
+    toPositions(st.moment2.data(), inv_h, m2);
+    toPositions(st.moment3.data(), inv_h, m3);
+  }
   for (int k = 0; k < s.segments; ++k) {
     const double* mk = s.seg_mask[static_cast<std::size_t>(k)].data();
     Block l0[kBlocks], l1[kBlocks], l2[kBlocks], l3[kBlocks];

@@ -154,9 +154,6 @@ struct SpanStep {
   int stage = 0;                       ///< RK4 stage inside the loop step
   /// w and its first three total time derivatives at t0, by coil [m, m/s, m/s^2, m/s^3].
   alignas(64) std::array<double, kMaxCoils> w0{}, wd0{}, wdd0{}, wddd0{};
-  /// The predictor's w and w' at the last stage time evaluated (t0 + stage_tau), by coil.
-  double stage_tau = std::numeric_limits<double>::quiet_NaN();
-  alignas(64) std::array<double, kMaxCoils> stage_w{}, stage_wd{};
   /// By coil over the girder step so far: the integrals of (t - t0)^k P dt, k = 0..3 [N s^(k+1)].
   alignas(64) std::array<double, kMaxCoils> impulse{}, moment{}, moment2{}, moment3{};
   /// The current loop step's stage loads by coil: the first stage's, the two middle ones' sum,
@@ -324,8 +321,8 @@ class Spans {
   // and first three total time derivatives at the start t0 (w'' from the modal accelerations,
   // w''' with the modal load's rate from the previous girder step's fit), and the records read
   // the modal state from the exact solution under the start's load and that rate. Order in a
-  // loop step from t: enter(t, t + dt) -> beginStep(t) -> the first stage (deflectStage(t),
-  // firstStage from its forces) -> record -> the three RK4 stages (deflectStage(ts),
+  // loop step from t: enter(t, t + dt) -> beginStep(t) -> the first stage (stageSample(t),
+  // firstStage from its forces) -> record -> the three RK4 stages (stageSample(ts),
   // stageLoads) -> endStep.
 
   /// Loop steps per girder step: 1 ms (at least one step), fewer when the highest mode turns
@@ -350,28 +347,35 @@ class Spans {
     if (st.sub >= SpanStep::kMidTable) midspansAfter(st.sub, st, st.mid_now.data());
   }
 
-  /// As deflect(), at a stage time ts of the current girder step, from its predictor (at its
-  /// start exactly w and w').
-  template <class Workspace>
-  void deflectStage(double ts, Data& d, Workspace& ws) const {
-    SpanStep& st = d.step;
-    const double tau = ts - st.t;
-    constexpr int n = static_cast<int>(std::tuple_size_v<decltype(ws.gap)>);
+  /// The plant's track sample at a stage time ts of the current girder step (from the loop's
+  /// cache `track`, a plant::TrackCache) with the deflection added to every coil's rail and its
+  /// total rate to the rail's rate, so that the plant's gaps lose w and their rates dw/dt (as
+  /// deflect() does after the kinematics): at the girder step's start exactly w and dw/dt,
+  /// inside it the cubic predictor. Added in place once per (ts, girder step): RK4's middle
+  /// stages share one, and inside a girder step a loop step's end is the next one's start.
+  template <class Plant, class Cache>
+  const auto& stageSample(double ts, const Plant& plant, Cache& track, Data& d) const {
+    const SpanStep& st = d.step;
+    bool fresh = false;
+    auto& out = track.atTagged(plant, ts, st.t, fresh);
+    if (!fresh) return out;
+    constexpr int n = static_cast<int>(std::tuple_size_v<decltype(out.rail)>);
     static_assert(n <= kMaxCoils);
+    const double tau = ts - st.t;
     if (tau == 0.0) {
-      applyDeflection(st.w0.data(), st.wd0.data(), ws);
-      return;
-    }
-    if (tau != st.stage_tau) {  // a new stage time (RK4's middle stages share one)
+      for (int c = 0; c < n; ++c) {
+        out.rail[c] += st.w0[c];
+        out.rail_rate[c] += st.wd0[c];
+      }
+    } else {
       // Horner: w = w0 + tau (w' + tau/2 (w'' + tau/3 w''')), its rate alike.
       const double t2 = 0.5 * tau, t3 = tau / 3.0;
       for (int c = 0; c < n; ++c) {
-        st.stage_w[c] = st.w0[c] + tau * (st.wd0[c] + t2 * (st.wdd0[c] + t3 * st.wddd0[c]));
-        st.stage_wd[c] = st.wd0[c] + tau * (st.wdd0[c] + t2 * st.wddd0[c]);
+        out.rail[c] += st.w0[c] + tau * (st.wd0[c] + t2 * (st.wdd0[c] + t3 * st.wddd0[c]));
+        out.rail_rate[c] += st.wd0[c] + tau * (st.wdd0[c] + t2 * st.wddd0[c]);
       }
-      st.stage_tau = tau;
     }
-    applyDeflection(st.stage_w.data(), st.stage_wd.data(), ws);
+    return out;
   }
 
   /// The loop step's first stage (at its start t, forces in `ws`): the modal derivative `dg`

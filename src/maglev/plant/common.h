@@ -73,9 +73,30 @@ class TrackCache {
     plant.trackSample(t, s);
     return s;
   }
+  /// The sample at t for a caller that changes it in place (the chain loop's elastic guideway
+  /// adds its deflection to the rails), keyed by t and the caller's `tag`: `fresh` is true when
+  /// it was just computed (a slot of the same time with another tag is the stale one, and is
+  /// recomputed). A cache is read either by at() or by this, never both.
+  template <class Plant>
+  Sample& atTagged(const Plant& plant, double t, double tag, bool& fresh) {
+    for (int i = 0; i < 2; ++i)
+      if (slot_[i].t == t && tag_[i] == tag) {
+        fresh = false;
+        return slot_[i];
+      }
+    int i = next_;
+    if (slot_[0].t == t) i = 0;
+    else if (slot_[1].t == t) i = 1;
+    if (i == next_) next_ ^= 1;
+    plant.trackSample(t, slot_[i]);
+    tag_[i] = tag;
+    fresh = true;
+    return slot_[i];
+  }
 
  private:
   Sample slot_[2];
+  double tag_[2] = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
   int next_ = 0;
 };
 

@@ -60,8 +60,8 @@ namespace maglev::sim {
 /// (enter: spans the coils reach enter the state; record: outputs and per-span records;
 /// finish). In the loop its slice is not part of the RK4 state: beginStep .. endStep advance it
 /// over each step (guideway::Spans: the modal equations' exact transition under the stages'
-/// loads), deflectStage gives the deflection at an RK4 stage, firstStage and stageLoads take
-/// the stages' forces.
+/// loads), stageSample gives the track sample at an RK4 stage with the deflection in its rails
+/// (rigid: the sample itself), firstStage and stageLoads take the stages' forces.
 struct RigidGuideway {
   static constexpr int kStates = 0;
   struct Data {};
@@ -74,8 +74,10 @@ struct RigidGuideway {
   void derivative(double /*t*/, const double* /*q*/, const Workspace& /*ws*/, double* /*dq*/) const {}
   void enter(double /*t*/, double /*t_next*/, double* /*q*/, Data& /*d*/) const {}
   void beginStep(double /*t*/, const double* /*q*/, Data& /*d*/) const {}
-  template <class Workspace>
-  void deflectStage(double /*ts*/, const Data& /*d*/, Workspace& /*ws*/) const {}
+  template <class Plant, class Cache>
+  const auto& stageSample(double ts, const Plant& plant, Cache& track, Data& /*d*/) const {
+    return track.at(plant, ts);
+  }
   template <class Workspace>
   void firstStage(double /*t*/, const double* /*q*/, const Workspace& /*ws*/, double* /*dq*/, Data& /*d*/) const {}
   template <class Workspace>
@@ -382,12 +384,11 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
   LoopInfo info;
   plant::TrackCache<typename Plant::Sample> track;
   auto& held = data.held;
-  // Kinematics at ts inside the current step: the plant's, then the guideway's deflection.
+  // The track sample at ts with the guideway's deflection in its rails (the rigid guideway's:
+  // the track's own sample), and the plant's kinematics from it.
+  auto sampleAt = [&](double ts) -> const typename Plant::Sample& { return gw.stageSample(ts, plant, track, gd); };
   auto kinematics = [&](const double* xs, const typename Plant::Sample& smp, typename Plant::Workspace& w,
-                        double ts) {
-    chain.plantKinematics(xs, smp, w);
-    gw.deflectStage(ts, gd, w);
-  };
+                        double /*ts*/) { chain.plantKinematics(xs, smp, w); };
   // The plant and actuator derivative at ts (Chain::derivative's order) with the guideway's
   // deflection from its step; the forces are left in `w`.
   auto core = [&](double ts, const double* xs, const typename Plant::Sample& smp, typename Plant::Workspace& w,
@@ -399,7 +400,7 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
     chain.actuatorDerivative(cur, held, w, dxs);
   };
   auto system = [&](const Core& xs, Core& dxs, double ts) {
-    core(ts, xs.data(), track.at(plant, ts), stage_ws, dxs.data(), false);
+    core(ts, xs.data(), sampleAt(ts), stage_ws, dxs.data(), false);
     gw.stageLoads(ts, stage_ws, gd);
   };
   bool energy_started = false;
@@ -419,7 +420,7 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
     if (!diverged) {
       gw.enter(t, t + dt, xg.data(), gd);
       gw.beginStep(t, xg.data(), gd);
-      const auto& smp = track.at(plant, t);
+      const auto& smp = sampleAt(t);
       if (n % ctrl_stride == 0) {
         // Sense at t_n: the derivative with what was held over the previous step gives the
         // accelerations (with coil the plant part does not depend on the coming voltage).
