@@ -125,6 +125,9 @@ class SensorBank {
     s_.current_noise.seed(d.noise_seed, SensorKind::current, NUnits);
   }
   const SensorDesign& design() const { return d_; }
+  /// True when every sample is the truth (ideal sensors, the true gap rate): without faults a
+  /// sample's measurements are its inputs, and its state is never read.
+  bool passesTruth() const { return !d_.real && d_.rate == RateKind::truth; }
   /// Who reads the accelerometer (the observer, a user law, an accel_meas column) and the current
   /// sensor (the coil's current loop, a user law, a current_meas column); an unread one passes
   /// its input through without filter or noise.
@@ -137,20 +140,6 @@ class SensorBank {
   /// measurements out (t set by the caller). `faults` may be null (none).
   void sample(const double* gap, const double* rate, const double* accel, const double* current,
               const SensorFaults* faults, control::Measurement* out) {
-    if (!d_.real && d_.rate == RateKind::truth && !faults) {
-      // Ideal sensors without faults read the truth: sampleSensors' result, without its call
-      // and its passes over the units (the chain loop samples every control period).
-      for (int u = 0; u < NUnits; ++u) {
-        out[u].gap = gap[u];
-        out[u].gap_rate = rate[u];
-        out[u].accel = accel[u];
-        out[u].current = current[u];
-        s_.gap_prev[u] = gap[u];
-      }
-      s_.first = false;
-      ++s_.n;
-      return;
-    }
     sampleSensors(d_, s_, NUnits, gap, rate, accel, current, faults, out);
   }
 

@@ -9,15 +9,15 @@
 /// The guideway slice is empty with the rigid guideway (RigidGuideway); the elastic guideway
 /// (guideway::Spans, SPEC 12; docs/guideway.md) holds its spans' modal coordinates there. The
 /// loop integrates the plant and actuator slices by RK4 and lets the guideway advance its own,
-/// linear, slice over each step (Spans: the exact modal transition under the RK4-weighted
-/// stage loads; the stages read the deflection from its step-start predictor); with the rigid
-/// guideway that is RK4 on the whole state, as before.
+/// linear, slice over its own steps (Spans: girder steps of up to 1 ms, the exact modal
+/// solution under a straight-line fit of the RK4-weighted stage loads; the stages read the
+/// deflection from the girder step's predictor, added to the track sample's rails); with the
+/// rigid guideway that is RK4 on the whole state, as before.
 ///
 /// Order inside one step (t_n = n dt):
 ///   guideway step boundary (the spans the coils reach by t_n+1 enter its slots; its step
-///   begins) -> kinematics
-///   from the track sample (gaps, rates), then the guideway's deflection under every coil
-///   (gap -= w, rate -= dw/dt) -> dynamics with the actual currents (ideal: the held command;
+///   begins) -> kinematics from the track sample with the guideway's deflection in its rails
+///   (so gap -= w, rate -= dw/dt) -> dynamics with the actual currents (ideal: the held command;
 ///   coil: the current states) -> at a control sample: sensors (gap, rate, acceleration at t_n
 ///   with the currents held over the previous step, current) -> controllers -> current loop ->
 ///   chopper voltage held over the control period -> the actuator's dI/dt from the circuit
@@ -362,6 +362,7 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
   // The accelerometer with the ideal actuator reads the derivative with the currents held over
   // the previous step: one more plant evaluation per sample, done only when it is read.
   const bool need_accel = data.need_accel;
+  const bool sense_truth = data.sensors.passesTruth() && !data.has_faults;
 
   // The state: RK4's part x (plant, actuator) and the guideway's slice xg (its step: the
   // guideway's beginStep .. endStep); dx and dg their derivatives at the step's start.
@@ -432,12 +433,19 @@ MAGLEV_TARGET_CLONES MAGLEV_CHAIN_FLATTEN LoopInfo simulateChain(const Scenario&
         } else {
           kinematics(x.data(), smp, ws, t);
         }
-        plant.senseFrom(t, ws, truth);
-        for (int u = 0; u < kUnits; ++u) true_gap[u] = truth[u].gap, true_rate[u] = truth[u].gap_rate;
-        if (data.has_faults) data.faults.at(t, data.active);
-        data.sensors.sample(true_gap.data(), true_rate.data(), accel.data(), actual.data(),
-                            data.has_faults ? data.active.sensors.data() : nullptr, data.meas.data());
-        for (int u = 0; u < kUnits; ++u) data.meas[u].t = t;
+        if (sense_truth) {
+          // Ideal sensors, no faults: the measurements are the truth (what the sensor bank
+          // would return), written in place.
+          plant.senseFrom(t, ws, data.meas);
+          for (int u = 0; u < kUnits; ++u) data.meas[u].accel = accel[u], data.meas[u].current = actual[u];
+        } else {
+          plant.senseFrom(t, ws, truth);
+          for (int u = 0; u < kUnits; ++u) true_gap[u] = truth[u].gap, true_rate[u] = truth[u].gap_rate;
+          if (data.has_faults) data.faults.at(t, data.active);
+          data.sensors.sample(true_gap.data(), true_rate.data(), accel.data(), actual.data(),
+                              data.has_faults ? data.active.sensors.data() : nullptr, data.meas.data());
+          for (int u = 0; u < kUnits; ++u) data.meas[u].t = t;
+        }
         for (int u = 0; u < kUnits; ++u) {
           const double out = ctrls[u].update(data.meas[u]);
           if (data.voltage_out[u]) {
