@@ -204,6 +204,84 @@ TEST(Spans, GirderStepIsAMillisecondUnlessAModeIsFast) {
   EXPECT_EQ(Spans(stiff, PointLoad{}).girderStride(), 2);
 }
 
+/// A track for plant::TrackCache that counts its samples: one coil, a rail rising 1 mm/s.
+struct CountingTrack {
+  using Sample = plant::TrackSample<1>;
+  mutable int samples = 0;
+  void trackSample(double t, Sample& s) const {
+    ++samples;
+    s.t = t;
+    s.rail[0] = 1e-3 * t;
+    s.rail_rate[0] = 1e-3;
+  }
+};
+
+TEST(Spans, StageSamplesCarryTheDeflectionOncePerStageTimeAndGirderStep) {
+  // A constant 100-kN force crossing at 10 m/s, stepped as the chain loop does; the stage
+  // samples (the track sample with the deflection in its rail) read from one plant::TrackCache.
+  const double p = 1.0e5, dt = 1e-4;
+  const Spans gw(crossing(10.0, 5, 0.02, 0), PointLoad{p});
+  ASSERT_EQ(gw.girderStride(), 10);
+  State g{}, dg{};
+  Spans::Data d;
+  const double load[guideway::kMaxPositions] = {p};
+  CountingTrack track, plain_track;  // plain: the same times through TrackCache::at
+  plant::TrackCache<CountingTrack::Sample> cache, plain;
+  double worst_start = 0.0, worst_inside = 0.0, largest = 0.0;
+  int checked_starts = 0;
+  for (long n = 0; n <= 2000; ++n) {
+    const double t = static_cast<double>(n) * dt;
+    gw.enter(t, t + dt, g.data(), d);
+    const bool start = gw.sliceChanged(d);
+    gw.beginStep(t, g.data(), d);
+    const int before = track.samples;
+    const auto& s = gw.stageSample(t, track, cache, d);
+    plain.at(plain_track, t);
+    // At a girder step's start the time's sample (the previous loop step's last stage, with the
+    // old girder step's predictor) is taken again: the deflection is the exact one.
+    if (start && n > 0) {
+      EXPECT_EQ(track.samples, before + 1) << t;
+      ++checked_starts;
+    }
+    std::array<double, guideway::kMaxPositions> w{}, wd{};
+    gw.deflectionAt(t, gw.current(g.data(), d), w.data(), wd.data(), nullptr);
+    const double dw = s.rail[0] - 1e-3 * t, dwd = s.rail_rate[0] - 1e-3;
+    largest = std::max(largest, std::abs(w[0]));
+    if (start) {
+      worst_start = std::max({worst_start, std::abs(dw - w[0]), std::abs(dwd - wd[0]) * dt});
+    } else {
+      // Inside: the cubic predictor against the records' exact solution under the start's load.
+      worst_inside = std::max(worst_inside, std::abs(dw - w[0]));
+    }
+    // The same (time, girder step) again: the same sample, not sampled or deflected twice.
+    const int again = track.samples;
+    const auto& s2 = gw.stageSample(t, track, cache, d);
+    EXPECT_EQ(&s2, &s);
+    EXPECT_EQ(track.samples, again);
+    EXPECT_EQ(s2.rail[0] - 1e-3 * t, dw);
+    gw.firstStageFrom(t, g.data(), load, dg.data(), d);
+    gw.record(t, g.data(), dg.data(), true, d);
+    if (n == 2000) break;
+    for (const double ts : {t + 0.5 * dt, t + 0.5 * dt, t + dt}) {
+      gw.stageSample(ts, track, cache, d);
+      plain.at(plain_track, ts);
+      gw.stageLoadsFrom(ts, load, d);
+    }
+    gw.endStep(t, dt, n + 1 == 2000, g.data(), d);
+  }
+  // At most the plain cache's samples (two or three per loop step: t + dt/2, and t + dt unless
+  // it rounds differently from the next step's n dt) and one more at each girder step's start.
+  EXPECT_LE(track.samples, plain_track.samples + checked_starts);
+  EXPECT_GE(track.samples, 2 * 2000);
+  EXPECT_EQ(checked_starts, 200);  // 0.2 s of 1-ms girder steps after the first, the last step's
+  ASSERT_GT(largest, 1e-4);
+  EXPECT_LT(worst_start, 1e-15 * 1e3 * largest);  // exact (rounding)
+  EXPECT_LT(worst_inside, 1e-3 * largest);
+  RecordProperty("largest_deflection_mm", sig(1e3 * largest));
+  RecordProperty("start_difference_relative", sig(worst_start / largest));
+  RecordProperty("inside_difference_relative", sig(worst_inside / largest));
+}
+
 TEST(Spans, CrawlingForceFollowsTheStaticInfluenceLine) {
   // At 0.5 m/s (W_1 / omega_1 = 1.8e-3) the midspan deflection is the static influence line
   // P a (3 L^2 - 4 a^2) / (48 EI) of the force's position a, to the 5 modes' truncation (7e-4
