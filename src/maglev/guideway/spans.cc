@@ -809,7 +809,7 @@ MAGLEV_TARGET_CLONES std::array<double, kLoaded> Spans::midspans(const double* v
 }
 
 void Spans::record(double t, const double* g, const double* dg, bool in_window, Data& d) const {
-  // Inside a girder step the predicted midspan values beginStep left.
+  // Inside a girder step the predicted midspan values of startMidspans' table.
   const bool inside = d.step.sub > 0;
   std::array<double, kLoaded> wm, am;
   if (inside) {
@@ -839,16 +839,21 @@ void Spans::record(double t, const double* g, const double* dg, bool in_window, 
     int kept = 0;
     for (int i = 0; i < d.n_free; ++i) {
       FreeSpan& f = d.free[i];
-      const int k = static_cast<int>(std::lround((t - f.t) / step_dt_));
+      int k = static_cast<int>(std::lround((t - f.t) / step_dt_));
       if (k > 0) {
-        const auto& e = sub_transition_[static_cast<std::size_t>(std::min(k, girder_stride_))];
-        const Modes q = loadModes(f.q.data()), qd = loadModes(f.qd.data());
-        const Modes q1 = loadModes(e[0].data()) * q + loadModes(e[1].data()) * qd;
-        const Modes qd1 = loadModes(e[2].data()) * q + loadModes(e[3].data()) * qd;
-        storeModes(f.q.data(), q1);
-        storeModes(f.qd.data(), qd1);
+        Modes q = loadModes(f.q.data()), qd = loadModes(f.qd.data());
+        while (k > 0) {  // one girder step at most, unless a caller skipped record at a start
+          const int kk = std::min(k, girder_stride_);
+          const auto& e = sub_transition_[static_cast<std::size_t>(kk)];
+          const Modes q1 = loadModes(e[0].data()) * q + loadModes(e[1].data()) * qd;
+          qd = loadModes(e[2].data()) * q + loadModes(e[3].data()) * qd;
+          q = q1;
+          k -= kk;
+        }
+        storeModes(f.q.data(), q);
+        storeModes(f.qd.data(), qd);
         f.t = t;
-        f.midspan = sumModes(mid * q1);
+        f.midspan = sumModes(mid * q);
         const double w = std::abs(f.midspan);
         if (in_window) {
           f.record.in_window = true;

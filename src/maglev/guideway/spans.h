@@ -18,10 +18,11 @@
 /// work done on the girders by the coil forces and the energy dissipated by the modal damping.
 /// A span enters its slot, at rest, when the first coil reaches it; the span that held the slot
 /// (kLoaded spans behind, no coil on it) leaves the state and vibrates on freely, propagated
-/// exactly (its modes' transition matrices) every millisecond, outside the state: at most kFree
-/// such spans, each dropped once its amplitude bound is under 1 % of its largest deflection, or
-/// the oldest when a new one needs the place. The plants never see the guideway: the loop
-/// subtracts its deflection from each coil's gap after the plant's kinematics and hands it the
+/// exactly (its modes' transition matrices) at every girder step's start, outside the state: at
+/// most kFree such spans, each dropped once its amplitude bound is under 1 % of its largest
+/// deflection, or the oldest when a new one needs the place. The plants never see the guideway:
+/// the loop adds its deflection to each coil's rail in the track sample (deflect(), the
+/// continuous model's form, subtracts it from the gaps after the kinematics) and hands it the
 /// coil forces after the dynamics. The slice is part of the continuous model (derivative(), what
 /// the linear analysis linearises), but the loop does not give it to RK4: the modal equations,
 /// linear, are advanced by their exact solution over girder steps of 1 ms under the stages'
@@ -465,8 +466,8 @@ class Spans {
   /// t_next (its loaded slot zeroed; the span that held it, which no coil is on, goes on
   /// vibrating outside the state).
   void enter(double t, double t_next, double* g, Data& d) const;
-  /// Step boundary after the derivative `dg` at t: the outputs, each span's record, and every
-  /// millisecond the free spans' propagation.
+  /// Step boundary after the derivative `dg` at t: the outputs, each span's record, and at a
+  /// girder step's start the free spans' propagation.
   void record(double t, const double* g, const double* dg, bool in_window, Data& d) const;
   /// End of the run: every span's record joins the dropped ones, sorted by span index.
   void finish(const double* g, Data& d) const;
